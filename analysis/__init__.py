@@ -1,0 +1,1 @@
+"""sanddemon.analysis: figures, the command line, reports and benchmarks."""

@@ -1,0 +1,4 @@
+"""sanddemon.particles: the event-driven simulation of the vibrated disc gas.
+
+It imports ``reduced.System`` and nothing else from ``reduced``.
+"""
