@@ -13,7 +13,7 @@ ONE compartment's width, summed over both sides, ``Nbar = Nbar_l + Nbar_r`` with
 from dataclasses import dataclass, field
 import math
 
-from ._validate import finite, in_half_open, nonnegative, positive
+from ._validate import in_half_open, nonnegative, positive
 
 SQRT_PI = math.sqrt(math.pi)
 
@@ -121,4 +121,3 @@ def check_height(h):
 
 
 __all__ = ["System", "check_height"]
-_ = finite  # re-exported helper for sibling modules

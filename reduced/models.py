@@ -1,0 +1,103 @@
+"""Flux models: the rate F(n) at which a compartment holding n discs emits one through
+the slit, for the two-compartment birth-death chain on n = N_l in {0..N}.
+
+The chain jumps n -> n-1 at rate F(n) (the left side emits) and n -> n+1 at rate
+F(N-n) (the right side emits); ``shared/NOTES.md``. Every model gives ``log F`` because
+at large mu the rates span hundreds of orders of magnitude; ``F(0) = 0`` exactly, so
+``log_rate(0) = -inf`` (an empty side emits nothing; this is not an underflow).
+
+Models accept real-valued n as well, for the Langevin equation in eps = n/N - 1/2.
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.interpolate import PchipInterpolator
+
+from ._validate import array, finite
+
+
+def _check_N(N):
+    if isinstance(N, bool) or int(N) != N or N < 1:
+        raise ValueError(f"N must be an integer >= 1, got {N!r}")
+    return int(N)
+
+
+class FluxModel:
+    """Interface: ``.N`` (number of discs) and ``.log_rate(n)``, log F(n) for
+    0 <= n <= N (array-valued, n may be real). Subclasses implement ``_log_rate``."""
+
+    N: int
+
+    def log_rate(self, n):
+        """log F(n) for discs n on the emitting side; -inf at n = 0."""
+        n = array("n", n, lo=0.0, lo_open=False, ndim_max=8)
+        if np.any(n > self.N):
+            raise ValueError(f"n must lie in [0, N={self.N}], got max {n.max()!r}")
+        out = np.full(n.shape, -np.inf)
+        pos = n > 0
+        out[pos] = self._log_rate(n[pos])
+        if np.any(np.isnan(out)):
+            raise FloatingPointError(f"{type(self).__name__}.log_rate produced NaN")
+        return out
+
+    def log_rates(self):
+        """(log_down, log_up) over n = 0..N: log F(n) and log F(N - n)."""
+        n = np.arange(self.N + 1, dtype=float)
+        ld = self.log_rate(n)
+        return ld, ld[::-1].copy()
+
+    def _log_rate(self, n):  # pragma: no cover - interface
+        raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class SimplifiedFlux(FluxModel):
+    """Constant-temperature flux in reduced units (time in 1/F0):
+    ``F(n) = N^2 g(n/N)``, ``g(x) = x^2 exp(-mu x^2)`` (paper eqs. const, dte)."""
+
+    N: int
+    mu: float
+
+    def __post_init__(self):
+        object.__setattr__(self, "N", _check_N(self.N))
+        mu = finite("mu", self.mu)
+        if mu < 0:
+            raise ValueError(f"mu must be >= 0, got {self.mu!r}")
+        object.__setattr__(self, "mu", mu)
+
+    def _log_rate(self, n):
+        x = n / self.N
+        return 2.0 * np.log(n) - self.mu * x * x
+
+
+@dataclass(frozen=True)
+class TabulatedFlux(FluxModel):
+    """Flux from measured or computed data: pairs (n_i, F_i) with F_i > 0, interpolated
+    monotonically (PCHIP) in log F against log n; F(0) = 0. Outside the data's range of
+    n it raises, rather than extrapolating."""
+
+    N: int
+    n: np.ndarray
+    F: np.ndarray
+    _interp: object = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "N", _check_N(self.N))
+        n = array("n", self.n, lo=0.0)
+        F = array("F", self.F, lo=0.0)
+        if n.shape != F.shape or n.ndim != 1 or n.size < 2:
+            raise ValueError("n and F must be 1-D arrays of the same length >= 2")
+        order = np.argsort(n)
+        n, F = n[order], F[order]
+        if np.any(np.diff(n) <= 0):
+            raise ValueError("n must hold distinct values")
+        object.__setattr__(self, "n", n)
+        object.__setattr__(self, "F", F)
+        object.__setattr__(self, "_interp", PchipInterpolator(np.log(n), np.log(F), extrapolate=False))
+
+    def _log_rate(self, n):
+        lo, hi = self.n[0], self.n[-1]
+        if np.any((n < lo * (1 - 1e-12)) | (n > hi * (1 + 1e-12))):
+            raise ValueError(f"n outside the tabulated range [{lo}, {hi}]")
+        return self._interp(np.log(np.clip(n, lo, hi)))
