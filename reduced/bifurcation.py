@@ -1,0 +1,221 @@
+"""Stationary states of the two compartments and their stability (paper eqs. stat, dte, mu).
+
+A state ``eps = N_l/N - 1/2`` is stationary when the fluxes balance (eq. stat),
+``F(Nbar_l) = F(Nbar_r)`` with ``Nbar_l = Nbar (1/2 + eps)``, ``Nbar_r = Nbar (1/2 - eps)``.
+Since ``d eps/dt = [F(Nbar_r) - F(Nbar_l)] / N``, a balanced state is stable when
+
+    Delta'(eps) > 0,   Delta(eps) = ln F(Nbar_l) - ln F(Nbar_r),
+
+i.e. when ``F'(Nbar_l) + F'(Nbar_r) > 0``; for the symmetric state, when
+``dF/dNbar_side > 0`` at ``Nbar/2``. The symmetric state always balances.
+
+Theories:
+- ``"full"``: F from the hydrodynamic profiles (``reduced.hydro``);
+- ``"simplified"``: the constant-temperature flux, whose balance is the vanishing of the
+  bracket of eq. (dte). Its roots are exact: with ``x = 2 eps`` the bracket vanishes when
+  ``artanh(x) = mu x / 4``, i.e. ``x = tanh(mu x / 4)``; the pitchfork is at mu = 4 and
+  ``eps_leading_order(mu) = sqrt(3 (mu - 4) / 16)`` is only its leading order.
+"""
+
+import math
+
+import numpy as np
+import pandas as pd
+from scipy.interpolate import CubicSpline
+from scipy.optimize import brentq
+
+from ._validate import array, finite, positive
+from .flux import flux_table, log_slit_flux
+from .hydro import solve_profile
+
+THEORIES = ("full", "simplified")
+COLUMNS = ["h", "mu", "eps", "stable", "branch", "slope", "residual"]
+
+
+def _check_theory(theory):
+    if theory not in THEORIES:
+        raise ValueError(f"theory must be one of {THEORIES}, got {theory!r}")
+
+
+def eps_leading_order(mu):
+    """Leading order of the asymmetric root near the pitchfork, ``sqrt(3 (mu-4) / 16)``
+    (paper, after eq. mu). Valid only as mu -> 4+; requires mu >= 4."""
+    m = array("mu", mu, ndim_max=8)
+    if np.any(m < 4.0):
+        raise ValueError("mu must be >= 4 for the leading-order asymmetric root")
+    out = np.sqrt(3.0 * (m - 4.0) / 16.0)
+    return out if out.ndim else float(out)
+
+
+def simplified_root(mu):
+    """The asymmetric root ``eps* > 0`` of the bracket of eq. (dte) for ``mu > 4``
+    (exact: ``2 eps*`` solves ``x = tanh(mu x / 4)``); 0 for ``mu <= 4``."""
+    mu = finite("mu", mu)
+    if mu < 0:
+        raise ValueError(f"mu must be >= 0, got {mu!r}")
+    if mu <= 4.0:
+        return 0.0
+
+    # artanh(x)/x rises monotonically from 1 at x = 0 to infinity at x = 1.
+    def f(x):
+        return (1.0 + x * x / 3.0 if x < 1e-4 else math.atanh(x) / x) - mu / 4.0
+
+    hi = 1.0 - 1e-16
+    if f(hi) <= 0.0:  # mu so large that 1 - x* is below double resolution
+        return 0.5 * hi
+    return 0.5 * brentq(f, 0.0, hi, xtol=1e-15, rtol=1e-15)
+
+
+def _simplified_rows(system, nbar, hs):
+    rows = []
+    for h in hs:
+        mu = system.mu(h, nbar)
+        # Delta'(eps) for ln F = 2 ln x - mu x^2 (x = Nbar_side/Nbar): 4/(1 - 4 eps^2) - mu.
+        rows.append(dict(h=h, mu=mu, eps=0.0, stable=bool(mu <= 4.0), branch="symmetric",
+                         slope=4.0 - mu, residual=0.0))
+        e = simplified_root(mu)
+        if e > 0.0:
+            slope = 4.0 / (1.0 - 4.0 * e * e) - mu
+            x = 2.0 * e
+            res = abs(2.0 * math.log((1 + x) / (1 - x)) - mu * x)
+            for sign in (1.0, -1.0):
+                rows.append(dict(h=h, mu=mu, eps=sign * e, stable=bool(slope > 0), branch="asymmetric",
+                                 slope=slope, residual=res))
+    return rows
+
+
+def _side_grid(n_grid):
+    a = np.geomspace(1e-4, 0.5, n_grid // 2)
+    return np.unique(np.concatenate([a, 1.0 - a]))
+
+
+def _full_rows(system, nbar, hs, q_second_term, n_grid, cache, polish):
+    x = _side_grid(n_grid)
+    hs_sorted = np.unique(hs)
+    tab = flux_table(system, nbar * x, hs_sorted, q_second_term=q_second_term, cache=cache)
+    ln_nb = np.log(nbar * x)
+    eps_f = np.linspace(0.0, 0.5 - 1e-4, 2001)[1:]
+    rows = []
+    for j, h in enumerate(hs_sorted):
+        spl = CubicSpline(ln_nb, tab.log_flux[:, j])
+        dspl = spl.derivative()
+
+        def delta(e):
+            return spl(np.log(nbar * (0.5 + e))) - spl(np.log(nbar * (0.5 - e)))
+
+        def slope(e):  # Delta'(eps) = Nbar [ (ln F)'(Nbar_l) + (ln F)'(Nbar_r) ]
+            return (dspl(np.log(nbar * (0.5 + e))) / (0.5 + e) + dspl(np.log(nbar * (0.5 - e))) / (0.5 - e))
+
+        mu = system.mu(h, nbar)
+        s0 = float(slope(0.0))
+        rows.append(dict(h=h, mu=mu, eps=0.0, stable=bool(s0 > 0), branch="symmetric", slope=s0, residual=0.0))
+        # Roots of Delta(eps)/eps, which is smooth through eps = 0 (where it equals Delta'(0)).
+        r = np.concatenate([[s0], delta(eps_f) / eps_f])
+        e_all = np.concatenate([[0.0], eps_f])
+        for k in np.nonzero(np.sign(r[:-1]) * np.sign(r[1:]) < 0)[0]:
+            lo, hi = e_all[k], e_all[k + 1]
+            e = brentq(lambda t: float(delta(t) / t) if t > 0 else s0, lo, hi, xtol=1e-14)
+            res = float(delta(e))
+            if polish:  # Newton on the exact profiles, with the spline's slope
+                for _ in range(4):
+                    lf = log_slit_flux(system, nbar * np.array([0.5 + e, 0.5 - e]), h, q_second_term=q_second_term)
+                    res = float(lf[0] - lf[1])
+                    if abs(res) < 1e-12:
+                        break
+                    e -= res / float(slope(e))
+            sl = float(slope(e))
+            for sign in (1.0, -1.0):
+                rows.append(dict(h=h, mu=mu, eps=sign * e, stable=bool(sl > 0), branch="asymmetric",
+                                 slope=sl, residual=abs(res)))
+    return rows
+
+
+def bifurcation_diagram(system, nbar, hs, *, theory="full", q_second_term=True, n_grid=400,
+                        cache=True, polish=True):
+    """All stationary states ``eps`` at each slit height (paper Fig. 3).
+
+    Parameters
+    ----------
+    system : System
+    nbar : float
+        ``N / W`` (> 0): discs per unit width of one compartment, both sides together.
+    hs : array_like
+        Slit heights (>= 0).
+    theory : {"full", "simplified"}
+    q_second_term : bool
+        Full theory: keep the second term of Q.
+    n_grid : int
+        Full theory: number of ``Nbar_side`` nodes of the flux table (cached on disk).
+    polish : bool
+        Full theory: refine each root with exact profiles so that the flux balance
+        holds to ~1e-12 in ``ln F``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per stationary state: ``h, mu, eps, stable, branch`` ("symmetric" or
+        "asymmetric"; both signs of eps are listed), ``slope`` (``Delta'(eps)``, > 0 when
+        stable) and ``residual`` (``|ln F_l - ln F_r|`` at the returned eps).
+    """
+    _check_theory(theory)
+    nbar = positive("nbar", nbar)
+    hs = np.atleast_1d(array("hs", hs, lo=0.0, lo_open=False))
+    if theory == "simplified":
+        rows = _simplified_rows(system, nbar, hs)
+    else:
+        rows = _full_rows(system, nbar, hs, q_second_term, int(n_grid), cache, polish)
+    df = pd.DataFrame(rows, columns=COLUMNS)
+    df.insert(0, "theory", theory)
+    return df.sort_values(["h", "eps"], ignore_index=True)
+
+
+def _symmetric_slope_full(system, nbar, q_second_term):
+    """``h -> d ln F / d ln Nbar_side`` at ``Nbar/2``, by Richardson-extrapolated central
+    differences of exact profiles (error ~1e-9)."""
+    half = 0.5 * nbar
+    d = 1e-3
+    profs = {k: solve_profile(system, half * (1.0 + k * d), q_second_term=q_second_term)
+             for k in (-1.0, -0.5, 0.5, 1.0)}
+
+    def lf(k, h):
+        p = profs[k]
+        return p.log_n(h) + 0.5 * math.log(float(p.T(h)))
+
+    def g(h):
+        c1 = (lf(1.0, h) - lf(-1.0, h)) / (math.log1p(d) - math.log1p(-d))
+        c2 = (lf(0.5, h) - lf(-0.5, h)) / (math.log1p(d / 2) - math.log1p(-d / 2))
+        return float((4.0 * c2 - c1) / 3.0)
+
+    return g
+
+
+def critical_height(system, nbar, *, theory="full", q_second_term=True):
+    """Slit height at which the symmetric state loses stability.
+
+    It is the root in h of ``d ln F / d ln Nbar_side`` at ``Nbar/2`` (for the simplified
+    theory, ``2 - mu(h)/2``, i.e. mu = 4).
+
+    Raises
+    ------
+    ValueError
+        If no change of stability is found below 1e3 times the simplified value.
+    """
+    _check_theory(theory)
+    nbar = positive("nbar", nbar)
+    h_s = system.h_critical_simplified(nbar)
+    if theory == "simplified":
+        def g(h):
+            return 2.0 - system.mu(h, nbar) / 2.0
+    else:
+        g = _symmetric_slope_full(system, nbar, q_second_term)
+    if g(0.0) <= 0.0:
+        raise ValueError("the symmetric state is unstable already at h = 0")
+    hi = 0.5 * h_s
+    while g(hi) > 0.0:
+        hi *= 2.0
+        if hi > 1e3 * h_s:
+            raise ValueError(f"no critical height below h = {hi!r}")
+    return brentq(g, 0.0, hi, xtol=1e-13 * hi, rtol=1e-13)
+
+
+__all__ = ["bifurcation_diagram", "critical_height", "simplified_root", "eps_leading_order", "THEORIES"]

@@ -1,0 +1,260 @@
+"""Effusion flux through the slit and flux tables.
+
+A compartment whose column holds ``Nbar_side`` discs per unit width emits discs through
+a slit of opening S at height h at the rate ``F = S n(h) sqrt(T(h) / 2 pi)`` (paper, text
+after eq. const), with n and T from the hydrodynamic profile (``reduced.hydro``). With
+the constant-temperature profile this is ``F = C Nbar_side^2 exp(-mu (Nbar_side/Nbar)^2)``,
+``C = S g D / (2 sqrt(2 pi) v_b)``, the flux behind the paper's eq. (dte).
+
+Tables of ``log F`` over a grid of ``Nbar_side`` (and of h) are interpolated by cubic
+splines in ``ln Nbar_side`` (smooth, differentiable) and cached on disk by their inputs.
+One profile gives the flux at every height, so a table over h costs no more profiles
+than a table at one h.
+
+The flux models of the hopping chain (``FluxModel``, ``SimplifiedFlux``,
+``TabulatedFlux`` from ``reduced.models`` and ``HydroFlux`` here) live beside them.
+"""
+
+from dataclasses import dataclass, field
+import math
+import time
+
+import numpy as np
+from scipy.interpolate import CubicSpline, RectBivariateSpline
+
+from . import _cache
+from ._validate import array
+from .hydro import constant_temperature_profile, solve_profile
+from .models import FluxModel, SimplifiedFlux, TabulatedFlux, _check_N
+from .system import System
+
+THEORIES = ("full", "constant-T")
+_TABLE_VERSION = 1  # bump when the profile solver changes its answers
+
+
+def _check_theory(theory):
+    if theory not in THEORIES:
+        raise ValueError(f"theory must be one of {THEORIES}, got {theory!r}")
+
+
+def _profile(system, nbar_side, theory, q_second_term):
+    if theory == "constant-T":
+        return constant_temperature_profile(system, nbar_side)
+    return solve_profile(system, nbar_side, q_second_term=q_second_term)
+
+
+def _log_flux_of_profile(system, prof, h):
+    return (math.log(system.S) - 0.5 * math.log(2.0 * math.pi)
+            + prof.log_n(h) + 0.5 * np.log(prof.T(h)))
+
+
+def log_slit_flux(system, nbar_side, h, *, theory="full", q_second_term=True):
+    """``ln F`` of :func:`slit_flux`; broadcasts ``nbar_side`` against ``h``."""
+    _check_theory(theory)
+    nb = array("nbar_side", nbar_side, lo=0.0, ndim_max=8)
+    hh = array("h", h, lo=0.0, lo_open=False, ndim_max=8)
+    nb_b, h_b = np.broadcast_arrays(nb, hh)
+    out = np.empty(nb_b.shape)
+    for value in np.unique(nb_b):
+        sel = nb_b == value
+        prof = _profile(system, float(value), theory, q_second_term)
+        out[sel] = _log_flux_of_profile(system, prof, h_b[sel])
+    return out if out.ndim else float(out)
+
+
+def slit_flux(system, nbar_side, h, *, theory="full", q_second_term=True):
+    """Discs per unit time leaving a compartment through the slit:
+    ``F = S n(h) sqrt(T(h) / 2 pi)``.
+
+    Parameters
+    ----------
+    system : System
+    nbar_side : float or array
+        Discs per unit width on the emitting side, ``N_side / W`` (> 0).
+    h : float or array
+        Height of the slit (>= 0); broadcast against ``nbar_side``.
+    theory : {"full", "constant-T"}
+        Profile from the full hydrodynamic equations or paper eq. (const).
+    q_second_term : bool
+        Keep the second term of the energy input Q (full theory only).
+    """
+    return np.exp(log_slit_flux(system, nbar_side, h, theory=theory, q_second_term=q_second_term))
+
+
+@dataclass(frozen=True)
+class FluxTable:
+    """``ln F`` on a grid of ``nbar_side`` x ``h`` with a smooth interpolant.
+
+    Attributes
+    ----------
+    nbar_side : ndarray, shape (m,)
+    h : ndarray, shape (k,)
+    log_flux : ndarray, shape (m, k)
+    key : str
+        Hash of the inputs (the cache key).
+    from_cache : bool
+    solve_time : float
+        Seconds spent solving profiles (0 when loaded from the cache).
+    """
+
+    system: System
+    nbar_side: np.ndarray
+    h: np.ndarray
+    log_flux: np.ndarray
+    theory: str
+    q_second_term: bool
+    key: str
+    from_cache: bool
+    solve_time: float
+    _spline: object = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        x = np.log(self.nbar_side)
+        if self.h.size == 1:
+            spl = CubicSpline(x, self.log_flux[:, 0])
+        else:
+            spl = RectBivariateSpline(x, self.h, self.log_flux, kx=3, ky=min(3, self.h.size - 1), s=0)
+        object.__setattr__(self, "_spline", spl)
+
+    def _args(self, nbar_side, h):
+        nb = array("nbar_side", nbar_side, lo=0.0, ndim_max=8)
+        lo, hi = self.nbar_side[0], self.nbar_side[-1]
+        if np.any((nb < lo * (1 - 1e-12)) | (nb > hi * (1 + 1e-12))):
+            raise ValueError(f"nbar_side must lie in the table's range [{lo!r}, {hi!r}]")
+        x = np.log(np.clip(nb, lo, hi))
+        if self.h.size == 1:
+            if h is not None and not np.allclose(h, self.h[0], rtol=1e-14, atol=0):
+                raise ValueError(f"h must be {self.h[0]!r}, the table's only height")
+            return x, None
+        if h is None:
+            raise ValueError("h is required: the table spans several heights")
+        hh = array("h", h, lo=0.0, lo_open=False, ndim_max=8)
+        if np.any((hh < self.h[0]) | (hh > self.h[-1])):
+            raise ValueError(f"h must lie in the table's range [{self.h[0]!r}, {self.h[-1]!r}]")
+        return np.broadcast_arrays(x, hh)
+
+    def _eval(self, nbar_side, h, dx):
+        args = self._args(nbar_side, h)
+        if self.h.size == 1:
+            x = args[0]
+            return self._spline(x, dx)
+        x, hh = args
+        return self._spline.ev(x, hh, dx=dx)
+
+    def log(self, nbar_side, h=None):
+        """Interpolated ``ln F``."""
+        return self._eval(nbar_side, h, 0)
+
+    def __call__(self, nbar_side, h=None):
+        """Interpolated ``F``."""
+        return np.exp(self.log(nbar_side, h))
+
+    def dlog(self, nbar_side, h=None):
+        """``d ln F / d ln Nbar_side``."""
+        return self._eval(nbar_side, h, 1)
+
+    def derivative(self, nbar_side, h=None):
+        """``dF / dNbar_side``."""
+        nb = np.asarray(nbar_side, dtype=float)
+        return self(nbar_side, h) * self.dlog(nbar_side, h) / nb
+
+
+def flux_table(system, nbar_side, h, *, theory="full", q_second_term=True, cache=True, progress=False):
+    """Tabulate ``ln F(nbar_side, h)`` (solving one profile per ``nbar_side``).
+
+    Parameters
+    ----------
+    system : System
+    nbar_side : array, shape (m,)
+        Strictly increasing grid, m >= 4, all > 0.
+    h : float or array, shape (k,)
+        One height or a strictly increasing grid of heights (>= 0).
+    cache : bool or path
+        Look up / store the table in the disk cache (``$SANDDEMON_CACHE``,
+        ``~/.cache/sanddemon``, or the given folder). ``False`` always solves.
+    progress : bool
+        Show a tqdm progress bar.
+
+    Returns
+    -------
+    FluxTable
+    """
+    _check_theory(theory)
+    nb = array("nbar_side", nbar_side, lo=0.0)
+    hh = np.atleast_1d(array("h", h, lo=0.0, lo_open=False))
+    if nb.ndim != 1 or nb.size < 4 or np.any(np.diff(nb) <= 0):
+        raise ValueError("nbar_side must be a strictly increasing 1-D grid of at least 4 values")
+    if hh.size > 1 and np.any(np.diff(hh) <= 0):
+        raise ValueError("h must be one height or a strictly increasing grid")
+    desc = {"version": _TABLE_VERSION, "system": system.params(), "nbar_side": nb, "h": hh,
+            "theory": theory, "q_second_term": bool(q_second_term)}
+    key = _cache.make_key(desc)
+    if cache is not False:
+        hit = _cache.load("flux", key, cache)
+        if hit is not None:
+            return FluxTable(system, nb, hh, hit["log_flux"], theory, bool(q_second_term), key, True, 0.0)
+    t0 = time.perf_counter()
+    out = np.empty((nb.size, hh.size))
+    it = nb
+    if progress:
+        from tqdm.auto import tqdm
+        it = tqdm(nb, desc="flux table", unit="profile")
+    for i, value in enumerate(it):
+        prof = _profile(system, float(value), theory, q_second_term)
+        out[i] = _log_flux_of_profile(system, prof, hh)
+    elapsed = time.perf_counter() - t0
+    if cache is not False:
+        _cache.save("flux", key, {"log_flux": out}, cache)
+    return FluxTable(system, nb, hh, out, theory, bool(q_second_term), key, False, elapsed)
+
+
+@dataclass(frozen=True)
+class HydroFlux(FluxModel):
+    """Hydrodynamic flux model: ``F(n) = slit_flux(Nbar_side = n / W, h)`` in physical
+    time units, from a cached flux table over n = 1..N (every integer for N <= 1024,
+    else 1024 points geometric in n, interpolated by a cubic spline in ln n).
+
+    Attributes
+    ----------
+    table : FluxTable
+    interpolation_error : float
+        Largest error of ``ln F`` between table nodes relative to ``max(1, |ln F|)``,
+        measured against exact profiles at a few midpoints (0 when every integer n is
+        a node). Deep in the clustered regime ``ln F`` falls doubly exponentially with n
+        and this error grows; it is reported, not hidden.
+    """
+
+    system: System
+    N: int
+    h: float
+    q_second_term: bool = True
+    theory: str = "full"
+    cache: object = True
+    table: FluxTable = field(init=False, repr=False, compare=False)
+    interpolation_error: float = field(init=False, compare=False)
+
+    def __post_init__(self):
+        N = _check_N(self.N)
+        if N < 4:
+            raise ValueError(f"N must be >= 4 for a hydrodynamic flux table, got {N}")
+        object.__setattr__(self, "N", N)
+        h = array("h", self.h, lo=0.0, lo_open=False)
+        object.__setattr__(self, "h", float(h))
+        n_nodes = np.arange(1, N + 1, dtype=float) if N <= 1024 else np.unique(np.geomspace(1, N, 1024))
+        tab = flux_table(self.system, n_nodes / self.system.W, self.h, theory=self.theory,
+                         q_second_term=self.q_second_term, cache=self.cache)
+        object.__setattr__(self, "table", tab)
+        err = 0.0
+        if N > 1024:
+            mids = np.sqrt(n_nodes[:-1] * n_nodes[1:])[:: max(1, (n_nodes.size - 1) // 6)]
+            exact = log_slit_flux(self.system, mids / self.system.W, self.h, theory=self.theory,
+                                  q_second_term=self.q_second_term)
+            err = float(np.max(np.abs(tab.log(mids / self.system.W) - exact) / np.maximum(1.0, np.abs(exact))))
+        object.__setattr__(self, "interpolation_error", err)
+
+    def _log_rate(self, n):
+        return self.table.log(n / self.system.W)
+
+
+__all__ = ["slit_flux", "log_slit_flux", "FluxTable", "flux_table", "HydroFlux", "FluxModel",
+           "SimplifiedFlux", "TabulatedFlux", "THEORIES"]
