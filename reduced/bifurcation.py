@@ -21,7 +21,6 @@ import math
 
 import numpy as np
 import pandas as pd
-from scipy.interpolate import CubicSpline
 from scipy.optimize import brentq
 
 from ._validate import array, finite, positive
@@ -93,18 +92,16 @@ def _full_rows(system, nbar, hs, q_second_term, n_grid, cache, polish):
     x = _side_grid(n_grid)
     hs_sorted = np.unique(hs)
     tab = flux_table(system, nbar * x, hs_sorted, q_second_term=q_second_term, cache=cache)
-    ln_nb = np.log(nbar * x)
     eps_f = np.linspace(0.0, 0.5 - 1e-4, 2001)[1:]
     rows = []
     for j, h in enumerate(hs_sorted):
-        spl = CubicSpline(ln_nb, tab.log_flux[:, j])
-        dspl = spl.derivative()
+        col = tab.at_height(j)
 
         def delta(e):
-            return spl(np.log(nbar * (0.5 + e))) - spl(np.log(nbar * (0.5 - e)))
+            return col.log(nbar * (0.5 + e)) - col.log(nbar * (0.5 - e))
 
         def slope(e):  # Delta'(eps) = Nbar [ (ln F)'(Nbar_l) + (ln F)'(Nbar_r) ]
-            return (dspl(np.log(nbar * (0.5 + e))) / (0.5 + e) + dspl(np.log(nbar * (0.5 - e))) / (0.5 - e))
+            return col.dlog(nbar * (0.5 + e)) / (0.5 + e) + col.dlog(nbar * (0.5 - e)) / (0.5 - e)
 
         mu = system.mu(h, nbar)
         s0 = float(slope(0.0))

@@ -6,8 +6,11 @@ after eq. const), with n and T from the hydrodynamic profile (``reduced.hydro``)
 the constant-temperature profile this is ``F = C Nbar_side^2 exp(-mu (Nbar_side/Nbar)^2)``,
 ``C = S g D / (2 sqrt(2 pi) v_b)``, the flux behind the paper's eq. (dte).
 
-Tables of ``log F`` over a grid of ``Nbar_side`` (and of h) are interpolated by cubic
-splines in ``ln Nbar_side`` (smooth, differentiable) and cached on disk by their inputs.
+Tables of ``log F`` over a grid of ``Nbar_side`` (and of h) are cached on disk by their
+inputs and interpolated by cubic splines of ``G = ln F - 2 ln Nbar_side`` against
+``Nbar_side``: G tends to a constant for a dilute column (F ~ Nbar_side^2) and is
+``const - mu (Nbar_side/Nbar)^2`` at constant temperature, so it is far smoother than
+``ln F`` against ``ln Nbar_side``, whose fourth derivative grows like ``|ln F|``.
 One profile gives the flux at every height, so a table over h costs no more profiles
 than a table at one h.
 
@@ -109,19 +112,25 @@ class FluxTable:
     _spline: object = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
-        x = np.log(self.nbar_side)
+        x = self.nbar_side
+        G = self.log_flux - 2.0 * np.log(x)[:, None]
         if self.h.size == 1:
-            spl = CubicSpline(x, self.log_flux[:, 0])
+            spl = CubicSpline(x, G[:, 0])
         else:
-            spl = RectBivariateSpline(x, self.h, self.log_flux, kx=3, ky=min(3, self.h.size - 1), s=0)
+            spl = RectBivariateSpline(x, self.h, G, kx=3, ky=min(3, self.h.size - 1), s=0)
         object.__setattr__(self, "_spline", spl)
+
+    def at_height(self, j):
+        """The one-height table of column ``j`` (exact there; no profile is solved)."""
+        return FluxTable(self.system, self.nbar_side, self.h[j:j + 1], self.log_flux[:, j:j + 1],
+                         self.theory, self.q_second_term, f"{self.key}/{j}", self.from_cache, 0.0)
 
     def _args(self, nbar_side, h):
         nb = array("nbar_side", nbar_side, lo=0.0, ndim_max=8)
         lo, hi = self.nbar_side[0], self.nbar_side[-1]
         if np.any((nb < lo * (1 - 1e-12)) | (nb > hi * (1 + 1e-12))):
             raise ValueError(f"nbar_side must lie in the table's range [{lo!r}, {hi!r}]")
-        x = np.log(np.clip(nb, lo, hi))
+        x = np.clip(nb, lo, hi)
         if self.h.size == 1:
             if h is not None and not np.allclose(h, self.h[0], rtol=1e-14, atol=0):
                 raise ValueError(f"h must be {self.h[0]!r}, the table's only height")
@@ -137,13 +146,14 @@ class FluxTable:
         args = self._args(nbar_side, h)
         if self.h.size == 1:
             x = args[0]
-            return self._spline(x, dx)
+            return x, self._spline(x, dx)
         x, hh = args
-        return self._spline.ev(x, hh, dx=dx)
+        return x, self._spline.ev(x, hh, dx=dx)
 
     def log(self, nbar_side, h=None):
         """Interpolated ``ln F``."""
-        return self._eval(nbar_side, h, 0)
+        x, G = self._eval(nbar_side, h, 0)
+        return G + 2.0 * np.log(x)
 
     def __call__(self, nbar_side, h=None):
         """Interpolated ``F``."""
@@ -151,7 +161,8 @@ class FluxTable:
 
     def dlog(self, nbar_side, h=None):
         """``d ln F / d ln Nbar_side``."""
-        return self._eval(nbar_side, h, 1)
+        x, dG = self._eval(nbar_side, h, 1)
+        return 2.0 + x * dG
 
     def derivative(self, nbar_side, h=None):
         """``dF / dNbar_side``."""
@@ -212,7 +223,7 @@ def flux_table(system, nbar_side, h, *, theory="full", q_second_term=True, cache
 class HydroFlux(FluxModel):
     """Hydrodynamic flux model: ``F(n) = slit_flux(Nbar_side = n / W, h)`` in physical
     time units, from a cached flux table over n = 1..N (every integer for N <= 1024,
-    else 1024 points geometric in n, interpolated by a cubic spline in ln n).
+    else 1024 points evenly spaced in n, interpolated as in :class:`FluxTable`).
 
     Attributes
     ----------
@@ -240,13 +251,13 @@ class HydroFlux(FluxModel):
         object.__setattr__(self, "N", N)
         h = array("h", self.h, lo=0.0, lo_open=False)
         object.__setattr__(self, "h", float(h))
-        n_nodes = np.arange(1, N + 1, dtype=float) if N <= 1024 else np.unique(np.geomspace(1, N, 1024))
+        n_nodes = np.arange(1, N + 1, dtype=float) if N <= 1024 else np.linspace(1.0, N, 1024)
         tab = flux_table(self.system, n_nodes / self.system.W, self.h, theory=self.theory,
                          q_second_term=self.q_second_term, cache=self.cache)
         object.__setattr__(self, "table", tab)
         err = 0.0
         if N > 1024:
-            mids = np.sqrt(n_nodes[:-1] * n_nodes[1:])[:: max(1, (n_nodes.size - 1) // 6)]
+            mids = 0.5 * (n_nodes[:-1] + n_nodes[1:])[:: max(1, (n_nodes.size - 1) // 6)]
             exact = log_slit_flux(self.system, mids / self.system.W, self.h, theory=self.theory,
                                   q_second_term=self.q_second_term)
             err = float(np.max(np.abs(tab.log(mids / self.system.W) - exact) / np.maximum(1.0, np.abs(exact))))

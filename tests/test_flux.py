@@ -40,7 +40,7 @@ def test_flux_is_proportional_to_the_opening():
 
 def test_table_interpolates_and_differentiates_the_exact_flux():
     s = System()
-    nb = np.geomspace(5.0, 400.0, 200)  # uniform in ln Nbar_side, the spline's variable
+    nb = np.linspace(5.0, 400.0, 200)
     tab = flux_table(s, nb, 0.9)
     x = np.array([7.3, 66.6, 141.1, 333.3])
     np.testing.assert_allclose(tab(x), slit_flux(s, x, 0.9), rtol=1e-7)
