@@ -1,0 +1,28 @@
+import pandas as pd
+import pytest
+
+from analysis.cli import main
+
+
+def test_default_scene_writes_tables_figures_and_report(tmp_path):
+    assert main(["run", "--quick", "--out", str(tmp_path)]) == 0
+    for name in ("profiles.csv", "bifurcation.csv", "critical.csv", "report.md",
+                 "fig2_profiles.png", "fig2_profiles.pdf", "fig3_bifurcation.png", "fig3_bifurcation.pdf"):
+        assert (tmp_path / name).stat().st_size > 0, name
+    prof = pd.read_csv(tmp_path / "profiles.csv")
+    assert {"z", "n_full", "T_full", "n_const", "T_const"} <= set(prof.columns)
+    diag = pd.read_csv(tmp_path / "bifurcation.csv")
+    assert set(diag.theory) == {"full", "simplified"}
+    assert diag.residual.max() < 1e-9
+    crit = pd.read_csv(tmp_path / "critical.csv").set_index("theory")
+    assert crit.loc["simplified", "mu_c"] == pytest.approx(4.0, rel=1e-10)
+    # the full theory's symmetric state loses stability between the tabulated heights
+    sym = diag[(diag.theory == "full") & (diag.branch == "symmetric")]
+    assert sym[sym.h < crit.loc["full", "h_c"]].stable.all()
+    assert not sym[sym.h > crit.loc["full", "h_c"]].stable.any()
+    assert "Critical heights" in (tmp_path / "report.md").read_text()
+
+
+def test_unknown_scene_is_refused(tmp_path):
+    with pytest.raises(SystemExit, match="unknown scene"):
+        main(["run", "nosuchscene", "--out", str(tmp_path)])
