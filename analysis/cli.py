@@ -6,20 +6,27 @@ import sys
 import time
 
 BENCHES = {"hydro": "analysis.bench_hydro"}
-SCENES = {"default": "analysis.default_scene"}
 
 
 def _cmd_run(args):
-    import importlib
-
-    import matplotlib
-    matplotlib.use("Agg")
-    if args.scene not in SCENES:
-        raise SystemExit(f"unknown scene {args.scene!r}; built-in scenes: {', '.join(SCENES)}")
-    out = Path(args.out) if args.out else Path("results") / args.scene
+    from .run import run_scene
     t = time.perf_counter()
-    importlib.import_module(SCENES[args.scene]).run(out, quick=args.quick)
-    print(f"scene {args.scene!r} written to {out}/ in {time.perf_counter() - t:.1f} s (see report.md)")
+    try:
+        rec = run_scene(args.scene, args.out, quick=args.quick, scheduler=args.scheduler,
+                        max_workers=args.workers)
+    except ValueError as err:
+        raise SystemExit(f"sanddemon run: {err}") from None
+    print(f"scene {args.scene!r} written to {rec.out}/ in {time.perf_counter() - t:.1f} s "
+          f"(computed {len(rec.ran)} stages, {len(rec.cached)} from the cache; see report.md)")
+
+
+def _cmd_scenes(args):
+    from .run import load_scene
+    from .scene import builtin_names, builtin_path
+    for name in builtin_names():
+        sc = load_scene(name)
+        print(f"{name:24s} {sc.get('description', '')}")
+    print(f"\nbuilt-in scene files live in {builtin_path('default').parent}; copy one to start your own")
 
 
 def _cmd_figures(args):
@@ -50,7 +57,11 @@ def main(argv=None):
     run.add_argument("scene", nargs="?", default="default")
     run.add_argument("--out", help="output folder (default results/SCENE)")
     run.add_argument("--quick", action="store_true", help="the scene's quick variant")
+    run.add_argument("--scheduler", help="Dask scheduler address (default: local processes)")
+    run.add_argument("--workers", type=int, help="local worker processes")
     run.set_defaults(func=_cmd_run)
+    sc = sub.add_parser("scenes", help="list the built-in scenes")
+    sc.set_defaults(func=_cmd_scenes)
     fig = sub.add_parser("figures", help="write the analogues of the paper's Figs. 2 and 3")
     fig.add_argument("--out", default="figures")
     fig.set_defaults(func=_cmd_figures)

@@ -5,7 +5,7 @@ from analysis.cli import main
 
 
 def test_default_scene_writes_tables_figures_and_report(tmp_path):
-    assert main(["run", "--quick", "--out", str(tmp_path)]) == 0
+    assert main(["run", "--quick", "--out", str(tmp_path), "--workers", "1"]) == 0
     for name in ("profiles.csv", "bifurcation.csv", "critical.csv", "report.md",
                  "fig2_profiles.png", "fig2_profiles.pdf", "fig3_bifurcation.png", "fig3_bifurcation.pdf"):
         assert (tmp_path / name).stat().st_size > 0, name
@@ -20,9 +20,15 @@ def test_default_scene_writes_tables_figures_and_report(tmp_path):
     sym = diag[(diag.theory == "full") & (diag.branch == "symmetric")]
     assert sym[sym.h < crit.loc["full", "h_c"]].stable.all()
     assert not sym[sym.h > crit.loc["full", "h_c"]].stable.any()
-    assert "Critical heights" in (tmp_path / "report.md").read_text()
+    report = (tmp_path / "report.md").read_text()
+    assert "Critical heights" in report and "numpy" in report
 
 
 def test_unknown_scene_is_refused(tmp_path):
     with pytest.raises(SystemExit, match="unknown scene"):
         main(["run", "nosuchscene", "--out", str(tmp_path)])
+
+
+def test_scenes_lists_the_builtins(capsys):
+    main(["scenes"])
+    assert "default" in capsys.readouterr().out

@@ -1,0 +1,34 @@
+"""Where replicas and parameter points run: a ``concurrent.futures``-style executor.
+
+Local processes by default; a Dask distributed cluster when a scheduler address is given
+(``pip install "sanddemon[dask]"``). Tasks carry their own seeds (children of one
+``SeedSequence``, fixed by the task's index), so results do not depend on which executor
+or worker ran them.
+"""
+
+from concurrent.futures import ProcessPoolExecutor
+from contextlib import contextmanager
+import os
+
+
+@contextmanager
+def executor(scheduler=None, max_workers=None):
+    """Yield an object with ``.map(func, *iterables)`` (ordered results), or None for
+    serial execution in this process (``max_workers=1``)."""
+    if scheduler:
+        try:
+            from distributed import Client
+        except ImportError:  # pragma: no cover - depends on the extra
+            raise ValueError("executor.scheduler needs dask[distributed]: pip install 'sanddemon[dask]'") from None
+        client = Client(scheduler)
+        try:
+            yield client.get_executor()
+        finally:
+            client.close()
+        return
+    workers = max_workers or min(4, os.cpu_count() or 1)
+    if workers == 1:
+        yield None
+        return
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        yield pool

@@ -1,0 +1,93 @@
+"""The stage graph: a scene computes exactly what its outputs need, and caches it."""
+
+import pytest
+
+import reduced.hydro
+from analysis import run as run_mod
+from analysis.stages import plan
+
+SIMPLIFIED = """
+name = "t-simplified"
+outputs = ["bifurcation_simplified"]
+[system]
+e = 0.9
+[bifurcation]
+N = 200
+n_h = 8
+"""
+
+THEORY = """
+name = "t-theory"
+outputs = ["profiles", "bifurcation"]
+[system]
+e = 0.9
+[profile]
+N = 100
+[bifurcation]
+N = 200
+n_h = 6
+n_grid = 64
+"""
+
+
+def _write(tmp_path, text, name="scene.toml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def test_simplified_scene_never_solves_a_profile(tmp_path, monkeypatch):
+    def forbidden(*a, **k):
+        raise AssertionError("a profile was solved")
+
+    monkeypatch.setattr(reduced.hydro, "solve_profile", forbidden)
+    monkeypatch.setattr("reduced.flux.solve_profile", forbidden)
+    rec = run_mod.run_scene(_write(tmp_path, SIMPLIFIED), tmp_path / "out", cache=tmp_path / "c", max_workers=1)
+    assert rec.ran == ["bifurcation_simplified"] and rec.cached == []
+    assert plan(["bifurcation_simplified"]) == ["bifurcation_simplified"]
+
+
+def test_rerun_hits_the_cache_and_a_change_recomputes_only_its_dependents(tmp_path):
+    scene = _write(tmp_path, THEORY)
+    kw = dict(cache=tmp_path / "c", max_workers=1)
+    first = run_mod.run_scene(scene, tmp_path / "o1", **kw)
+    assert sorted(first.ran) == ["bifurcation_full", "bifurcation_simplified", "profile_const", "profile_full"]
+    second = run_mod.run_scene(scene, tmp_path / "o2", **kw)
+    assert second.ran == [] and sorted(second.cached) == sorted(first.ran)
+    assert (tmp_path / "o2" / "profiles.csv").read_text() == (tmp_path / "o1" / "profiles.csv").read_text()
+    changed = _write(tmp_path, THEORY.replace("N = 100", "N = 120"), "changed.toml")
+    third = run_mod.run_scene(changed, tmp_path / "o3", **kw)
+    assert sorted(third.ran) == ["profile_const", "profile_full"]
+    assert sorted(third.cached) == ["bifurcation_full", "bifurcation_simplified"]
+
+
+def test_a_corrupt_cache_entry_is_recomputed(tmp_path):
+    scene = _write(tmp_path, SIMPLIFIED)
+    kw = dict(cache=tmp_path / "c", max_workers=1)
+    run_mod.run_scene(scene, tmp_path / "o1", **kw)
+    (entry,) = (tmp_path / "c" / "stages").glob("bifurcation_simplified-*.pkl")
+    entry.write_bytes(entry.read_bytes()[:20])  # as if killed mid-write by another tool
+    rec = run_mod.run_scene(scene, tmp_path / "o2", **kw)
+    assert rec.ran == ["bifurcation_simplified"]
+    assert (tmp_path / "o2" / "bifurcation_simplified.csv").read_text() == \
+        (tmp_path / "o1" / "bifurcation_simplified.csv").read_text()
+
+
+@pytest.mark.parametrize("edit,match", [
+    (("n_h = 8", "n_hh = 8"), "bifurcation.n_hh"),
+    (("n_h = 8", "n_h = 1"), "bifurcation.n_h"),
+    (("e = 0.9", "e = 1.5"), "system.e"),
+    (("e = 0.9", "e = 'x'"), "system.e"),
+    (("[bifurcation]", "[bifurcations]"), "bifurcations"),
+    (('"bifurcation_simplified"', '"nonsense"'), "nonsense"),
+])
+def test_bad_scenes_fail_before_any_work_naming_the_key(tmp_path, edit, match, monkeypatch):
+    monkeypatch.setattr("analysis.run.run_stages", lambda *a, **k: pytest.fail("work started"))
+    with pytest.raises(ValueError, match=match):
+        run_mod.run_scene(_write(tmp_path, SIMPLIFIED.replace(*edit)), tmp_path / "o", cache=tmp_path / "c")
+
+
+def test_every_builtin_scene_is_valid():
+    from analysis.scene import builtin_names
+    for name in builtin_names():
+        run_mod.load_scene(name)
