@@ -32,3 +32,15 @@ def executor(scheduler=None, max_workers=None):
         return
     with ProcessPoolExecutor(max_workers=workers) as pool:
         yield pool
+
+
+def replica_seeds(seed, n):
+    """``n`` independent child seeds of ``SeedSequence(seed)`` (fixed by index)."""
+    import numpy as np
+    return np.random.SeedSequence(seed).spawn(n)
+
+
+def map_replicas(ctx, func, seed, n, *args):
+    """``[func(child_seed_i, *args) for i in range(n)]`` on the context's executor."""
+    seeds = replica_seeds(seed, n)
+    return ctx.map(func, seeds, *[[a] * n for a in args])
