@@ -568,7 +568,8 @@ def _dlogF_dx(model, x):
 @dataclass(frozen=True)
 class FixedPoint:
     """A zero of the drift. ``stiffness`` = ell'(x_l) + ell'(x_r), ell(x) = log F(N x):
-    a'(eps*) = -F(N_l) stiffness / N, so the point is stable iff stiffness > 0."""
+    a'(eps*) = -F(N_l) stiffness / N, so the point is stable iff stiffness > 0 (beyond
+    the ~1e-7 relative error of the numerical derivative; marginal points are not)."""
 
     eps: float
     stable: bool
@@ -593,17 +594,22 @@ def fixed_points(model):
     grid = np.unique(np.concatenate([
         0.5 * np.logspace(-9, -1, 300), np.linspace(0.05, 0.45, 401),
         0.5 - 0.5 * np.logspace(-1, -13, 400)]))
-    vals = _log_ratio(model, grid)
-    _require_finite("u on the scan grid", vals)
-    roots = []
-    sign = np.sign(vals)
-    for k in np.flatnonzero(sign[:-1] * sign[1:] < 0):
-        roots.append(brentq(u, grid[k], grid[k + 1], xtol=1e-15, rtol=1e-14))
-    roots = [0.0] + roots
+    ll, lr = _log_F_sides(model, grid)
+    vals = _require_finite("u on the scan grid", lr - ll)
+    # u is a difference of two logs: below ~1e-14 of their size its sign is rounding
+    # (e.g. at mu = 4, where u ~ eps^3), so such points bracket nothing
+    noise = 1e-14 * (np.abs(ll) + np.abs(lr) + 1.0)
+    sig = np.flatnonzero(np.abs(vals) > noise)
+    roots = [0.0]
+    for a, b in zip(sig[:-1], sig[1:]):
+        if vals[a] * vals[b] < 0:
+            roots.append(brentq(u, grid[a], grid[b], xtol=1e-15, rtol=1e-14))
     out = []
     for r in roots:
-        s = float(_dlogF_dx(model, 0.5 + r) + _dlogF_dx(model, 0.5 - r))
-        out.append(FixedPoint(r, s > 0, s))
+        dl, dr = float(_dlogF_dx(model, 0.5 + r)), float(_dlogF_dx(model, 0.5 - r))
+        s = dl + dr
+        # marginal (|s| at the level of the derivative's error) counts as not stable
+        out.append(FixedPoint(r, s > 1e-7 * (abs(dl) + abs(dr)), s))
         if r > 0:
             out.append(FixedPoint(-r, s > 0, s))
     return sorted(out, key=lambda p: p.eps)
@@ -648,7 +654,8 @@ def linear_noise_variance(model, eps_star=None):
     if eps_star is None:
         stable = [p for p in fixed_points(model) if p.stable and p.eps >= 0]
         if not stable:
-            raise ValueError("no stable fixed point with eps >= 0 (critical point?)")
+            raise FloatingPointError("no linearly stable fixed point with eps >= 0: the "
+                                     "linear-noise variance diverges (critical point)")
         eps_star = stable[0].eps
     e = float(_eps_array("eps_star", eps_star))
     if abs(float(_log_ratio(model, np.array([e]))[0])) > 1e-8:
