@@ -9,6 +9,10 @@ Everything is computed in log space: at large mu the rates span hundreds of orde
 magnitude and switching times exceed 1e300. Functions returning a plain value raise
 ``FloatingPointError`` rather than return ``inf``; use the ``log_`` twin then.
 
+The diffusion functions evaluate ``log_rate`` at real n all the way down to n -> 0 (the
+reflecting walls eps = +-1/2); a model must be defined there (``TabulatedFlux`` data
+starting at n = 1 is not: its chain functions work, its continuum functions raise).
+
 Symmetry used throughout: W+(n) = W-(N-n) for every model, so pi(n) = pi(N-n), the
 drift a(eps) is odd, b^2(eps) is even, and the saddle of the bistable state is eps = 0.
 
@@ -405,11 +409,13 @@ class _Diffusion:
         return math.log(2.0) + phi - _log_noise_squared(self.model, eps)
 
     def panels(self, forced, relevant, max_dphi=4.0, max_panels=400_000):
-        """Edges of composite panels: the base panels split at ``forced`` points, then
-        each panel that ``relevant(info)`` marks is cut into equal parts across which
-        Phi changes by at most ``max_dphi`` (so that exp(Phi) is a low-degree-like
-        function on each: the 16-point rule is then accurate to ~1e-13). Panels that
-        cannot contribute (log-integrand > 80 below the dominant part) stay whole."""
+        """Edges of composite panels: the base panels split at the ``forced`` points,
+        then each panel that ``relevant(edges, phi, log_m)`` marks (phi, log_m at its
+        edges and nodes, one row per panel) is cut into equal parts across which Phi
+        changes by at most ``max_dphi``: exp(Phi) then varies by <= e^4 on a panel and
+        the 16-point rule and the spectral integration are accurate to ~1e-13. Panels
+        that cannot contribute (log-integrand > 80 below the dominant part) stay whole,
+        which keeps the cost ~independent of N."""
         edges = np.unique(np.concatenate([_BASE_EDGES, np.asarray(forced, float)]))
         nodes, w = self._nodes(edges)
         pts = np.concatenate([edges[:-1, None], nodes, edges[1:, None]], axis=1)

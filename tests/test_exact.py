@@ -338,3 +338,16 @@ def test_fp_mfpt_large_N_follows_fp_barrier():
         vals.append(ex.log_fp_mfpt(m, e, 0.0))
         assert vals[-1] == pytest.approx(ex.log_kramers_mfpt(m), abs=1e-3)
     assert vals[1] - vals[0] == pytest.approx(50_000 * ex.fp_barrier(m), abs=2.0)
+
+
+def test_only_the_model_interface_is_used():
+    # a tabulated copy of the simplified model (through its values at integer n) gives
+    # the same chain: nothing in reduced.exact's chain part knows the formula
+    from reduced.models import TabulatedFlux
+    s = SimplifiedFlux(60, 7.0)
+    n = np.arange(1, 61.0)
+    tab = TabulatedFlux(60, n, np.exp(s.log_rate(n)))
+    np.testing.assert_allclose(ex.log_stationary_distribution(tab),
+                               ex.log_stationary_distribution(s), rtol=1e-12, atol=1e-12)
+    assert ex.log_mfpt(tab, 50, 10) == pytest.approx(ex.log_mfpt(s, 50, 10), rel=1e-12)
+    assert ex.well_moments(tab).var == pytest.approx(ex.well_moments(s).var, rel=1e-12)
