@@ -444,10 +444,10 @@ class _Diffusion:
 _CUTOFF = 80.0  # contributions below exp(-80) of the dominant one are irrelevant
 
 
-def _log_normalization(d):
+def _log_normalization(d, max_dphi=4.0, cutoff=_CUTOFF):
     def relevant(edges, ph, lm):
-        return lm.max(axis=1) > lm.max() - _CUTOFF
-    edges = d.panels([], relevant)
+        return lm.max(axis=1) > lm.max() - cutoff
+    edges = d.panels([], relevant, max_dphi)
     x, w, ph, lm = d.quadrature(edges)
     return float(logsumexp(lm + np.log(w))) - math.log(2.0)  # Z = int exp(Phi)/b^2
 
@@ -489,20 +489,20 @@ def fp_stationary_density(model, eps_grid):
     return np.exp(fp_log_stationary_density(model, eps_grid))
 
 
-def _log_fp_mfpt_up(d, x0, y):
+def _log_fp_mfpt_up(d, x0, y, max_dphi=4.0, cutoff=_CUTOFF):
     """log T for x0 < y with reflection at -1/2:
     T = int_{x0}^{y} dz exp(-Phi(z)) M(z),  M(z) = int_{-1/2}^{z} m(w) dw."""
 
     def relevant(edges, ph, lm):
-        inner = lm.max(axis=1) > np.maximum.accumulate(lm.max(axis=1)) - _CUTOFF
+        inner = lm.max(axis=1) > np.maximum.accumulate(lm.max(axis=1)) - cutoff
         inside = (edges[:-1] >= x0) & (edges[1:] <= y)
         # log M(z) is about the running maximum of log m (up to log widths)
         g = -ph + np.maximum.accumulate(lm.max(axis=1))[:, None]
         gmax = g.max(axis=1)
-        outer = inside & (gmax > gmax[inside].max() - _CUTOFF - 40.0)
+        outer = inside & (gmax > gmax[inside].max() - cutoff - 40.0)
         return inner | outer
 
-    edges = d.panels([x0, y], relevant)
+    edges = d.panels([x0, y], relevant, max_dphi)
     edges = edges[edges <= y]
     x, w, ph, lm = d.quadrature(edges)
     # M at the panel edges (cumulative), then inside each panel by spectral integration

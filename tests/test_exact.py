@@ -351,3 +351,16 @@ def test_only_the_model_interface_is_used():
                                ex.log_stationary_distribution(s), rtol=1e-12, atol=1e-12)
     assert ex.log_mfpt(tab, 50, 10) == pytest.approx(ex.log_mfpt(s, 50, 10), rel=1e-12)
     assert ex.well_moments(tab).var == pytest.approx(ex.well_moments(s).var, rel=1e-12)
+
+
+@pytest.mark.parametrize("N,mu,x0,y", [(100_000, 6.0, 0.3, 0.46), (100_000, 20.0, 0.499, -0.499)])
+def test_fp_quadrature_is_converged_at_large_N(N, mu, x0, y):
+    # error control: finer panels and a wider relevance cutoff change nothing; without
+    # the panel refinement the first case is off by 0.05 in log T (by 8 at N = 1e6)
+    m = SimplifiedFlux(N, mu)
+    d = ex._Diffusion(m)
+    if y < x0:
+        x0, y = -x0, -y
+    fine = ex._log_fp_mfpt_up(d, x0, y, max_dphi=2.0, cutoff=150.0)
+    assert ex.log_fp_mfpt(m, x0, y) == pytest.approx(fine, abs=1e-7)
+    assert ex._log_normalization(d) == pytest.approx(ex._log_normalization(d, 1.0, 200.0), abs=1e-9)
