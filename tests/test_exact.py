@@ -278,7 +278,6 @@ def test_drift_and_noise_are_the_papers():
 
 
 def test_fp_density_normalized_and_close_to_chain_near_mu_4():
-    from scipy.integrate import quad
     N = 10_000
     m = SimplifiedFlux(N, 4.2)
     eps = np.arange(N + 1) / N - 0.5
@@ -288,9 +287,12 @@ def test_fp_density_normalized_and_close_to_chain_near_mu_4():
     assert np.abs(d[near]).max() < 1e-4
     assert abs(d[N // 2]) < 1e-2  # at the saddle, still close (tiny barrier)
     assert d[0] > 100  # but the tails differ: the diffusion overweights the walls
-    Z = quad(lambda e: float(ex.fp_stationary_density(m, e)), -0.5, 0.5,
-             points=[-abs(w.mean), 0.0, abs(w.mean)], limit=400, epsabs=0, epsrel=1e-11)[0]
-    assert Z == pytest.approx(1.0, rel=1e-9)
+    # normalization, by Simpson's rule on a fine grid of the public density (bimodal
+    # case, peaks of width ~0.02 resolved by 400 points each)
+    from scipy.integrate import simpson
+    x = np.linspace(-0.5, 0.5, 20_001)
+    p = ex.fp_stationary_density(SimplifiedFlux(1000, 6.0), x)
+    assert simpson(p, x=x) == pytest.approx(1.0, rel=1e-9)
 
 
 def test_fp_density_saddle_excess_is_the_barrier_difference():
