@@ -528,7 +528,8 @@ def log_fp_mfpt(model, eps_start, eps_target):
     Downward passages use the mirror symmetry a(-eps) = -a(eps), b^2(-eps) = b^2(eps).
     Quadrature: composite 16-point Gauss-Legendre in log space on panels across which
     Phi changes by <= 4; the inner integral up to the nodes by spectral integration.
-    Relative accuracy ~1e-9 (checked in the tests against nested adaptive quadrature).
+    Agrees with a DOP853 integration of the same double integral to ~1e-13 (tests), and
+    is unchanged by finer panels up to N = 1e6.
 
     Parameters
     ----------
