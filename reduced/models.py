@@ -74,8 +74,12 @@ class SimplifiedFlux(FluxModel):
 @dataclass(frozen=True)
 class TabulatedFlux(FluxModel):
     """Flux from measured or computed data: pairs (n_i, F_i) with F_i > 0, interpolated
-    monotonically (PCHIP) in log F against log n; F(0) = 0. Outside the data's range of
-    n it raises, rather than extrapolating."""
+    monotonically (PCHIP) in log F against log n; F(0) = 0.
+
+    Below the smallest tabulated n the flux is continued as ``F ~ n^2``, the dilute limit
+    of every column theory (a hot, dilute column emits ``S g Nbar_side / sqrt(2 pi T)``
+    with ``T ~ Nbar_side^-2``); the continuum functions need F down to n -> 0. Above
+    the largest tabulated n it raises rather than extrapolate."""
 
     N: int
     n: np.ndarray
@@ -98,6 +102,10 @@ class TabulatedFlux(FluxModel):
 
     def _log_rate(self, n):
         lo, hi = self.n[0], self.n[-1]
-        if np.any((n < lo * (1 - 1e-12)) | (n > hi * (1 + 1e-12))):
-            raise ValueError(f"n outside the tabulated range [{lo}, {hi}]")
-        return self._interp(np.log(np.clip(n, lo, hi)))
+        if np.any(n > hi * (1 + 1e-12)):
+            raise ValueError(f"n must be <= {hi}, the largest tabulated n")
+        ln = np.log(np.clip(n, lo, hi))
+        out = self._interp(ln)
+        below = n < lo
+        out[below] += 2.0 * (np.log(n[below]) - ln[below])
+        return out
