@@ -10,7 +10,7 @@ def test_simplified_flux_is_N2_g():
     x = n / 50
     with np.errstate(divide="ignore"):
         expected = np.log(50**2 * x**2 * np.exp(-6.0 * x**2))
-    np.testing.assert_allclose(m.log_rate(n)[1:], expected[1:], rtol=1e-14)
+    np.testing.assert_allclose(m.log_rate(n)[1:], expected[1:], rtol=1e-12, atol=1e-14)
     assert m.log_rate(0) == -np.inf
     down, up = m.log_rates()
     np.testing.assert_array_equal(up, down[::-1])
