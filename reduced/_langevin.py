@@ -1,0 +1,113 @@
+"""Private numba integrators of the scalar Ito SDE d eps = a(eps) dt + b(eps) dW on
+[-1/2, 1/2] with reflection at both ends (``langevin.py`` validates and documents).
+
+a and b come as one table ``tab`` of shape (M+1, 4) on the grid eps_i = -1/2 + i/M:
+columns (a_i, a_{i+1} - a_i, b_i, b_{i+1} - b_i), read by linear interpolation (one
+cache line per lookup). Arguments outside [-1/2, 1/2] (intermediate stages) are clamped.
+
+One replica per prange iteration, its own xoshiro256** stream, so results do not depend
+on the number of threads. With ``use_dw`` the Gaussian increments come from ``dW``.
+"""
+
+import math
+
+from numba import njit, prange
+
+from ._rng import ZIG_X, ZIG_F, normal, uniform
+
+EM, WEAK2 = 0, 1
+
+
+@njit(cache=True)
+def _lookup(tab, M, x):
+    """Linear interpolation of (a, b) at x, clamped into [-1/2, 1/2]."""
+    s = (x + 0.5) * M
+    if s < 0.0:
+        s = 0.0
+    elif s > M:
+        s = float(M)
+    i = int(s)
+    if i >= M:
+        i = M - 1
+    f = s - i
+    return tab[i, 0] + f * tab[i, 1], tab[i, 2] + f * tab[i, 3]
+
+
+@njit(cache=True)
+def _reflect(x):
+    if x > 0.5:
+        x = 1.0 - x
+    elif x < -0.5:
+        x = -1.0 - x
+    return x
+
+
+@njit(cache=True, parallel=True)
+def integrate(x0, state, tab, dt, n_steps, stride, scheme, use_dw, dW, e_in,
+              out, sw_t, sw_w, sw_count, reflections):
+    """n_steps steps of ``scheme`` (EM or WEAK2); out[r, k] = eps at step k*stride.
+
+    EM: X' = X + a dt + b dW.
+    WEAK2: Platen's explicit weak order 2.0 scheme (Kloeden & Platen, Numerical
+    Solution of SDEs, eq. 15.1.1), derivative-free:
+        U = X + a dt + b dW,  U+- = X + a dt +- b sqrt(dt),
+        X' = X + (a(U) + a) dt/2 + (b(U+) + b(U-) + 2b) dW/4
+               + (b(U+) - b(U-)) (dW^2 - dt) / (4 sqrt(dt)),
+    with three-point increments dW in {-1, 0, 1} sqrt(3 dt) (probabilities 1/6, 2/3,
+    1/6; they match the Gaussian moments to the order the scheme needs) unless use_dw.
+    """
+    M = tab.shape[0] - 1
+    cap = sw_t.shape[1]
+    sq = math.sqrt(dt)
+    sq3 = math.sqrt(3.0 * dt)
+    for r in prange(x0.shape[0]):
+        s0, s1, s2, s3 = state[r, 0], state[r, 1], state[r, 2], state[r, 3]
+        x = x0[r]
+        w = 1 if x >= e_in else (-1 if x <= -e_in else 0)
+        out[r, 0] = x
+        k = 1
+        nsw = 0
+        nref = 0
+        c = stride  # countdown to the next sample (no integer division in the loop)
+        for j in range(n_steps):
+            if scheme == EM:
+                if use_dw:
+                    z = dW[r, j]
+                else:
+                    g, s0, s1, s2, s3 = normal(s0, s1, s2, s3, ZIG_X, ZIG_F)
+                    z = g * sq
+                a, b = _lookup(tab, M, x)
+                y = x + a * dt + b * z
+            else:
+                if use_dw:
+                    z = dW[r, j]
+                else:
+                    u, s0, s1, s2, s3 = uniform(s0, s1, s2, s3)
+                    z = -sq3 if u < 1.0 / 6.0 else (sq3 if u > 5.0 / 6.0 else 0.0)
+                a, b = _lookup(tab, M, x)
+                base = x + a * dt
+                au, _ = _lookup(tab, M, base + b * z)
+                _, bp = _lookup(tab, M, base + b * sq)
+                _, bm = _lookup(tab, M, base - b * sq)
+                y = (x + 0.5 * (au + a) * dt + 0.25 * (bp + bm + 2.0 * b) * z
+                     + 0.25 * (bp - bm) * (z * z - dt) / sq)
+            if y > 0.5 or y < -0.5:
+                y = _reflect(y)
+                nref += 1
+            x = y
+            if x >= e_in or x <= -e_in:
+                w2 = 1 if x >= e_in else -1
+                if w2 != w:
+                    if nsw < cap:
+                        sw_t[r, nsw] = (j + 1) * dt
+                        sw_w[r, nsw] = w2
+                    nsw += 1
+                    w = w2
+            c -= 1
+            if c == 0:
+                out[r, k] = x
+                k += 1
+                c = stride
+        sw_count[r] = nsw
+        reflections[r] = nref
+        state[r, 0], state[r, 1], state[r, 2], state[r, 3] = s0, s1, s2, s3
