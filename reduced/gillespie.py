@@ -36,7 +36,7 @@ import numpy as np
 from . import _gillespie
 from ._seeding import SeedInfo, replica_states
 from ._validate import finite, positive
-from .switching import SwitchingEvents, _check_eps_in, hysteresis_threshold
+from .switching import SwitchingEvents, _check_eps_in, _switch_capacity, hysteresis_threshold
 
 _LN2 = math.log(2.0)
 
@@ -160,7 +160,7 @@ def _thresholds(N, eps_in):
 
 
 def simulate(model, t_end, dt_sample, *, n_replicas=1, n0=None, rng=None, method="ssa",
-             eps_in="auto", tau_error=0.03, max_switches=100_000):
+             eps_in="auto", tau_error=0.03, max_switches=None):
     """Simulate independent replicas of the hopping model.
 
     Parameters
@@ -190,8 +190,9 @@ def simulate(model, t_end, dt_sample, *, n_replicas=1, n0=None, rng=None, method
         populations and the fraction of a relaxation time per leap
         (:func:`leap_lengths`); the within-well variance is biased by about
         +tau_error/2 relative.
-    max_switches : int
-        Switching entries stored per replica (later ones are counted only).
+    max_switches : int, optional
+        Switching entries stored per replica (default: 100000, fewer for many replicas
+        so that the buffers stay below 2**22 entries in all) (later ones are counted only).
 
     Returns
     -------
@@ -210,8 +211,7 @@ def simulate(model, t_end, dt_sample, *, n_replicas=1, n0=None, rng=None, method
     tau_error = finite("tau_error", tau_error)
     if not 0.0 < tau_error <= 0.2:
         raise ValueError(f"tau_error must lie in (0, 0.2], got {tau_error!r}")
-    if int(max_switches) != max_switches or max_switches < 1:
-        raise ValueError(f"max_switches must be an integer >= 1, got {max_switches!r}")
+    max_switches = _switch_capacity(max_switches, n_replicas)
     if isinstance(eps_in, str):
         if eps_in != "auto":
             raise ValueError(f"eps_in must be 'auto', None or a float in (0, 1/2), got {eps_in!r}")

@@ -43,7 +43,8 @@ import numpy as np
 from . import _langevin
 from ._seeding import replica_states
 from ._validate import positive
-from .switching import SwitchingEvents, _check_eps_in, hysteresis_threshold, stable_asymmetry
+from .switching import (SwitchingEvents, _check_eps_in, _switch_capacity, hysteresis_threshold,
+                        stable_asymmetry)
 
 METHODS = ("em", "weak2", "sdeint-euler", "sdeint-sri2")
 
@@ -190,7 +191,7 @@ def _sdeint_paths(table_or_model, method, x0, dt, n_steps, stride, dW, seed):
 
 
 def simulate(model, t_end, dt, dt_sample, *, method="em", n_replicas=1, eps0=None, rng=None,
-             dW=None, eps_in="auto", n_grid=2**14, max_switches=100_000):
+             dW=None, eps_in="auto", n_grid=2**14, max_switches=None):
     """Integrate independent replicas of the Langevin equation.
 
     Parameters
@@ -219,8 +220,9 @@ def simulate(model, t_end, dt, dt_sample, *, method="em", n_replicas=1, eps0=Non
         Hysteresis threshold for the switching events (see ``reduced.switching``).
     n_grid : int
         Intervals of the drift/noise table (ignored when ``model`` is an SDETable).
-    max_switches : int
-        Switching entries stored per replica.
+    max_switches : int, optional
+        Switching entries stored per replica (default: 100000, fewer for many replicas
+        so that the buffers stay below 2**22 entries in all).
 
     Returns
     -------
@@ -265,8 +267,7 @@ def simulate(model, t_end, dt, dt_sample, *, method="em", n_replicas=1, eps0=Non
             raise ValueError(f"dW must have shape (n_replicas, n_steps) = {(n_replicas, n_steps)}, got {dW.shape}")
         if not np.all(np.isfinite(dW)):
             raise ValueError("dW must be finite")
-    if int(max_switches) != max_switches or max_switches < 1:
-        raise ValueError(f"max_switches must be an integer >= 1, got {max_switches!r}")
+    max_switches = _switch_capacity(max_switches, n_replicas)
     state, seed = replica_states(rng, n_replicas)
 
     n_samples = n_steps // stride + 1

@@ -63,7 +63,9 @@ def stable_asymmetry(model):
     def d(e):
         return float(model.log_rate(np.array([N * (0.5 - e)]))[0] - model.log_rate(np.array([N * (0.5 + e)]))[0])
 
-    e = np.linspace(0.0, 0.5, 2001)[1:-1]
+    # interior grid plus a point next to 1/2: at large mu the stable state holds less
+    # than one disc on the other side and sits between the last grid point and 1/2
+    e = np.append(np.linspace(0.0, 0.5, 2001)[1:-1], 0.5 * (1.0 - 1e-14))
     v = model.log_rate(N * (0.5 - e)) - model.log_rate(N * (0.5 + e))
     down = np.nonzero((v[:-1] > 0) & (v[1:] <= 0))[0]
     if v[0] <= 0 or down.size == 0:
@@ -79,6 +81,15 @@ def hysteresis_threshold(model, fraction=0.5):
         raise ValueError(f"fraction must lie in (0, 1), got {fraction!r}")
     e = stable_asymmetry(model)
     return None if e is None else fraction * e
+
+
+def _switch_capacity(max_switches, n_replicas):
+    """Per-replica size of the simulations' entry buffers (validated)."""
+    if max_switches is None:
+        return max(64, min(100_000, 2**22 // n_replicas))
+    if isinstance(max_switches, bool) or int(max_switches) != max_switches or max_switches < 1:
+        raise ValueError(f"max_switches must be None or an integer >= 1, got {max_switches!r}")
+    return int(max_switches)
 
 
 def _check_eps_in(eps_in):
