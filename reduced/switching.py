@@ -114,7 +114,7 @@ def switching_times(eps, t, eps_in):
     Returns
     -------
     SwitchingEvents
-        An entry is dated at the first sample at or past the threshold; the sampling
+        A state held at the first sample is not an entry. An entry is dated at the first sample at or past the threshold; the sampling
         interval bounds the error of each date (a residence time's error is the
         difference of two such delays, zero on average).
     """
@@ -133,6 +133,8 @@ def switching_times(eps, t, eps_in):
         # keep the first mark and every mark that differs from the previous one
         keep = np.ones(m.size, dtype=bool)
         keep[1:] = m[1:] != m[:-1]
+        if idx.size and idx[0] == 0:
+            keep[0] = False  # a state held at the start is not an entry (as in the kernels)
         ts.append(t[idx[keep]])
         ss.append(m[keep].astype(np.int8))
     return SwitchingEvents(eps_in, tuple(ts), tuple(ss), float(t[-1]))
