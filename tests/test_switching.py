@@ -58,18 +58,20 @@ def test_no_asymmetric_state_below_the_pitchfork():
 
 def test_on_the_fly_events_agree_with_sampled_trajectories():
     # the SSA dates entries at the jump; a trajectory sampled every 0.0005 (1/20 of the
-    # mean holding time, so no visit to a threshold is missed here) dates them at the
-    # next sample: the same entries, each residence within one sampling interval
+    # mean holding time) dates them at the next sample, or later when the first visit
+    # to the threshold is shorter than the sampling interval (rare): same entries and
+    # states, sampled dates never early, at most 2% of them more than one interval late
     m = SimplifiedFlux(30, 4.5)
     res = gillespie.simulate(m, 400.0, 0.0005, n_replicas=2, rng=9)
     ev = switching_times(res.eps, res.t, res.switching.eps_in - 1e-12)
-    a, b = residence_times(res.switching), residence_times(ev)
-    assert a.size == b.size > 100
-    assert np.abs(a - b).max() <= 0.0005 + 1e-9
+    late = []
     for r in range(2):
-        d = ev.t[r] - res.switching.t[r]
-        assert np.all((d >= 0) & (d <= 0.0005 + 1e-9))
+        assert ev.t[r].size == res.switching.t[r].size > 50
         assert np.array_equal(ev.state[r], res.switching.state[r])
+        d = ev.t[r] - res.switching.t[r]
+        assert np.all(d >= 0)
+        late.append(d > 0.0005 + 1e-9)
+    assert np.concatenate(late).mean() <= 0.02
 
 
 def test_validation():
