@@ -217,3 +217,19 @@ def test_validation_messages():
         gillespie.simulate(m, 1.0, 0.1, method="tau-leap", tau_error=0.5)
     with pytest.raises(ValueError, match="rng"):
         gillespie.simulate(m, 1.0, 0.1, rng="seed")
+
+
+def test_extreme_sizes_finite_and_in_the_well():
+    # N = 2 (three states) against the dense generator: fraction of time at n = 2
+    m = SimplifiedFlux(2, 1.0)
+    res = gillespie.simulate(m, 4000.0, 0.1, n_replicas=2, n0=1, rng=6)
+    pi = nc.stationary(m)
+    b = np.array([x.mean() for x in np.array_split(res.n == 2, 40, axis=1)])
+    assert abs(b.mean() - pi[2]) < 3 * b.std(ddof=1) / np.sqrt(b.size)
+    # N = 1e6 by tau-leaping: stays at the exact stable state within a few linear-noise
+    # standard deviations (~5e-4)
+    from reduced.switching import stable_asymmetry
+    big = SimplifiedFlux(10**6, 6.0)
+    res = gillespie.simulate(big, 2e-3, 2e-5, n_replicas=2, rng=6, method="tau-leap")
+    assert np.all(np.isfinite(res.eps)) and np.all(res.clipped == 0)
+    assert np.abs(res.eps[:, 20:] - stable_asymmetry(big)).max() < 5e-3

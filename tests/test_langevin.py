@@ -200,3 +200,13 @@ def test_validation_messages():
         langevin.simulate(m, 1.0, 0.01, 0.1, n_replicas=2, dW=np.zeros((2, 7)))
     with pytest.raises(ValueError, match="eps0"):
         langevin.simulate(m, 1.0, 0.01, 0.1, eps0=0.7)
+
+
+@pytest.mark.parametrize("N, mu, dt", [(400, 20.0, 1e-4), (10**6, 6.0, 1e-7)])
+def test_extreme_inputs_finite_and_in_the_well(N, mu, dt):
+    from reduced.switching import stable_asymmetry
+    m = SimplifiedFlux(N, mu)
+    e = stable_asymmetry(m)
+    res = langevin.simulate(m, 2000 * dt, dt, 100 * dt, method="weak2", n_replicas=2, rng=3)
+    assert np.all(np.isfinite(res.eps)) and np.all(np.abs(res.eps) <= 0.5)
+    assert np.abs(res.eps - e).max() < 10 / np.sqrt(N)
