@@ -137,7 +137,8 @@ class PathResult:
     dt : float
         Time step.
     seed : SeedInfo or None
-        Where the replicas' streams came from (None with injected ``dW``).
+        Where the replicas' streams came from (None when em/weak2 ran on injected
+        ``dW`` and used no random numbers).
     steps : int
         Steps per replica; path-steps = steps * n_replicas.
     reflections : ndarray, shape (n_replicas,)
@@ -202,7 +203,8 @@ def simulate(model, t_end, dt, dt_sample, *, method="em", n_replicas=1, eps0=Non
     t_end : float
         Duration, > 0.
     dt : float
-        Time step, in (0, dt_sample]; the number of steps is round(t_end / dt).
+        Time step, in (0, dt_sample]; the number of steps is round(t_end / dt), cut
+        down to whole sampling intervals.
     dt_sample : float
         Sampling interval, an integer multiple of dt (to 1e-9 relative).
     method : {"em", "weak2", "sdeint-euler", "sdeint-sri2"}
@@ -304,5 +306,5 @@ def simulate(model, t_end, dt, dt_sample, *, method="em", n_replicas=1, eps0=Non
                 float(t[-1]),
                 bool(np.all(sw_count <= cap)),
             )
-    return PathResult(t, out, method, dt, None if dW is not None else seed, n_steps,
-                      refl, cpu, wall, switching)
+    used_seed = None if (dW is not None and method in ("em", "weak2")) else seed
+    return PathResult(t, out, method, dt, used_seed, n_steps, refl, cpu, wall, switching)
