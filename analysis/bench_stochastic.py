@@ -69,11 +69,15 @@ def throughput(quick):
     out = {}
     t0 = time.perf_counter()
     gillespie.simulate(m, 1.0, 0.5, rng=0)
+    gillespie.simulate(m, 1.0, 0.5, rng=0, method="tau-leap")
     out["ssa_first_call_s"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     langevin.simulate(m, 0.01, 1e-3, 1e-2, rng=0)
     langevin.simulate(m, 0.01, 1e-3, 1e-2, rng=0, method="weak2")
     out["langevin_first_call_s"] = time.perf_counter() - t0
+    from reduced import _gillespie, _langevin  # only to say whether numba's cache was hit
+    hits = sum(sum(k.stats.cache_hits.values()) for k in (_gillespie.ssa, _langevin.integrate))
+    out["first_call_kind"] = "numba cache load" if hits else "compilation"
 
     t_ssa = 2e4 if quick else 1.5e5
     rs = [_one_thread(lambda: gillespie.simulate(m, t_ssa, 10.0, rng=1)) for _ in range(3)]
@@ -157,7 +161,7 @@ def main(argv=None):
     print(f"# stochastic benchmark: SimplifiedFlux N={N}, mu={MU}; numba threads = "
           f"{numba.get_num_threads()}; {time.strftime('%Y-%m-%d %H:%M:%S')}")
     o = throughput(args.quick)
-    print(f"first call (compile or cache load): gillespie {o['ssa_first_call_s']:.2f} s, "
+    print(f"first call ({o['first_call_kind']}): gillespie ssa+tau-leap {o['ssa_first_call_s']:.2f} s, "
           f"langevin em+weak2 {o['langevin_first_call_s']:.2f} s (excluded below)")
     print(f"SSA events/s per core      {o['ssa_per_core']:.3g}   ({o['ssa_events']:.3g} events, CPU time)")
     print(f"SSA events/s all threads   {o['ssa_all']:.3g}   (wall time)")

@@ -36,7 +36,8 @@ import numpy as np
 from . import _gillespie
 from ._seeding import SeedInfo, replica_states
 from ._validate import finite, positive
-from .switching import SwitchingEvents, _check_eps_in, _switch_capacity, hysteresis_threshold
+from .switching import (SwitchingEvents, _check_eps_in, _switch_capacity, hysteresis_threshold,
+                        stable_asymmetry)
 
 _LN2 = math.log(2.0)
 
@@ -221,7 +222,6 @@ def simulate(model, t_end, dt_sample, *, n_replicas=1, n0=None, rng=None, method
     n_lo, n_hi = (-1, N + 1) if eps_in is None else _thresholds(N, eps_in)
 
     if n0 is None:
-        from .switching import stable_asymmetry
         e = stable_asymmetry(model)
         start = N // 2 if e is None else int(round(N * (0.5 + e)))
         n0 = np.full(n_replicas, start, dtype=np.int64)
