@@ -34,7 +34,9 @@ def fp_well_std(model, n=400_001):
     """std of eps over eps > 0 of the Fokker-Planck stationary density
     p ~ exp(int 2a/b^2) / b^2 (zero-flux, reflecting ends), trapezoid rule."""
     e = np.linspace(0.0, 0.5, n)[1:-1]
-    a, b = langevin._drift_noise(model, e)
+    Fl = np.exp(model.log_rate(model.N * (0.5 + e)))  # NOTES.md: the Ito SDE's a and b
+    Fr = np.exp(model.log_rate(model.N * (0.5 - e)))
+    a, b = (Fr - Fl) / model.N, np.sqrt(Fl + Fr) / model.N
     f = 2 * a / b**2
     phi = np.concatenate([[0.0], np.cumsum(0.5 * (f[1:] + f[:-1]) * np.diff(e))])
     return _well_std(e, phi - 2 * np.log(b))
@@ -75,9 +77,6 @@ def throughput(quick):
     langevin.simulate(m, 0.01, 1e-3, 1e-2, rng=0)
     langevin.simulate(m, 0.01, 1e-3, 1e-2, rng=0, method="weak2")
     out["langevin_first_call_s"] = time.perf_counter() - t0
-    from reduced import _gillespie, _langevin  # only to say whether numba's cache was hit
-    hits = sum(sum(k.stats.cache_hits.values()) for k in (_gillespie.ssa, _langevin.integrate))
-    out["first_call_kind"] = "numba cache load" if hits else "compilation"
 
     t_ssa = 2e4 if quick else 1.5e5
     rs = [_one_thread(lambda: gillespie.simulate(m, t_ssa, 10.0, rng=1)) for _ in range(3)]
@@ -161,7 +160,7 @@ def main(argv=None):
     print(f"# stochastic benchmark: SimplifiedFlux N={N}, mu={MU}; numba threads = "
           f"{numba.get_num_threads()}; {time.strftime('%Y-%m-%d %H:%M:%S')}")
     o = throughput(args.quick)
-    print(f"first call ({o['first_call_kind']}): gillespie ssa+tau-leap {o['ssa_first_call_s']:.2f} s, "
+    print(f"first call (compilation, or numba cache load when warm): gillespie ssa+tau-leap {o['ssa_first_call_s']:.2f} s, "
           f"langevin em+weak2 {o['langevin_first_call_s']:.2f} s (excluded below)")
     print(f"SSA events/s per core      {o['ssa_per_core']:.3g}   ({o['ssa_events']:.3g} events, CPU time)")
     print(f"SSA events/s all threads   {o['ssa_all']:.3g}   (wall time)")
