@@ -164,7 +164,7 @@ def main(argv=None):
           f"langevin em+weak2 {o['langevin_first_call_s']:.2f} s (excluded below)")
     print(f"SSA events/s per core      {o['ssa_per_core']:.3g}   ({o['ssa_events']:.3g} events, CPU time)")
     print(f"SSA events/s all threads   {o['ssa_all']:.3g}   (wall time)")
-    print(f"tau-leap N=1e5 events/s    {o['tau_leap_events_per_s']:.3g}   per core, "
+    print(f"tau-leap N=1e5 SSA-equivalent events/s {o['tau_leap_events_per_s']:.3g}   per core, "
           f"{o['tau_leap_events_per_leap']:.0f} events/leap, tau_error 0.03")
     for meth in ("em", "weak2"):
         print(f"{meth:6s} path-steps/s per core {o[meth + '_per_core']:.3g}   all threads "
