@@ -5,8 +5,8 @@ Run ``python -m analysis.bench_stochastic [--quick]``. Throughputs are per core 
 numba thread, one replica, best of 3 runs, process CPU time) and for the whole machine
 (all threads, several replicas, wall time); the sdeint rates are single runs;
 first-call times (compilation, or loading numba's cache) are reported separately.
-The exact values of the error table are computed here: the chain's by detailed balance
-and the diffusion's from its Fokker-Planck stationary density, both in log space.
+The exact values of the error tables come from ``reduced.exact`` (the chain's, and the
+diffusion's Fokker-Planck ones) through ``analysis.work_precision``.
 """
 
 import argparse
@@ -18,43 +18,9 @@ import numpy as np
 from reduced import gillespie, langevin
 from reduced.models import SimplifiedFlux
 
+from .work_precision import error_vs_time
+
 N, MU = 200, 6.0
-
-
-def chain_well_std(model):
-    """std of eps over the upper well (eps > 0) of the chain's stationary law:
-    pi(n+1)/pi(n) = F(N-n)/F(n+1) (detailed balance, NOTES.md), in log space."""
-    ld = model.log_rate(np.arange(model.N + 1, dtype=float))
-    lp = np.concatenate([[0.0], np.cumsum(ld[::-1][:-1] - ld[1:])])
-    e = np.arange(model.N + 1) / model.N - 0.5
-    return _well_std(e, lp)
-
-
-def fp_well_std(model, n=400_001):
-    """std of eps over eps > 0 of the Fokker-Planck stationary density
-    p ~ exp(int 2a/b^2) / b^2 (zero-flux, reflecting ends), trapezoid rule."""
-    e = np.linspace(0.0, 0.5, n)[1:-1]
-    Fl = np.exp(model.log_rate(model.N * (0.5 + e)))  # NOTES.md: the Ito SDE's a and b
-    Fr = np.exp(model.log_rate(model.N * (0.5 - e)))
-    a, b = (Fr - Fl) / model.N, np.sqrt(Fl + Fr) / model.N
-    f = 2 * a / b**2
-    phi = np.concatenate([[0.0], np.cumsum(0.5 * (f[1:] + f[:-1]) * np.diff(e))])
-    return _well_std(e, phi - 2 * np.log(b))
-
-
-def _well_std(e, logp):
-    m = e > 0
-    w = np.exp(logp[m] - logp[m].max())
-    w /= w.sum()
-    mean = (w * e[m]).sum()
-    return np.sqrt((w * (e[m] - mean) ** 2).sum())
-
-
-def batch_var(eps, n_batches=40):
-    """Variance of eps with the batch-means standard error (batches along time, each
-    pooled over replicas)."""
-    b = np.array([x.var() for x in np.array_split(eps, n_batches, axis=1)])
-    return b.mean(), b.std(ddof=1) / np.sqrt(n_batches)
 
 
 def _one_thread(f):
@@ -126,31 +92,35 @@ def _sdeint_lean(n_steps, dt=1e-4):
 
 
 def error_table(quick):
-    """Within-well variance of eps, N = 200, mu = 6: each method's estimate against the exact
-    value of ITS model (SSA: the chain; Langevin: the Fokker-Planck density), with the
-    batch-means standard error apart from the error, and the CPU time at which the
-    sampling error would let the estimate reach 1%: cpu * (2 SE / (1% - |bias|))^2."""
-    m = SimplifiedFlux(N, MU)
-    s_chain, s_fp = chain_well_std(m), fp_well_std(m)
+    """Within-well variance of eps, N = 200, mu = 6, and the mean first-passage time,
+    N = 30, mu = 5: each method against the exact value of ITS model (SSA: the chain;
+    Langevin: the Fokker-Planck diffusion), with the batch-means standard error apart
+    from the error, and the CPU time at which the estimate would reach 1%:
+    cpu * (2 SE / (1% - |bias|))^2 (``analysis.work_precision``)."""
+    k = numba.get_num_threads()
     T = 4e3 if quick else 1e5
-    rows = []
-    runs = [("ssa", None)] + [("em", d) for d in (4e-3, 2e-3, 1e-3, 5e-4)] + \
-           [("weak2", d) for d in (2e-2, 1e-2, 5e-3)]
-    for meth, dt in runs:
-        k = numba.get_num_threads()
-        if meth == "ssa":
-            r = gillespie.simulate(m, T / k, 0.04, n_replicas=k, rng=10)
-            exact = s_chain**2
-        else:
-            r = langevin.simulate(m, T / k, dt, 0.04, method=meth, n_replicas=k, rng=11)
-            exact = s_fp**2
-        est, se = batch_var(r.eps[:, 40:])
-        err = est / exact - 1
-        rse = se / exact
+    runs = [("ssa", None, T / k)] + [("em", d, T / k) for d in (4e-3, 2e-3, 1e-3, 5e-4)] + \
+           [("weak2", d, T / k) for d in (2e-2, 1e-2, 5e-3)]
+    var = error_vs_time(SimplifiedFlux(N, MU), "well_std", runs, dt_sample=0.04, seed=10, n_replicas=k,
+                        discard=40, n_batches=40)
+    Tm = 2e4 if quick else 2e5
+    runs = [("ssa", None, Tm / k)] + [("em", d, Tm / k) for d in (4e-3, 1e-3)] + \
+           [("weak2", d, Tm / k) for d in (2e-2, 5e-3)]
+    mf = error_vs_time(SimplifiedFlux(30, 5.0), "mfpt", runs, dt_sample=1.0, seed=11, n_replicas=k)
+    return var, mf
+
+
+def _print_table(df, square=False):
+    print(f"{'method':8s}{'dt':>9s}{'cpu_s':>8s}{'estimate':>12s}{'error':>9s}{'samp.SE':>9s}{'cpu_s@1%':>10s}")
+    for r in df.itertuples():
+        est, exact, se = (r.estimate**2, r.exact_own**2, 2 * r.estimate * r.se) if square else \
+            (r.estimate, r.exact_own, r.se)
+        err, rse = est / exact - 1, se / exact
         room = 0.01 - abs(err)
         t1 = r.cpu_time * (2 * rse / room) ** 2 if room > 0 else np.inf
-        rows.append((meth, dt, r.cpu_time, est, err, rse, t1))
-    return s_chain, s_fp, rows
+        d = "-" if not np.isfinite(r.dt) else f"{r.dt:.0e}"
+        t1s = "never" if not np.isfinite(t1) else f"{t1:.3g}"
+        print(f"{r.method:8s}{d:>9s}{r.cpu_time:8.2f}{est:12.4e}{err:+9.2%}{rse:9.2%}{t1s:>10s}")
 
 
 def main(argv=None):
@@ -174,15 +144,15 @@ def main(argv=None):
               f"{o[ours + '_over_' + meth]:.0f}x (same problem, same run)")
     print(f"sdeint-euler, lean f and G  {o['sdeint-lean_per_core']:.3g}   em / that = "
           f"{o['em_over_sdeint-lean']:.0f}x")
-    s_chain, s_fp, rows = error_table(args.quick)
-    print(f"\nwithin-well std(eps): exact chain {s_chain:.6f}, exact Fokker-Planck {s_fp:.6f}"
+    var, mf = error_table(args.quick)
+    s_chain, s_fp = var.exact_chain.iloc[0], var.exact_own.iloc[1]
+    print(f"\nwithin-well std(eps), N={N}, mu={MU}: exact chain {s_chain:.6f}, exact Fokker-Planck {s_fp:.6f}"
           f" (paper's leading order [4N(mu-4)]^-1/2 = {(4 * N * (MU - 4)) ** -0.5:.6f})")
     print("within-well var(eps) against CPU time (error: relative, on the variance)")
-    print(f"{'method':8s}{'dt':>9s}{'cpu_s':>8s}{'var':>12s}{'error':>9s}{'samp.SE':>9s}{'cpu_s@1%':>10s}")
-    for meth, dt, cpu, est, err, rse, t1 in rows:
-        d = "-" if dt is None else f"{dt:.0e}"
-        t1s = "never" if not np.isfinite(t1) else f"{t1:.3g}"
-        print(f"{meth:8s}{d:>9s}{cpu:8.2f}{est:12.4e}{err:+9.2%}{rse:9.2%}{t1s:>10s}")
+    _print_table(var, square=True)
+    print(f"\nmean first-passage time between the states, N=30, mu=5: exact chain {mf.exact_chain.iloc[0]:.4g}, "
+          f"exact Fokker-Planck {mf.exact_own.iloc[1]:.4g}")
+    _print_table(mf)
     print("error = estimate/exact - 1 (exact of the method's own model); samp.SE = "
           "batch-means standard error; cpu_s@1% = CPU time at which error + 2 SE < 1%")
     return 0

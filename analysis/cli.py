@@ -5,7 +5,7 @@ from pathlib import Path
 import sys
 import time
 
-BENCHES = {"hydro": "analysis.bench_hydro"}
+BENCHES = {"hydro": "analysis.bench_hydro", "stochastic": "analysis.bench_stochastic"}
 
 
 def _cmd_run(args):

@@ -264,7 +264,13 @@ class HydroFlux(FluxModel):
         object.__setattr__(self, "interpolation_error", err)
 
     def _log_rate(self, n):
-        return self.table.log(n / self.system.W)
+        # Below one disc the flux continues as F ~ n^2, the exact dilute limit (a hot,
+        # thin column: T ~ Nbar_side^-2, so F = S g Nbar_side / sqrt(2 pi T)); the
+        # continuum functions of reduced.exact need F down to n -> 0.
+        lo = self.table.nbar_side[0] * self.system.W
+        m = np.maximum(n, lo)
+        out = self.table.log(m / self.system.W)
+        return out + 2.0 * np.log(n / m)
 
 
 __all__ = ["slit_flux", "log_slit_flux", "FluxTable", "flux_table", "HydroFlux", "FluxModel",

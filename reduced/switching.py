@@ -15,7 +15,6 @@ rather than by a quick recrossing.
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 from ._validate import finite
 
@@ -53,25 +52,13 @@ class SwitchingEvents:
 
 
 def stable_asymmetry(model):
-    """The stable asymmetric state eps* > 0 of the deterministic drift
-    ``F(N_r) - F(N_l)`` (NOTES.md), or None if the symmetric state is stable.
+    """The outermost stable asymmetric state eps* > 0 of the deterministic drift
+    ``F(N_r) - F(N_l)`` (NOTES.md), or None if there is none (``reduced.exact.fixed_points``:
+    the exact root, not the leading order sqrt(3(mu-4)/16))."""
+    from .exact import fixed_points  # exact imports nothing from here; keep import time low
 
-    Found from the sign of ``log F(N_r) - log F(N_l)`` on a grid, then refined by
-    Brent's method; the root is exact, not the leading order sqrt(3(mu-4)/16)."""
-    N = model.N
-
-    def d(e):
-        return float(model.log_rate(np.array([N * (0.5 - e)]))[0] - model.log_rate(np.array([N * (0.5 + e)]))[0])
-
-    # interior grid plus a point next to 1/2: at large mu the stable state holds less
-    # than one disc on the other side and sits between the last grid point and 1/2
-    e = np.append(np.linspace(0.0, 0.5, 2001)[1:-1], 0.5 * (1.0 - 1e-14))
-    v = model.log_rate(N * (0.5 - e)) - model.log_rate(N * (0.5 + e))
-    down = np.nonzero((v[:-1] > 0) & (v[1:] <= 0))[0]
-    if v[0] <= 0 or down.size == 0:
-        return None
-    i = down[0]
-    return brentq(d, e[i], e[i + 1], xtol=1e-14)
+    wells = [p.eps for p in fixed_points(model) if p.eps > 0 and p.stable]
+    return wells[-1] if wells else None
 
 
 def hysteresis_threshold(model, fraction=0.5):

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-import naive_chain as nc
+from . import naive_chain as nc
 from reduced import _rng, gillespie
 from reduced.models import FluxModel, SimplifiedFlux
 
@@ -233,3 +233,23 @@ def test_extreme_sizes_finite_and_in_the_well():
     res = gillespie.simulate(big, 2e-3, 2e-5, n_replicas=2, rng=6, method="tau-leap")
     assert np.all(np.isfinite(res.eps)) and np.all(res.clipped == 0)
     assert np.abs(res.eps[:, 20:] - stable_asymmetry(big)).max() < 5e-3
+
+
+def test_ssa_with_hydrodynamic_rates_samples_the_exact_chain():
+    """The hopping model fed by the hydrodynamic flux (N = 36 discs, slit near the
+    transition) against the exact stationary law of the same chain (dense generator)."""
+    from reduced import System
+    from reduced.exact import mfpt
+    from reduced.flux import HydroFlux
+    s = System(W=0.16)  # Nbar = 225 as in Fig. 3, with 36 discs
+    m = HydroFlux(s, 36, 0.9)
+    t_mix = 20 * mfpt(m, 18, 36)  # far beyond the slowest passage from the centre
+    res = gillespie.simulate(m, t_mix, t_mix, n_replicas=3000, n0=18, rng=77)
+    n = res.n[:, -1]
+    pi = nc.stationary(m)
+    obs = np.bincount(n, minlength=37)
+    exp = pi * n.size
+    keep = exp >= 5
+    o = np.append(obs[keep], obs[~keep].sum())
+    e = np.append(exp[keep], exp[~keep].sum())
+    assert stats.chi2.sf(((o - e) ** 2 / e).sum(), o.size - 1) > 1e-3

@@ -6,7 +6,7 @@ import numba
 import numpy as np
 import pytest
 
-import naive_chain as nc
+from . import naive_chain as nc
 from reduced import langevin
 from reduced.langevin import SDETable
 from reduced.models import SimplifiedFlux

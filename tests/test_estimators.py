@@ -1,0 +1,48 @@
+import numpy as np
+import pytest
+
+from analysis.work_precision import error_vs_time
+from reduced.estimators import batch_means, exact_value
+from reduced.models import SimplifiedFlux
+
+
+def test_batch_means_error_is_honest_on_correlated_data():
+    """AR(1) with known stationary variance: the batch-means SE of the second moment
+    matches the spread of the estimate over independent seeds."""
+    phi, n = 0.9, 40_000
+    est, ses = [], []
+    for seed in range(40):
+        rng = np.random.default_rng(seed)
+        x = np.empty(n)
+        x[0] = rng.normal() / np.sqrt(1 - phi**2)
+        noise = rng.normal(size=n)
+        for i in range(1, n):
+            x[i] = phi * x[i - 1] + noise[i]
+        e, s = batch_means(x[None, :] * 0.01, "second_moment", n_batches=20)
+        est.append(e)
+        ses.append(s)
+    est, ses = np.array(est), np.array(ses)
+    assert np.mean(est) == pytest.approx(1e-4 / (1 - phi**2), rel=0.02)
+    assert np.std(est, ddof=1) / np.mean(ses) == pytest.approx(1.0, abs=0.3)
+
+
+def test_exact_values_of_chain_and_diffusion_agree_where_the_barrier_is_small():
+    m = SimplifiedFlux(400, 4.5)
+    for name in ("second_moment", "mean_abs", "well_std"):
+        assert exact_value(m, name, of="diffusion") == pytest.approx(exact_value(m, name), rel=0.01)
+
+
+def test_simulated_estimates_agree_with_their_exact_values():
+    """Frequent switching (N = 30, mu = 5): SSA against the chain, EM at small dt against
+    the diffusion, within 3 standard errors (fixed seeds)."""
+    m = SimplifiedFlux(30, 5.0)
+    for est, dt_s in (("second_moment", 0.5), ("mfpt", 0.1)):
+        df = error_vs_time(m, est, [("ssa", None, 4e4), ("em", 1e-3, 2e4)], dt_sample=dt_s, seed=5)
+        assert np.all(np.abs(df.z) < 3), df[["method", "estimate", "se", "exact_own", "z"]]
+    # the diffusion's own switching time is shorter than the chain's (NOTES.md)
+    assert df.exact_own.iloc[1] < df.exact_chain.iloc[1]
+
+
+def test_unknown_estimator():
+    with pytest.raises(ValueError, match="estimator"):
+        exact_value(SimplifiedFlux(10, 5.0), "kurtosis")
