@@ -8,7 +8,14 @@ or worker ran them.
 
 from concurrent.futures import ProcessPoolExecutor
 from contextlib import contextmanager
+import multiprocessing
 import os
+
+
+def _single_threaded():
+    # one numba thread per worker process: the processes are the parallelism
+    import numba
+    numba.set_num_threads(1)
 
 
 @contextmanager
@@ -30,7 +37,9 @@ def executor(scheduler=None, max_workers=None):
     if workers == 1:
         yield None
         return
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    # spawn, not fork: numba's OpenMP threading layer forbids fork() after use
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_single_threaded) as pool:
         yield pool
 
 

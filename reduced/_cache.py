@@ -16,7 +16,7 @@ import numpy as np
 
 
 def cache_dir(path=None):
-    if path not in (None, True):
+    if path not in (None, True, False):
         return Path(path)
     env = os.environ.get("SANDDEMON_CACHE")
     return Path(env) if env else Path.home() / ".cache" / "sanddemon"

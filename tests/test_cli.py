@@ -7,7 +7,8 @@ from analysis.cli import main
 def test_default_scene_writes_tables_figures_and_report(tmp_path):
     assert main(["run", "--quick", "--out", str(tmp_path), "--workers", "1"]) == 0
     for name in ("profiles.csv", "bifurcation.csv", "critical.csv", "report.md",
-                 "fig2_profiles.png", "fig2_profiles.pdf", "fig3_bifurcation.png", "fig3_bifurcation.pdf"):
+                 "fig2_profiles.png", "fig2_profiles.pdf", "fig3_bifurcation.png", "fig3_bifurcation.pdf",
+                 "hopping_eps.csv", "hopping_histogram.csv", "hopping.png"):
         assert (tmp_path / name).stat().st_size > 0, name
     prof = pd.read_csv(tmp_path / "profiles.csv")
     assert {"z", "n_full", "T_full", "n_const", "T_const"} <= set(prof.columns)
@@ -20,6 +21,11 @@ def test_default_scene_writes_tables_figures_and_report(tmp_path):
     sym = diag[(diag.theory == "full") & (diag.branch == "symmetric")]
     assert sym[sym.h < crit.loc["full", "h_c"]].stable.all()
     assert not sym[sym.h > crit.loc["full", "h_c"]].stable.any()
+    # the hopping run samples the exact stationary law of its chain (folded on |eps|)
+    hist = pd.read_csv(tmp_path / "hopping_histogram.csv")
+    assert hist.exact.sum() == pytest.approx(1.0, rel=1e-12) and hist.empirical.sum() == pytest.approx(1.0)
+    mean_emp, mean_ex = (hist.abs_eps * hist.empirical).sum(), (hist.abs_eps * hist.exact).sum()
+    assert mean_emp == pytest.approx(mean_ex, abs=0.01)
     report = (tmp_path / "report.md").read_text()
     assert "Critical heights" in report and "numpy" in report
 

@@ -1,3 +1,3 @@
 """The studies: each module registers the stages and outputs of one family of scenes."""
 
-from . import theory  # noqa: F401  (registers stages and outputs)
+from . import hopping, theory  # noqa: F401  (register stages and outputs)
