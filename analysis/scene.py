@@ -60,6 +60,13 @@ SCHEMA = {
 TOP = {"name": Field("str"), "description": Field("str"), "outputs": Field("list")}
 
 
+def register_section(name, fields):
+    """Declare a scene section and its fields (each study module declares its own)."""
+    if name in SCHEMA:
+        raise ValueError(f"scene section [{name}] is declared twice")
+    SCHEMA[name] = dict(fields)
+
+
 def _validate_sections(data, where=""):
     out = {}
     for section, body in data.items():

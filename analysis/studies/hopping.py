@@ -13,10 +13,16 @@ from reduced.models import SimplifiedFlux
 
 from ..executors import replica_seeds
 from ..report import save_figure
+from ..scene import POS, SEED, Field, register_section
 from ..stages import output, stage
 from .theory import system_of
 
 DEFAULTS = dict(N=40, h=0.9, model="simplified", mu=5.0, t_end=2000.0, dt_sample=1.0, n_replicas=4, seed=2024)
+register_section("hopping", {
+    "N": Field("int", lo=2), "h": Field("float", lo=0.0), "W": Field("float", **POS),
+    "model": Field("str", choices=("simplified", "hydro")), "mu": Field("float", lo=0.0),
+    "t_end": Field("float", **POS), "dt_sample": Field("float", **POS), "n_replicas": Field("int", lo=1),
+    "seed": SEED})
 
 
 def hopping_settings(settings):
