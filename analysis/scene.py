@@ -52,9 +52,6 @@ SCHEMA = {
     "profile": {"N": Field("int", lo=1), "z_max": Field("float", **POS), "n_z": Field("int", lo=2)},
     "bifurcation": {"N": Field("int", lo=1), "h_min": Field("float", lo=0.0), "h_max": Field("float", **POS),
                     "n_h": Field("int", lo=2), "n_grid": Field("int", lo=16)},
-    "hopping": {"N": Field("int", lo=2), "h": Field("float", lo=0.0), "W": Field("float", **POS), "model": Field("str", choices=("simplified", "hydro")),
-                "mu": Field("float", lo=0.0), "t_end": Field("float", **POS), "dt_sample": Field("float", **POS),
-                "n_replicas": Field("int", lo=1), "seed": SEED},
     "executor": {"scheduler": Field("str"), "max_workers": Field("int", lo=1)},
 }
 TOP = {"name": Field("str"), "description": Field("str"), "outputs": Field("list")}
