@@ -1,0 +1,123 @@
+"""Private numba kernels of the splitting estimator (``splitting.py`` validates and
+documents): batches of independent trial trajectories, each run from its start state
+until the order parameter reaches ``hi`` (code 1), falls to ``lo`` (code 0), or a step
+cap is hit (code -1). Plain arrays in, no validation.
+
+Trials are dealt to a fixed number of *lanes*, lane L running trials L, L+K, L+2K, ...
+in order with its own xoshiro256** state (``_rng``), so results depend on the seed only,
+never on the number of threads. Lane states are updated in place and carry over from
+one batch to the next.
+"""
+
+import math
+
+from numba import njit, prange
+
+from ._langevin import EM, _lookup, _reflect
+from ._rng import ZIG_F, ZIG_X, normal, uniform
+
+
+@njit(cache=True, parallel=True)
+def chain_trials(n0, lanes, p_up, inv_up, inv_dn, hold, lo, hi, max_events,
+                 n_out, t_out, code_out, max_out, ev_out):
+    """Exact SSA of the birth-death chain (the direct method of ``_gillespie.ssa``: one
+    uniform per event picks the direction and, rescaled within its branch, the holding
+    time). A trial ends when n >= hi or n <= lo (checked before every jump, so a start
+    already past a boundary ends at once with zero duration). Times in kernel units
+    (1/R_max); ``max_out`` is the largest n visited."""
+    K = lanes.shape[0]
+    M = n0.shape[0]
+    for L in prange(K):
+        s0, s1, s2, s3 = lanes[L, 0], lanes[L, 1], lanes[L, 2], lanes[L, 3]
+        for i in range(L, M, K):
+            n = n0[i]
+            t = 0.0
+            nmax = n
+            ev = 0
+            code = -1
+            while True:
+                if n >= hi:
+                    code = 1
+                    break
+                if n <= lo:
+                    code = 0
+                    break
+                if ev >= max_events:
+                    break
+                u, s0, s1, s2, s3 = uniform(s0, s1, s2, s3)
+                pu = p_up[n]
+                up = u < pu
+                uu = u * inv_up[n] if up else (u - pu) * inv_dn[n]
+                t -= math.log(uu) * hold[n]
+                n += 2 * up - 1
+                ev += 1
+                if n > nmax:
+                    nmax = n
+            n_out[i] = n
+            t_out[i] = t
+            code_out[i] = code
+            max_out[i] = nmax
+            ev_out[i] = ev
+        lanes[L, 0], lanes[L, 1], lanes[L, 2], lanes[L, 3] = s0, s1, s2, s3
+
+
+@njit(cache=True)
+def _sde_step(x, tab, M, dt, sq, sq3, scheme, s0, s1, s2, s3):
+    """One step of Euler-Maruyama or Platen's weak order 2 scheme (as in
+    ``_langevin.integrate``), reflected at +-1/2."""
+    if scheme == EM:
+        g, s0, s1, s2, s3 = normal(s0, s1, s2, s3, ZIG_X, ZIG_F)
+        a, b = _lookup(tab, M, x)
+        y = x + a * dt + b * g * sq
+    else:
+        u, s0, s1, s2, s3 = uniform(s0, s1, s2, s3)
+        z = -sq3 if u < 1.0 / 6.0 else (sq3 if u > 5.0 / 6.0 else 0.0)
+        a, b = _lookup(tab, M, x)
+        base = x + a * dt
+        au, _ = _lookup(tab, M, base + b * z)
+        _, bp = _lookup(tab, M, base + b * sq)
+        _, bm = _lookup(tab, M, base - b * sq)
+        y = (x + 0.5 * (au + a) * dt + 0.25 * (bp + bm + 2.0 * b) * z
+             + 0.25 * (bp - bm) * (z * z - dt) / sq)
+    if y > 0.5 or y < -0.5:
+        y = _reflect(y)
+    return y, s0, s1, s2, s3
+
+
+@njit(cache=True, parallel=True)
+def sde_trials(x0, lanes, tab, dt, scheme, lo, hi, max_steps,
+               x_out, t_out, code_out, max_out, steps_out):
+    """Trials of the Ito SDE on the packed table ``tab`` (``SDETable.packed``), ending
+    when x >= hi or x <= lo, checked after every step (and before the first). The end
+    state is the first sampled point past the boundary (it overshoots by O(b sqrt(dt)))."""
+    K = lanes.shape[0]
+    Mt = x0.shape[0]
+    G = tab.shape[0] - 1
+    sq = math.sqrt(dt)
+    sq3 = math.sqrt(3.0 * dt)
+    for L in prange(K):
+        s0, s1, s2, s3 = lanes[L, 0], lanes[L, 1], lanes[L, 2], lanes[L, 3]
+        for i in range(L, Mt, K):
+            x = x0[i]
+            xmax = x
+            k = 0
+            code = -1
+            while True:
+                if x >= hi:
+                    code = 1
+                    break
+                if x <= lo:
+                    code = 0
+                    break
+                if k >= max_steps:
+                    break
+                x, s0, s1, s2, s3 = _sde_step(x, tab, G, dt, sq, sq3, scheme, s0, s1, s2, s3)
+                k += 1
+                if x > xmax:
+                    xmax = x
+            x_out[i] = x
+            t_out[i] = k * dt
+            code_out[i] = code
+            max_out[i] = xmax
+            steps_out[i] = k
+        lanes[L, 0], lanes[L, 1], lanes[L, 2], lanes[L, 3] = s0, s1, s2, s3
