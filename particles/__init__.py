@@ -2,3 +2,7 @@
 
 It imports ``reduced.System`` and nothing else from ``reduced``.
 """
+
+from .simulation import MODES, Simulation
+
+__all__ = ["Simulation", "MODES"]

@@ -1,0 +1,436 @@
+"""The event loop (numba kernels on plain arrays, no validation).
+
+State of disc i: position (x, z), velocity (vx, vz) valid at its own local time tl[i]
+(discs are advanced only when they take part in an event); cnt[i] counts changes of its
+trajectory, so a scheduled pair event whose partner count moved on is stale (lazy
+invalidation); side[i] (0 left / column, 1 right) and chan[i] (1 inside the slit
+channel |x| < r) are kept as discrete flags, never re-derived from round-off positions.
+
+Each disc keeps only its earliest predicted event (et, ek, ej, ec); a tournament tree
+over the discs gives the global next event. Cells of width cw >= 2r and height ch >= 2r
+bound the pair search to 3 x 3 cells; the top row is open upwards.
+
+Geometry of the divider (two-compartment mode) as the region barred to disc CENTRES:
+the rectangles |x| < r, z < h - S/2 and |x| < r, z > h + S/2. A centre meets their
+vertical faces at x = +-r (bounce unless |z - h| < S/2, then it enters the channel) and,
+inside the channel, their horizontal ends z = h -+ S/2 (the slit edges, a vz bounce).
+So a centre crosses x = 0 exactly when |z - h| < S/2: the effusion opening is S itself.
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ._events import INF, fall_time, line_time, pair_time, rise_time
+from ._layout import (C_CUT, C_ENTRY, C_GRAZE, C_STALE, C_TC, CH, CHECK, COLL_LOSS, CW,
+                      DTS, DZP, E, EPS_FILL, EV_CELL, EV_CROSS, EV_DIVIDER, EV_EDGE,
+                      EV_EXIT, EV_FLOOR, EV_PAIR, EV_WALL, FLOOR_ENERGY, FLOOR_IMPULSE, G,
+                      H, HALF_S, LAST_I, LAST_J, LAST_KIND, M, MAX_OVERLAP, MAX_SLIT_Z,
+                      MODE, MODE_COLUMN, N_LEFT, NPROF, NX, NZ, PROF_SAMPLES, R, SAMPLE_K,
+                      STATIC, T, T_OCC, TC, VB, VEL, VIOLATIONS, X0, XHI, XLO)
+
+
+@njit(cache=True)
+def advance(i, t, x, z, vx, vz, tl, g):
+    """Move disc i along its parabola to time t (changes representation, not path)."""
+    dt = t - tl[i]
+    if dt != 0.0:
+        x[i] += vx[i] * dt
+        z[i] += (vz[i] - 0.5 * g * dt) * dt
+        vz[i] -= g * dt
+        tl[i] = t
+
+
+@njit(cache=True)
+def _better(a, b, et):
+    if a < 0:
+        return b
+    if b < 0:
+        return a
+    return a if et[a] <= et[b] else b
+
+
+@njit(cache=True)
+def tree_build(tree, et, n, m):
+    for k in range(m):
+        tree[m + k] = k if k < n else -1
+    for k in range(m - 1, 0, -1):
+        tree[k] = _better(tree[2 * k], tree[2 * k + 1], et)
+
+
+@njit(cache=True)
+def tree_update(tree, et, i, m):
+    k = (m + i) >> 1
+    while k >= 1:
+        tree[k] = _better(tree[2 * k], tree[2 * k + 1], et)
+        k >>= 1
+
+
+@njit(cache=True)
+def cell_insert(i, c, cell, head, nxt, prv):
+    cell[i] = c
+    prv[i] = -1
+    nxt[i] = head[c]
+    if head[c] >= 0:
+        prv[head[c]] = i
+    head[c] = i
+
+
+@njit(cache=True)
+def cell_remove(i, cell, head, nxt, prv):
+    c = cell[i]
+    if prv[i] >= 0:
+        nxt[prv[i]] = nxt[i]
+    else:
+        head[c] = nxt[i]
+    if nxt[i] >= 0:
+        prv[nxt[i]] = prv[i]
+
+
+@njit(cache=True)
+def predict(i, t, x, z, vx, vz, tl, cnt, side, chan, cell, head, nxt, prm, iprm,
+            et, ek, ej, ec):
+    """Earliest event of disc i (already advanced to t) against walls, slit, cell
+    boundaries and the discs of the 3 x 3 neighbouring cells."""
+    r = prm[R]
+    g = prm[G]
+    xi = x[i]
+    zi = z[i]
+    vxi = vx[i]
+    vzi = vz[i]
+    best = fall_time(zi - r, vzi, g)  # the floor always comes
+    kind = EV_FLOOR
+    partner = -1
+    if iprm[MODE] == MODE_COLUMN or side[i] == 1:
+        if vxi > 0.0:
+            dt = line_time(prm[XHI] - xi, vxi)
+            if dt < best:
+                best, kind, partner = dt, EV_WALL, 1
+    if iprm[MODE] == MODE_COLUMN or side[i] == 0:
+        if vxi < 0.0:
+            dt = line_time(xi - prm[XLO], -vxi)
+            if dt < best:
+                best, kind, partner = dt, EV_WALL, 0
+    if iprm[MODE] != MODE_COLUMN:
+        toward = (side[i] == 1 and vxi < 0.0) or (side[i] == 0 and vxi > 0.0)
+        away = (side[i] == 1 and vxi > 0.0) or (side[i] == 0 and vxi < 0.0)
+        if chan[i] == 1:
+            dt = fall_time(zi - (prm[H] - prm[HALF_S]), vzi, g)
+            if dt < best:
+                best, kind, partner = dt, EV_EDGE, 0
+            dt = rise_time(prm[H] + prm[HALF_S] - zi, vzi, g)
+            if dt < best:
+                best, kind, partner = dt, EV_EDGE, 1
+            # signed distances: round-off on the wrong side of a line means "now"
+            xs = xi if side[i] == 1 else -xi
+            if toward:
+                dt = line_time(xs, abs(vxi))
+                if dt < best:
+                    best, kind, partner = dt, EV_CROSS, -1
+            elif away:
+                dt = line_time(r - xs, abs(vxi))
+                if dt < best:
+                    best, kind, partner = dt, EV_EXIT, -1
+        elif toward:
+            dt = line_time((xi if side[i] == 1 else -xi) - r, abs(vxi))
+            if dt < best:
+                best, kind, partner = dt, EV_DIVIDER, -1
+    nx = iprm[NX]
+    nz = iprm[NZ]
+    c = cell[i]
+    ix = c % nx
+    iz = c // nx
+    cw = prm[CW]
+    ch = prm[CH]
+    if vxi > 0.0 and ix < nx - 1:
+        dt = line_time(prm[X0] + (ix + 1) * cw - xi, vxi)
+        if dt < best:
+            best, kind, partner = dt, EV_CELL, 1
+    elif vxi < 0.0 and ix > 0:
+        dt = line_time(xi - (prm[X0] + ix * cw), -vxi)
+        if dt < best:
+            best, kind, partner = dt, EV_CELL, 0
+    if iz > 0:
+        dt = fall_time(zi - iz * ch, vzi, g)
+        if dt < best:
+            best, kind, partner = dt, EV_CELL, 2
+    if iz < nz - 1:
+        dt = rise_time((iz + 1) * ch - zi, vzi, g)
+        if dt < best:
+            best, kind, partner = dt, EV_CELL, 3
+    sigma2 = 4.0 * r * r
+    for jz in range(max(iz - 1, 0), min(iz + 2, nz)):
+        for jx in range(max(ix - 1, 0), min(ix + 2, nx)):
+            k = head[jz * nx + jx]
+            while k >= 0:
+                if k != i:
+                    dtk = t - tl[k]
+                    dx = x[k] + vx[k] * dtk - xi
+                    dz = z[k] + (vz[k] - 0.5 * g * dtk) * dtk - zi
+                    dt = pair_time(dx, dz, vx[k] - vxi, vz[k] - g * dtk - vzi, sigma2)
+                    if dt < best:
+                        best, kind, partner = dt, EV_PAIR, k
+                k = nxt[k]
+    et[i] = t + best
+    ek[i] = kind
+    ej[i] = partner
+    ec[i] = cnt[partner] if kind == EV_PAIR else 0
+
+
+@njit(cache=True)
+def collide(i, j, t, x, z, vx, vz, lastc, prm, clock, counts):
+    """Smooth inelastic hard-disc collision of i and j (both at time t). Elastic instead
+    if either collided less than tc ago (TC model) or the normal speed is below
+    v_elastic (cut-off): both guard against inelastic collapse."""
+    dx = x[j] - x[i]
+    dz = z[j] - z[i]
+    inv = 1.0 / math.sqrt(dx * dx + dz * dz)
+    nxx = dx * inv
+    nzz = dz * inv
+    vn = (vx[j] - vx[i]) * nxx + (vz[j] - vz[i]) * nzz
+    if vn >= 0.0:  # round-off grazing contact: nothing to do
+        counts[C_GRAZE] += 1
+        return
+    e = prm[E]
+    if e < 1.0:
+        if t - lastc[i] < prm[TC] or t - lastc[j] < prm[TC]:
+            e = 1.0
+            counts[C_TC] += 1
+        elif -vn < prm[VEL]:
+            e = 1.0
+            counts[C_CUT] += 1
+    p = 0.5 * (1.0 + e) * vn  # impulse on i along n (unit masses, reduced mass 1/2)
+    vx[i] += p * nxx
+    vz[i] += p * nzz
+    vx[j] -= p * nxx
+    vz[j] -= p * nzz
+    clock[COLL_LOSS] += 0.25 * (1.0 - e * e) * vn * vn
+    lastc[i] = t
+    lastc[j] = t
+
+
+@njit(cache=True)
+def sample(ts, x, z, vx, vz, tl, side, prm, iprm, ist, eps_t, eps_n, prof):
+    """Record eps at ts and add a snapshot of every disc to the (side, z) histograms."""
+    if iprm[MODE] != MODE_COLUMN:
+        f = ist[EPS_FILL]
+        eps_t[f] = ts
+        eps_n[f] = ist[N_LEFT]
+        ist[EPS_FILL] = f + 1
+    nprof = iprm[NPROF]
+    if nprof > 0:
+        g = prm[G]
+        dzp = prm[DZP]
+        for k in range(x.shape[0]):
+            dt = ts - tl[k]
+            zk = z[k] + (vz[k] - 0.5 * g * dt) * dt
+            b = int(zk / dzp)
+            if b < nprof:
+                vzk = vz[k] - g * dt
+                s = side[k]
+                prof[s, b, 0] += 1.0
+                prof[s, b, 1] += vx[k] * vx[k]
+                prof[s, b, 2] += vzk * vzk
+        ist[PROF_SAMPLES] += 1
+
+
+@njit(cache=True)
+def check_disc(i, t, x, z, vx, vz, tl, side, chan, cell, prm, iprm, clock, ist):
+    """Test-mode invariant for disc i at time t: no overlap with any other disc (exact,
+    against all of them), inside the walls, consistent side / channel / cell flags."""
+    r = prm[R]
+    g = prm[G]
+    tol = 1e-9 * r
+    xi, zi, _ = position(i, t, x, z, vx, vz, tl, g)
+    bad = 0
+    sigma2 = 4.0 * r * r
+    for k in range(x.shape[0]):
+        if k != i:
+            xk, zk, _ = position(k, t, x, z, vx, vz, tl, g)
+            d2 = (xk - xi) ** 2 + (zk - zi) ** 2
+            if d2 < sigma2:
+                ov = 2.0 * r - math.sqrt(d2)
+                if ov > clock[MAX_OVERLAP]:
+                    clock[MAX_OVERLAP] = ov
+                if ov > tol:
+                    bad += 1
+    if zi < r - tol or xi < prm[XLO] - tol or xi > prm[XHI] + tol:
+        bad += 1
+    if iprm[MODE] != MODE_COLUMN:
+        if side[i] == 1 and xi < -tol or side[i] == 0 and xi > tol:
+            bad += 1
+        if chan[i] == 1:
+            if abs(xi) > r + tol or abs(zi - prm[H]) > prm[HALF_S] + tol:
+                bad += 1
+        elif abs(xi) < r - tol:
+            bad += 1
+    nx = iprm[NX]
+    ix = cell[i] % nx
+    iz = cell[i] // nx
+    x0 = prm[X0] + ix * prm[CW]
+    if xi < x0 - tol or xi > x0 + prm[CW] + tol or zi < iz * prm[CH] - tol:
+        bad += 1
+    if iz < iprm[NZ] - 1 and zi > (iz + 1) * prm[CH] + tol:
+        bad += 1
+    ist[VIOLATIONS] += bad
+
+
+@njit(cache=True)
+def position(i, t, x, z, vx, vz, tl, g):
+    dt = t - tl[i]
+    return x[i] + vx[i] * dt, z[i] + (vz[i] - 0.5 * g * dt) * dt, vz[i] - g * dt
+
+
+@njit(cache=True)
+def predict_all(t, x, z, vx, vz, tl, cnt, side, chan, cell, head, nxt, prm, iprm,
+                et, ek, ej, ec, tree):
+    for i in range(x.shape[0]):
+        advance(i, t, x, z, vx, vz, tl, prm[G])
+    for i in range(x.shape[0]):
+        predict(i, t, x, z, vx, vz, tl, cnt, side, chan, cell, head, nxt, prm, iprm,
+                et, ek, ej, ec)
+    tree_build(tree, et, x.shape[0], iprm[M])
+
+
+@njit(cache=True)
+def run(x, z, vx, vz, tl, lastc, cnt, side, chan, cell, head, nxt, prv, et, ek, ej, ec,
+        tree, prm, iprm, clock, ist, counts, eps_t, eps_n, prof, occ_time, cross_out,
+        t_end, pair_target, max_events):
+    """Process events until time t_end, pair_target pair collisions in total, or
+    max_events events (0 = t_end reached, 1 = pair target, 2 = event budget,
+    3 = eps buffer full). ``cross_out[d, n]`` counts crossings out of side d (0 left,
+    1 right) while N_left = n; ``occ_time[n]`` is the time spent at N_left = n."""
+    g = prm[G]
+    r = prm[R]
+    m = iprm[M]
+    nx = iprm[NX]
+    dts = prm[DTS]
+    check = iprm[CHECK]
+    n_ev = 0
+    status = 0
+    while True:
+        i = tree[1]
+        te = et[i]
+        stop = te > t_end
+        tcut = t_end if stop else te
+        # samples due before this event (disc states are valid up to it)
+        while dts > 0.0 and ist[SAMPLE_K] * dts <= tcut:
+            if ist[EPS_FILL] >= eps_t.shape[0]:
+                status = 3
+                break
+            sample(ist[SAMPLE_K] * dts, x, z, vx, vz, tl, side, prm, iprm, ist,
+                   eps_t, eps_n, prof)
+            ist[SAMPLE_K] += 1
+        if status == 3:
+            break
+        if stop:
+            clock[T] = t_end
+            status = 0
+            break
+        clock[T] = te
+        kind = ek[i]
+        j = ej[i]
+        ist[LAST_I] = i
+        ist[LAST_J] = -1
+        ist[LAST_KIND] = kind
+        advance(i, te, x, z, vx, vz, tl, g)
+        if kind == EV_PAIR:
+            if cnt[j] != ec[i]:
+                counts[C_STALE] += 1
+                ist[LAST_KIND] = -1
+            else:
+                advance(j, te, x, z, vx, vz, tl, g)
+                collide(i, j, te, x, z, vx, vz, lastc, prm, clock, counts)
+                counts[EV_PAIR] += 1
+                cnt[i] += 1
+                cnt[j] += 1
+                ist[LAST_J] = j
+                predict(j, te, x, z, vx, vz, tl, cnt, side, chan, cell, head, nxt, prm,
+                        iprm, et, ek, ej, ec)
+                tree_update(tree, et, j, m)
+        elif kind == EV_FLOOR:
+            z[i] = r
+            vold = vz[i]
+            vz[i] = -vold if iprm[STATIC] == 1 else 2.0 * prm[VB] - vold
+            clock[FLOOR_IMPULSE] += vz[i] - vold
+            clock[FLOOR_ENERGY] += 0.5 * (vz[i] * vz[i] - vold * vold)
+            cnt[i] += 1
+            counts[EV_FLOOR] += 1
+        elif kind == EV_WALL:
+            x[i] = prm[XHI] if j == 1 else prm[XLO]
+            vx[i] = -vx[i]
+            cnt[i] += 1
+            counts[EV_WALL] += 1
+        elif kind == EV_DIVIDER:
+            x[i] = r if side[i] == 1 else -r
+            if abs(z[i] - prm[H]) < prm[HALF_S]:
+                chan[i] = 1  # through the slit mouth: path unchanged
+                counts[C_ENTRY] += 1
+            else:
+                vx[i] = -vx[i]
+                cnt[i] += 1
+                counts[EV_DIVIDER] += 1
+        elif kind == EV_EDGE:
+            z[i] = prm[H] + prm[HALF_S] if j == 1 else prm[H] - prm[HALF_S]
+            vz[i] = -vz[i]
+            cnt[i] += 1
+            counts[EV_EDGE] += 1
+        elif kind == EV_CROSS:
+            x[i] = 0.0
+            nl = ist[N_LEFT]
+            occ_time[nl] += te - clock[T_OCC]
+            clock[T_OCC] = te
+            cross_out[side[i], nl] += 1
+            if side[i] == 0:
+                ist[N_LEFT] = nl - 1
+                side[i] = 1
+            else:
+                ist[N_LEFT] = nl + 1
+                side[i] = 0
+            dzs = abs(z[i] - prm[H])
+            if dzs > clock[MAX_SLIT_Z]:
+                clock[MAX_SLIT_Z] = dzs
+            counts[EV_CROSS] += 1
+        elif kind == EV_EXIT:
+            x[i] = r if side[i] == 1 else -r
+            chan[i] = 0
+            counts[EV_EXIT] += 1
+        else:  # cell crossing: j is the direction 0 -x, 1 +x, 2 -z, 3 +z
+            c = cell[i]
+            cell_remove(i, cell, head, nxt, prv)
+            if j == 0:
+                c -= 1
+            elif j == 1:
+                c += 1
+            elif j == 2:
+                c -= nx
+            else:
+                c += nx
+            cell_insert(i, c, cell, head, nxt, prv)
+            counts[EV_CELL] += 1
+        predict(i, te, x, z, vx, vz, tl, cnt, side, chan, cell, head, nxt, prm, iprm,
+                et, ek, ej, ec)
+        tree_update(tree, et, i, m)
+        if check > 0:
+            if check == 1:
+                check_disc(i, te, x, z, vx, vz, tl, side, chan, cell, prm, iprm, clock,
+                           ist)
+                if ist[LAST_J] >= 0:
+                    check_disc(ist[LAST_J], te, x, z, vx, vz, tl, side, chan, cell, prm,
+                               iprm, clock, ist)
+            else:
+                for k in range(x.shape[0]):
+                    check_disc(k, te, x, z, vx, vz, tl, side, chan, cell, prm, iprm,
+                               clock, ist)
+        n_ev += 1
+        if counts[EV_PAIR] >= pair_target:
+            status = 1
+            break
+        if n_ev >= max_events:
+            status = 2
+            break
+    nl = ist[N_LEFT]
+    occ_time[nl] += clock[T] - clock[T_OCC]
+    clock[T_OCC] = clock[T]
+    return status
