@@ -24,7 +24,7 @@ from numba import njit
 
 from ._events import INF, fall_time, line_time, pair_time, rise_time
 from ._layout import (C_CUT, C_ENTRY, C_GRAZE, C_STALE, C_TC, CH, CHECK, COLL_LOSS, CW,
-                      DTS, DZP, E, EPS_FILL, EV_CELL, EV_CROSS, EV_DIVIDER, EV_EDGE,
+                      DTS, DZP, E, EDGE_IMPULSE, EPS_FILL, EV_CELL, EV_CROSS, EV_DIVIDER, EV_EDGE,
                       EV_EXIT, EV_FLOOR, EV_PAIR, EV_WALL, FLOOR_ENERGY, FLOOR_IMPULSE, G,
                       H, HALF_S, LAST_I, LAST_J, LAST_KIND, M, MAX_OVERLAP, MAX_SLIT_Z,
                       MODE, MODE_COLUMN, N_LEFT, NPROF, NX, NZ, PROF_SAMPLES, R, SAMPLE_K,
@@ -373,6 +373,7 @@ def run(x, z, vx, vz, tl, lastc, cnt, side, chan, cell, head, nxt, prv, et, ek, 
                 counts[EV_DIVIDER] += 1
         elif kind == EV_EDGE:
             z[i] = prm[H] + prm[HALF_S] if j == 1 else prm[H] - prm[HALF_S]
+            clock[EDGE_IMPULSE] -= 2.0 * vz[i]  # the slit edges carry a little weight
             vz[i] = -vz[i]
             cnt[i] += 1
             counts[EV_EDGE] += 1

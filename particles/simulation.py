@@ -106,6 +106,9 @@ class Simulation:
         Bin width (default ``r``) and extent (default ``grid_height``) of the profiles.
     grid_height : float, optional
         Height of the cell grid; its top row is open upwards (default ``max(1, 2 h)``).
+    cell_size : float, optional
+        Smallest cell side, >= 2r (default 2r). Larger cells mean fewer cell-crossing
+        events but more pair predictions per event: worth it in a dilute gas.
     check : {0, 1, 2}
         Test mode: after every event verify exactly the involved discs (1) or all discs
         (2) against all others and the walls; see :attr:`violations`.
@@ -113,7 +116,8 @@ class Simulation:
 
     def __init__(self, system, N, h, *, mode="two-compartment", rng=None, tc=1e-5,
                  v_elastic=None, n_left=None, T0=None, static_floor=False, sample_dt=0.1,
-                 profile_dz=None, profile_height=None, grid_height=None, check=0):
+                 profile_dz=None, profile_height=None, grid_height=None, cell_size=None,
+                 check=0):
         if not isinstance(system, System):
             raise ValueError(f"system must be a reduced.System, got {type(system).__name__}")
         if mode not in MODES:
@@ -143,14 +147,17 @@ class Simulation:
         profile_dz = r if profile_dz is None else _positive("profile_dz", profile_dz)
         profile_height = grid_height if profile_height is None else _positive(
             "profile_height", profile_height)
+        cell_size = 2.0 * r if cell_size is None else _positive("cell_size", cell_size)
+        if cell_size < 2.0 * r:
+            raise ValueError(f"cell_size must be >= 2 r = {2 * r}, got {cell_size}")
         check = _count("check", check, lo=0)
         if check > 2:
             raise ValueError(f"check must be 0, 1 or 2, got {check}")
 
         gen, seed = _generator(rng)
         x0, lx = (-W, 2.0 * W) if two else (0.0, W)
-        nx = max(1, int(lx / (2.0 * r)))
-        nz = max(2, int(grid_height / (2.0 * r)))
+        nx = max(1, int(lx / cell_size))
+        nz = max(2, int(grid_height / cell_size))
         grid = (x0, nx, lx / nx, nz, grid_height / nz)
         prm = np.zeros(L.N_PRM)
         prm[[L.R, L.E, L.G, L.VB, L.H, L.HALF_S, L.TC, L.VEL]] = (
@@ -168,7 +175,8 @@ class Simulation:
                           v_elastic=v_elastic, T0=T0, n_left=n_left,
                           static_floor=bool(static_floor), sample_dt=sample_dt,
                           profile_dz=profile_dz, profile_height=profile_height,
-                          grid_height=grid_height, check=check, seed=seed)
+                          grid_height=grid_height, cell_size=cell_size, check=check,
+                          seed=seed)
         self._a = allocate(N, n_left, prm, iprm, grid, gen, T0)
         self._eps_chunks = []
         self._predict_all()
@@ -330,7 +338,7 @@ class Simulation:
         a["ist"][L.PROF_SAMPLES] = 0
         a["occ_time"][:] = 0.0
         a["cross_out"][:] = 0
-        a["clock"][[L.FLOOR_IMPULSE, L.FLOOR_ENERGY, L.COLL_LOSS]] = 0.0
+        a["clock"][[L.FLOOR_IMPULSE, L.FLOOR_ENERGY, L.COLL_LOSS, L.EDGE_IMPULSE]] = 0.0
         a["clock"][L.T_AVG0] = self.t
         a["clock"][L.T_OCC] = self.t
         a["clock"][L.E_AVG0] = self.energy()
@@ -339,7 +347,9 @@ class Simulation:
     def ledger(self):
         """Energy and momentum ledger since the last :meth:`reset_averages` (or the
         start): floor energy input, collisional loss, energy change (which must equal
-        input minus loss), floor impulse and its rate against N m g."""
+        input minus loss), floor impulse and its rate against N m g, and the vertical
+        impulse taken by the slit edges (floor + edges balance the weight exactly:
+        their impulse minus N m g t is the change of total vertical momentum)."""
         c = self._a["clock"]
         span = self.t - c[L.T_AVG0]
         return {"time": span, "floor_energy_in": float(c[L.FLOOR_ENERGY]),
@@ -347,6 +357,7 @@ class Simulation:
                 "energy_change": self.energy() - float(c[L.E_AVG0]),
                 "floor_impulse": float(c[L.FLOOR_IMPULSE]),
                 "floor_impulse_rate": float(c[L.FLOOR_IMPULSE]) / span if span > 0 else np.nan,
+                "edge_impulse": float(c[L.EDGE_IMPULSE]),
                 "N_m_g": self.N * self.system.g}
 
     def profiles(self):
