@@ -386,7 +386,8 @@ class Simulation:
 
         Each crossing of x = 0 is booked to the emitting side and that side's occupation
         N_side just before it; F = crossings / (time spent at that occupation). Rows for
-        side "left", "right" and "both" (the two pooled at equal N_side). ``F_err`` is the
+        side "left", "right" and "both" (the two pooled at equal N_side: both sides emit
+        at every instant, so its times add up to twice the elapsed time). ``F_err`` is the
         Poisson error sqrt(crossings) / time: it treats crossings as independent (quick
         back-and-forth recrossings make the true error somewhat larger).
         """

@@ -1,0 +1,121 @@
+"""Public contract of particles.Simulation: validation, tables, checkpoints."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from particles import Simulation
+from reduced import System
+
+SYSTEM = System(r=0.01, e=0.9, v_b=0.149, W=0.4, S=0.04)
+
+
+@pytest.mark.parametrize("kwargs,name", [
+    (dict(N=0), "N"), (dict(N=2.5), "N"), (dict(h=-1.0), "h"), (dict(h=0.02), "h"),
+    (dict(mode="three"), "mode"), (dict(tc=-1.0), "tc"), (dict(v_elastic=np.nan), "v_elastic"),
+    (dict(n_left=100), "n_left"), (dict(cell_size=0.01), "cell_size"),
+    (dict(check=3), "check"), (dict(T0=0.0), "T0"),
+])
+def test_validation_names_parameter(kwargs, name):
+    args = dict(N=50, h=0.12)
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=name):
+        Simulation(SYSTEM, args.pop("N"), args.pop("h"), **args)
+    with pytest.raises(ValueError, match="system"):
+        Simulation({"r": 0.01}, 10, 0.1)
+
+
+def test_run_needs_a_target_and_counts_collisions():
+    sim = Simulation(SYSTEM, 60, 0.12, rng=1)
+    with pytest.raises(ValueError, match="t"):
+        sim.run()
+    sim.run(collisions=1234, progress=False)
+    assert sim.counts["pair"] == 1234
+    t = sim.t
+    sim.run(t=0.5, progress=False)
+    assert sim.t == pytest.approx(t + 0.5, abs=1e-12)
+
+
+def test_seed_is_recorded_and_reproducible():
+    a = Simulation(SYSTEM, 60, 0.12, rng=42)
+    b = Simulation(SYSTEM, 60, 0.12, rng=np.random.SeedSequence(42))
+    c = Simulation(SYSTEM, 60, 0.12, rng=43)
+    assert a.info["seed"]["entropy"] == 42
+    pd.testing.assert_frame_equal(a.snapshot(), b.snapshot())
+    assert not np.allclose(a.snapshot().x, c.snapshot().x)
+    g = np.random.default_rng(5)
+    d = Simulation(SYSTEM, 60, 0.12, rng=g)
+    assert "generator_state" in d.info["seed"]
+
+
+def test_checkpoint_resume_is_exact(tmp_path):
+    """Run 2 + 2 time units with a save/load in between: identical to 4 in one go."""
+    a = Simulation(SYSTEM, 80, 0.12, rng=7)
+    a.run(t=2.0, progress=False)
+    path = tmp_path / "ck.npz"
+    a.save(path)
+    b = Simulation.load(path)
+    a.run(t=2.0, progress=False)
+    b.run(t=2.0, progress=False)
+    pd.testing.assert_frame_equal(a.snapshot(), b.snapshot(), check_exact=True)
+    pd.testing.assert_frame_equal(a.eps, b.eps, check_exact=True)
+    pd.testing.assert_frame_equal(a.profiles(), b.profiles(), check_exact=True)
+    assert a.counts == b.counts
+    assert a.ledger == b.ledger
+    assert b.info["N"] == 80 and b.system == SYSTEM
+
+
+def test_run_writes_checkpoint(tmp_path):
+    path = tmp_path / "run.npz"
+    a = Simulation(SYSTEM, 40, 0.12, rng=2)
+    a.run(t=1.0, progress=False, checkpoint=path)
+    b = Simulation.load(path)
+    assert b.t == a.t and b.counts == a.counts
+
+
+def test_eps_sampling_and_profile_normalisation():
+    """eps is sampled every sample_dt; the profile of each side integrates to
+    <N_side>/W over the very same samples (every disc below profile_height)."""
+    sim = Simulation(SYSTEM, 100, 0.12, rng=3, sample_dt=0.05, profile_height=20.0,
+                     profile_dz=0.01)
+    sim.run(t=5.0, progress=False)
+    eps = sim.eps
+    assert np.allclose(np.diff(eps.t), 0.05)
+    assert eps.t.iloc[0] == 0.0 and len(eps) == 101
+    assert np.all(eps.eps == eps.N_left / 100 - 0.5)
+    p = sim.profiles()
+    left = p[p.side == "left"].n.sum() * 0.01 * SYSTEM.W
+    right = p[p.side == "right"].n.sum() * 0.01 * SYSTEM.W
+    assert left == pytest.approx(eps.N_left.mean(), rel=1e-12)
+    assert right == pytest.approx(100 - eps.N_left.mean(), rel=1e-12)
+    hot = p[p.samples > 100]
+    assert np.all(hot["T"] > 0) and np.all(np.isfinite(hot["T"]))
+
+
+def test_column_mode_has_no_divider():
+    sim = Simulation(SYSTEM, 60, 0.12, mode="column", rng=4)
+    sim.run(t=3.0, progress=False)
+    c = sim.counts
+    assert c["divider_bounce"] == c["slit_crossing"] == c["slit_entry"] == 0
+    assert len(sim.eps) == 0
+    assert set(sim.profiles().side) == {"column"}
+    s = sim.snapshot()
+    assert s.x.min() >= SYSTEM.r * (1 - 1e-9) and s.x.max() <= SYSTEM.W - SYSTEM.r * (1 - 1e-9)
+
+
+def test_crossings_table_books_balance():
+    sim = Simulation(SYSTEM, 80, 0.12, rng=5)
+    sim.run(t=2.0, progress=False)
+    sim.reset_averages()
+    c0 = sim.counts["slit_crossing"]
+    sim.run(t=20.0, progress=False)
+    df = sim.crossings()
+    assert df[df.side == "both"].crossings.sum() == sim.counts["slit_crossing"] - c0 > 0
+    for side, span in (("left", 20.0), ("right", 20.0), ("both", 40.0)):  # both sides exposed
+        assert df[df.side == side].time.sum() == pytest.approx(span, rel=1e-12)
+    both = df[df.side == "both"].set_index("N_side")
+    left = df[df.side == "left"].set_index("N_side")
+    right = df[df.side == "right"].set_index("N_side")
+    k = both.index[both.crossings > 0][0]
+    assert both.crossings[k] == left.crossings.get(k, 0) + right.crossings.get(k, 0)
+    assert np.allclose(df.F_err, np.sqrt(df.crossings) / df.time)
