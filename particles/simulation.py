@@ -105,10 +105,14 @@ class Simulation:
     profile_dz, profile_height : float, optional
         Bin width (default ``r``) and extent (default ``grid_height``) of the profiles.
     grid_height : float, optional
-        Height of the cell grid; its top row is open upwards (default ``max(1, 2 h)``).
+        Height of the cell grid; its top row is open upwards. Default
+        ``max(2 h + S, 8 T_est / g)``, with ``T_est`` the constant-temperature estimate
+        ``system.T_inf(Nbar_column)`` (capped at ``100 v_b^2``) if e < 1, else ``T0``.
     cell_size : float, optional
-        Smallest cell side, >= 2r (default 2r). Larger cells mean fewer cell-crossing
-        events but more pair predictions per event: worth it in a dilute gas.
+        Smallest cell side, >= 2r. Larger cells mean fewer cell-crossing events but
+        more pair predictions per event. Default: 1.4 times the mean spacing at the
+        floor of the constant-temperature profile, ``1.4 sqrt(T_est / (g Nbar_column))``,
+        but at least 2r (about 0.1 in the paper's geometry).
     check : {0, 1, 2}
         Test mode: after every event verify exactly the involved discs (1) or all discs
         (2) against all others and the walls; see :attr:`violations`.
@@ -142,12 +146,18 @@ class Simulation:
                              f"got {n_left}")
         T0 = system.v_b ** 2 if T0 is None else _positive("T0", T0)
         sample_dt = _nonnegative("sample_dt", sample_dt)
-        grid_height = max(1.0, 2.0 * h) if grid_height is None else _positive(
-            "grid_height", grid_height)
+        # a rough temperature scale for the default grid (results do not depend on it)
+        nbar_col = N / W / (2.0 if two else 1.0)
+        T_est = (min(system.T_inf(nbar_col), 100.0 * system.v_b ** 2) if system.e < 1.0
+                 else T0)
+        grid_height = (max(2.0 * h + S, 8.0 * T_est / system.g) if grid_height is None
+                       else _positive("grid_height", grid_height))
         profile_dz = r if profile_dz is None else _positive("profile_dz", profile_dz)
         profile_height = grid_height if profile_height is None else _positive(
             "profile_height", profile_height)
-        cell_size = 2.0 * r if cell_size is None else _positive("cell_size", cell_size)
+        if cell_size is None:
+            cell_size = max(2.0 * r, 1.4 * math.sqrt(T_est / (system.g * nbar_col)))
+        cell_size = _positive("cell_size", cell_size)
         if cell_size < 2.0 * r:
             raise ValueError(f"cell_size must be >= 2 r = {2 * r}, got {cell_size}")
         check = _count("check", check, lo=0)
