@@ -119,3 +119,12 @@ def test_crossings_table_books_balance():
     k = both.index[both.crossings > 0][0]
     assert both.crossings[k] == left.crossings.get(k, 0) + right.crossings.get(k, 0)
     assert np.allclose(df.F_err, np.sqrt(df.crossings) / df.time)
+
+
+def test_paper_profile_case_table():
+    from particles import paper_profile_case
+    df = paper_profile_case(t_warmup=2.0, t_average=10.0, progress=False, rng=1)
+    assert list(df.columns[:3]) == ["z", "n", "T"]
+    assert df.attrs["info"]["N"] == 320 and df.attrs["info"]["mode"] == "column"
+    assert df.attrs["captured"] == pytest.approx(1.0)  # every disc below the profile top
+    assert (df.n.sum() * 0.02) == pytest.approx(320 / 1.6)  # integral of n = Nbar
