@@ -6,8 +6,10 @@ trajectory, so a scheduled pair event whose partner count moved on is stale (laz
 invalidation); side[i] (0 left / column, 1 right) and chan[i] (1 inside the slit
 channel |x| < r) are kept as discrete flags, never re-derived from round-off positions.
 
-Each disc keeps only its earliest predicted event (et, ek, ej, ec); a tournament tree
-over the discs gives the global next event. Cells of width cw >= 2r and height ch >= 2r
+Each disc keeps only its earliest physical event (pt, pk, pj; ec = the partner's count
+then) and, combined with leaving its cell, its next event (et, ek, ej); a tournament
+tree over the discs gives the global next event. On entering a cell a disc scans only
+the three newly adjacent cells. Cells of width cw >= 2r and height ch >= 2r
 bound the pair search to 3 x 3 cells; the top row is open upwards.
 
 Geometry of the divider (two-compartment mode) as the region barred to disc CENTRES:
@@ -31,7 +33,7 @@ from ._layout import (C_CUT, C_ENTRY, C_GRAZE, C_STALE, C_TC, CH, CHECK, COLL_LO
                       STATIC, T, T_OCC, TC, VB, VEL, VIOLATIONS, X0, XHI, XLO)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def advance(i, t, x, z, vx, vz, tl, g):
     """Move disc i along its parabola to time t (changes representation, not path)."""
     dt = t - tl[i]
@@ -42,7 +44,7 @@ def advance(i, t, x, z, vx, vz, tl, g):
         tl[i] = t
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _better(a, b, et):
     if a < 0:
         return b
@@ -59,7 +61,7 @@ def tree_build(tree, et, n, m):
         tree[k] = _better(tree[2 * k], tree[2 * k + 1], et)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def tree_update(tree, et, i, m):
     k = (m + i) >> 1
     while k >= 1:
@@ -67,7 +69,7 @@ def tree_update(tree, et, i, m):
         k >>= 1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def cell_insert(i, c, cell, head, nxt, prv):
     cell[i] = c
     prv[i] = -1
@@ -77,7 +79,7 @@ def cell_insert(i, c, cell, head, nxt, prv):
     head[c] = i
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def cell_remove(i, cell, head, nxt, prv):
     c = cell[i]
     if prv[i] >= 0:
@@ -88,18 +90,81 @@ def cell_remove(i, cell, head, nxt, prv):
         prv[nxt[i]] = prv[i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def scan_pairs(i, t, jx0, jx1, jz0, jz1, x, z, vx, vz, tl, head, nxt, prm, iprm):
+    """Earliest collision of disc i (at time t) with the discs of cells
+    jx0 <= jx < jx1, jz0 <= jz < jz1 (clipped to the grid): (dt, partner)."""
+    g = prm[G]
+    nx = iprm[NX]
+    sigma2 = 4.0 * prm[R] * prm[R]
+    xi = x[i]
+    zi = z[i]
+    vxi = vx[i]
+    vzi = vz[i]
+    best = INF
+    partner = -1
+    for jz in range(max(jz0, 0), min(jz1, iprm[NZ])):
+        for jx in range(max(jx0, 0), min(jx1, nx)):
+            k = head[jz * nx + jx]
+            while k >= 0:
+                if k != i:
+                    dtk = t - tl[k]
+                    dx = x[k] + vx[k] * dtk - xi
+                    dz = z[k] + (vz[k] - 0.5 * g * dtk) * dtk - zi
+                    dt = pair_time(dx, dz, vx[k] - vxi, vz[k] - g * dtk - vzi, sigma2)
+                    if dt < best:
+                        best, partner = dt, k
+                k = nxt[k]
+    return best, partner
+
+
+@njit(cache=True, inline="always")
+def cell_exit(i, x, z, vx, vz, cell, prm, iprm):
+    """Time until disc i leaves its cell, and the direction (0 -x, 1 +x, 2 -z, 3 +z)."""
+    g = prm[G]
+    nx = iprm[NX]
+    ix = cell[i] % nx
+    iz = cell[i] // nx
+    cw = prm[CW]
+    ch = prm[CH]
+    best = INF
+    d = -1
+    if vx[i] > 0.0 and ix < nx - 1:
+        best, d = line_time(prm[X0] + (ix + 1) * cw - x[i], vx[i]), 1
+    elif vx[i] < 0.0 and ix > 0:
+        best, d = line_time(x[i] - (prm[X0] + ix * cw), -vx[i]), 0
+    if iz > 0:
+        dt = fall_time(z[i] - iz * ch, vz[i], g)
+        if dt < best:
+            best, d = dt, 2
+    if iz < iprm[NZ] - 1:  # the top row is open upwards
+        dt = rise_time((iz + 1) * ch - z[i], vz[i], g)
+        if dt < best:
+            best, d = dt, 3
+    return best, d
+
+
+@njit(cache=True, inline="always")
+def _schedule(i, t, x, z, vx, vz, cell, prm, iprm, et, ek, ej, pt, pk, pj):
+    """Next event of i: its earliest physical event (pt, pk, pj) or leaving its cell."""
+    dt, d = cell_exit(i, x, z, vx, vz, cell, prm, iprm)
+    if t + dt < pt[i]:
+        et[i], ek[i], ej[i] = t + dt, EV_CELL, d
+    else:
+        et[i], ek[i], ej[i] = pt[i], pk[i], pj[i]
+
+
+@njit(cache=True, inline="always")
 def predict(i, t, x, z, vx, vz, tl, cnt, side, chan, cell, head, nxt, prm, iprm,
-            et, ek, ej, ec):
-    """Earliest event of disc i (already advanced to t) against walls, slit, cell
-    boundaries and the discs of the 3 x 3 neighbouring cells."""
+            et, ek, ej, ec, pt, pk, pj):
+    """Earliest event of disc i (already advanced to t) against walls, slit, the discs
+    of the 3 x 3 neighbouring cells, and its cell boundary."""
     r = prm[R]
     g = prm[G]
     xi = x[i]
     zi = z[i]
     vxi = vx[i]
-    vzi = vz[i]
-    best = fall_time(zi - r, vzi, g)  # the floor always comes
+    best = fall_time(zi - r, vz[i], g)  # the floor always comes
     kind = EV_FLOOR
     partner = -1
     if iprm[MODE] == MODE_COLUMN or side[i] == 1:
@@ -115,15 +180,16 @@ def predict(i, t, x, z, vx, vz, tl, cnt, side, chan, cell, head, nxt, prm, iprm,
     if iprm[MODE] != MODE_COLUMN:
         toward = (side[i] == 1 and vxi < 0.0) or (side[i] == 0 and vxi > 0.0)
         away = (side[i] == 1 and vxi > 0.0) or (side[i] == 0 and vxi < 0.0)
+        # signed distance from x = 0 towards the own side: round-off on the wrong
+        # side of a line means "now"
+        xs = xi if side[i] == 1 else -xi
         if chan[i] == 1:
-            dt = fall_time(zi - (prm[H] - prm[HALF_S]), vzi, g)
+            dt = fall_time(zi - (prm[H] - prm[HALF_S]), vz[i], g)
             if dt < best:
                 best, kind, partner = dt, EV_EDGE, 0
-            dt = rise_time(prm[H] + prm[HALF_S] - zi, vzi, g)
+            dt = rise_time(prm[H] + prm[HALF_S] - zi, vz[i], g)
             if dt < best:
                 best, kind, partner = dt, EV_EDGE, 1
-            # signed distances: round-off on the wrong side of a line means "now"
-            xs = xi if side[i] == 1 else -xi
             if toward:
                 dt = line_time(xs, abs(vxi))
                 if dt < best:
@@ -133,52 +199,49 @@ def predict(i, t, x, z, vx, vz, tl, cnt, side, chan, cell, head, nxt, prm, iprm,
                 if dt < best:
                     best, kind, partner = dt, EV_EXIT, -1
         elif toward:
-            dt = line_time((xi if side[i] == 1 else -xi) - r, abs(vxi))
+            dt = line_time(xs - r, abs(vxi))
             if dt < best:
                 best, kind, partner = dt, EV_DIVIDER, -1
     nx = iprm[NX]
-    nz = iprm[NZ]
-    c = cell[i]
-    ix = c % nx
-    iz = c // nx
-    cw = prm[CW]
-    ch = prm[CH]
-    if vxi > 0.0 and ix < nx - 1:
-        dt = line_time(prm[X0] + (ix + 1) * cw - xi, vxi)
-        if dt < best:
-            best, kind, partner = dt, EV_CELL, 1
-    elif vxi < 0.0 and ix > 0:
-        dt = line_time(xi - (prm[X0] + ix * cw), -vxi)
-        if dt < best:
-            best, kind, partner = dt, EV_CELL, 0
-    if iz > 0:
-        dt = fall_time(zi - iz * ch, vzi, g)
-        if dt < best:
-            best, kind, partner = dt, EV_CELL, 2
-    if iz < nz - 1:
-        dt = rise_time((iz + 1) * ch - zi, vzi, g)
-        if dt < best:
-            best, kind, partner = dt, EV_CELL, 3
-    sigma2 = 4.0 * r * r
-    for jz in range(max(iz - 1, 0), min(iz + 2, nz)):
-        for jx in range(max(ix - 1, 0), min(ix + 2, nx)):
-            k = head[jz * nx + jx]
-            while k >= 0:
-                if k != i:
-                    dtk = t - tl[k]
-                    dx = x[k] + vx[k] * dtk - xi
-                    dz = z[k] + (vz[k] - 0.5 * g * dtk) * dtk - zi
-                    dt = pair_time(dx, dz, vx[k] - vxi, vz[k] - g * dtk - vzi, sigma2)
-                    if dt < best:
-                        best, kind, partner = dt, EV_PAIR, k
-                k = nxt[k]
-    et[i] = t + best
-    ek[i] = kind
-    ej[i] = partner
+    ix = cell[i] % nx
+    iz = cell[i] // nx
+    dt, k = scan_pairs(i, t, ix - 1, ix + 2, iz - 1, iz + 2, x, z, vx, vz, tl, head, nxt,
+                       prm, iprm)
+    if dt < best:
+        best, kind, partner = dt, EV_PAIR, k
+    pt[i], pk[i], pj[i] = t + best, kind, partner
     ec[i] = cnt[partner] if kind == EV_PAIR else 0
+    _schedule(i, t, x, z, vx, vz, cell, prm, iprm, et, ek, ej, pt, pk, pj)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def predict_after_cell(i, t, d, x, z, vx, vz, tl, cnt, cell, head, nxt, prm, iprm,
+                       et, ek, ej, ec, pt, pk, pj):
+    """Disc i just entered a new cell moving in direction d: its earlier predictions
+    still stand (any disc that changed course since has re-predicted against it), so
+    only the strip of three cells that became adjacent needs scanning."""
+    nx = iprm[NX]
+    ix = cell[i] % nx
+    iz = cell[i] // nx
+    if d == 0:
+        dt, k = scan_pairs(i, t, ix - 1, ix, iz - 1, iz + 2, x, z, vx, vz, tl, head, nxt,
+                           prm, iprm)
+    elif d == 1:
+        dt, k = scan_pairs(i, t, ix + 1, ix + 2, iz - 1, iz + 2, x, z, vx, vz, tl, head,
+                           nxt, prm, iprm)
+    elif d == 2:
+        dt, k = scan_pairs(i, t, ix - 1, ix + 2, iz - 1, iz, x, z, vx, vz, tl, head, nxt,
+                           prm, iprm)
+    else:
+        dt, k = scan_pairs(i, t, ix - 1, ix + 2, iz + 1, iz + 2, x, z, vx, vz, tl, head,
+                           nxt, prm, iprm)
+    if t + dt < pt[i]:
+        pt[i], pk[i], pj[i] = t + dt, EV_PAIR, k
+        ec[i] = cnt[k]
+    _schedule(i, t, x, z, vx, vz, cell, prm, iprm, et, ek, ej, pt, pk, pj)
+
+
+@njit(cache=True, inline="always")
 def collide(i, j, t, x, z, vx, vz, lastc, prm, clock, counts):
     """Smooth inelastic hard-disc collision of i and j (both at time t). Elastic instead
     if either collided less than tc ago (TC model) or the normal speed is below
@@ -276,7 +339,7 @@ def check_disc(i, t, x, z, vx, vz, tl, side, chan, cell, prm, iprm, clock, ist):
     ist[VIOLATIONS] += bad
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def position(i, t, x, z, vx, vz, tl, g):
     dt = t - tl[i]
     return x[i] + vx[i] * dt, z[i] + (vz[i] - 0.5 * g * dt) * dt, vz[i] - g * dt
@@ -284,18 +347,18 @@ def position(i, t, x, z, vx, vz, tl, g):
 
 @njit(cache=True)
 def predict_all(t, x, z, vx, vz, tl, cnt, side, chan, cell, head, nxt, prm, iprm,
-                et, ek, ej, ec, tree):
+                et, ek, ej, ec, pt, pk, pj, tree):
     for i in range(x.shape[0]):
         advance(i, t, x, z, vx, vz, tl, prm[G])
     for i in range(x.shape[0]):
         predict(i, t, x, z, vx, vz, tl, cnt, side, chan, cell, head, nxt, prm, iprm,
-                et, ek, ej, ec)
+                et, ek, ej, ec, pt, pk, pj)
     tree_build(tree, et, x.shape[0], iprm[M])
 
 
 @njit(cache=True)
 def run(x, z, vx, vz, tl, lastc, cnt, side, chan, cell, head, nxt, prv, et, ek, ej, ec,
-        tree, prm, iprm, clock, ist, counts, eps_t, eps_n, prof, occ_time, cross_out,
+        pt, pk, pj, tree, prm, iprm, clock, ist, counts, eps_t, eps_n, prof, occ_time, cross_out,
         t_end, pair_target, max_events):
     """Process events until time t_end, pair_target pair collisions in total, or
     max_events events (0 = t_end reached, 1 = pair target, 2 = event budget,
@@ -347,7 +410,7 @@ def run(x, z, vx, vz, tl, lastc, cnt, side, chan, cell, head, nxt, prv, et, ek, 
                 cnt[j] += 1
                 ist[LAST_J] = j
                 predict(j, te, x, z, vx, vz, tl, cnt, side, chan, cell, head, nxt, prm,
-                        iprm, et, ek, ej, ec)
+                        iprm, et, ek, ej, ec, pt, pk, pj)
                 tree_update(tree, et, j, m)
         elif kind == EV_FLOOR:
             z[i] = r
@@ -410,8 +473,12 @@ def run(x, z, vx, vz, tl, lastc, cnt, side, chan, cell, head, nxt, prv, et, ek, 
                 c += nx
             cell_insert(i, c, cell, head, nxt, prv)
             counts[EV_CELL] += 1
-        predict(i, te, x, z, vx, vz, tl, cnt, side, chan, cell, head, nxt, prm, iprm,
-                et, ek, ej, ec)
+        if kind == EV_CELL:
+            predict_after_cell(i, te, j, x, z, vx, vz, tl, cnt, cell, head, nxt, prm, iprm,
+                               et, ek, ej, ec, pt, pk, pj)
+        else:
+            predict(i, te, x, z, vx, vz, tl, cnt, side, chan, cell, head, nxt, prm, iprm,
+                    et, ek, ej, ec, pt, pk, pj)
         tree_update(tree, et, i, m)
         if check > 0:
             if check == 1:

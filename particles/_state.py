@@ -46,7 +46,8 @@ def allocate(N, n_left, prm, iprm, grid, rng, T0):
         chan=np.zeros(N, np.int64), cell=np.full(N, -1, np.int64),
         head=np.full(nx * nz, -1, np.int64), nxt=np.full(N, -1, np.int64),
         prv=np.full(N, -1, np.int64), et=np.zeros(N), ek=np.zeros(N, np.int64),
-        ej=np.zeros(N, np.int64), ec=np.zeros(N, np.int64), tree=np.zeros(2 * m, np.int64),
+        ej=np.zeros(N, np.int64), ec=np.zeros(N, np.int64), pt=np.zeros(N),
+        pk=np.zeros(N, np.int64), pj=np.zeros(N, np.int64), tree=np.zeros(2 * m, np.int64),
         prm=prm, iprm=iprm, clock=np.zeros(L.N_CLOCK), ist=np.zeros(L.N_IST, np.int64),
         counts=np.zeros(L.N_COUNTS, np.int64),
         prof=np.zeros((2, int(iprm[L.NPROF]), 3)), occ_time=np.zeros(N + 1),
@@ -64,5 +65,5 @@ def allocate(N, n_left, prm, iprm, grid, rng, T0):
 
 
 ARRAY_NAMES = ("x", "z", "vx", "vz", "tl", "lastc", "cnt", "side", "chan", "cell", "head",
-               "nxt", "prv", "et", "ek", "ej", "ec", "tree", "prm", "iprm", "clock", "ist",
+               "nxt", "prv", "et", "ek", "ej", "ec", "pt", "pk", "pj", "tree", "prm", "iprm", "clock", "ist",
                "counts", "prof", "occ_time", "cross_out")

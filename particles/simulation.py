@@ -198,7 +198,7 @@ class Simulation:
         _engine.predict_all(a["clock"][L.T], a["x"], a["z"], a["vx"], a["vz"], a["tl"],
                             a["cnt"], a["side"], a["chan"], a["cell"], a["head"], a["nxt"],
                             a["prm"], a["iprm"], a["et"], a["ek"], a["ej"], a["ec"],
-                            a["tree"])
+                            a["pt"], a["pk"], a["pj"], a["tree"])
 
     def _kernel(self, t_end, pair_target, max_events):
         a = self._a
@@ -208,7 +208,7 @@ class Simulation:
         status = _engine.run(
             a["x"], a["z"], a["vx"], a["vz"], a["tl"], a["lastc"], a["cnt"], a["side"],
             a["chan"], a["cell"], a["head"], a["nxt"], a["prv"], a["et"], a["ek"], a["ej"],
-            a["ec"], a["tree"], a["prm"], a["iprm"], a["clock"], a["ist"], a["counts"],
+            a["ec"], a["pt"], a["pk"], a["pj"], a["tree"], a["prm"], a["iprm"], a["clock"], a["ist"], a["counts"],
             eps_t, eps_n, a["prof"], a["occ_time"], a["cross_out"], float(t_end),
             int(pair_target), int(max_events))
         f = a["ist"][L.EPS_FILL]
