@@ -10,9 +10,12 @@ Geometry (x horizontal, z up, the floor at z = 0):
   |x| < r the lines z = h -+ S/2 are the slit edges (vz -> -vz). Hence a disc changes
   side (its centre crosses x = 0) exactly when |z - h| < S/2, and the effective opening
   of the effusion formula ``F = S_eff n(h) sqrt(T / 2 pi)`` is ``S_eff = system.S``
-  exactly. As a solid, this is a zero-thickness wall whose segments end at
-  z = h -+ (S/2 + r), each end capped by a flat face of width 2r (the wall ends are
-  square, not round); the geometric gap between the wall ends is S + 2r.
+  exactly. As a solid this is a zero-thickness wall ending at z = h - S/2 - r and
+  resuming at z = h + S/2 + r (gap S + 2r), whose ends keep disc centres out of the
+  whole strip |x| < r rather than out of a half-disc around the end point: square
+  instead of rounded ends, which keeps every wall event linear or parabolic in time.
+  Discs interact with each other across the divider as the geometry allows (e.g. a
+  disc in the slit and one just beside the wall end).
 * ``mode="column"``: one column 0 < x < W, no divider (the paper's profile case).
 
 The floor is a sawtooth (v_z' = 2 v_b - v_z at z = r for the centre) or, with
@@ -223,7 +226,7 @@ class Simulation:
         ist = self._a["ist"]
         return int(ist[L.LAST_KIND]), int(ist[L.LAST_I]), int(ist[L.LAST_J])
 
-    def run(self, t=None, collisions=None, *, progress=True, checkpoint=None,
+    def run(self, t=None, collisions=None, *, until=None, progress=True, checkpoint=None,
             checkpoint_every=600.0):
         """Advance the simulation.
 
@@ -234,15 +237,26 @@ class Simulation:
         collisions : int, optional
             Number of further pair collisions to run for (>= 1). With both, the run
             stops at whichever comes first; at least one is required.
+        until : float, optional
+            Absolute simulated time to run to, instead of ``t``: a run resumed from a
+            checkpoint with the same ``until`` ends where the uninterrupted one would.
         progress : bool
             Show a tqdm progress bar.
         checkpoint : str or path, optional
             Save a checkpoint there every ``checkpoint_every`` seconds of wall time and
             at the end, so that an interrupted long run resumes from :meth:`load`.
         """
+        if until is not None:
+            if t is not None:
+                raise ValueError("give t or until, not both")
+            until = _nonnegative("until", until)
+            if until <= self.t:
+                return self
+            t = until - self.t
         if t is None and collisions is None:
             raise ValueError("give t (simulated time) or collisions (pair collisions)")
-        t_end = np.inf if t is None else self.t + _positive("t", t)
+        t_end = np.inf if t is None else (until if until is not None
+                                          else self.t + _positive("t", t))
         target = (np.iinfo(np.int64).max if collisions is None
                   else self.counts["pair"] + _count("collisions", collisions))
         checkpoint_every = _positive("checkpoint_every", checkpoint_every)

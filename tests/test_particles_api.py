@@ -65,12 +65,18 @@ def test_checkpoint_resume_is_exact(tmp_path):
     assert b.info["N"] == 80 and b.system == SYSTEM
 
 
-def test_run_writes_checkpoint(tmp_path):
+def test_run_writes_checkpoint_and_resumes_until(tmp_path):
     path = tmp_path / "run.npz"
     a = Simulation(SYSTEM, 40, 0.12, rng=2)
-    a.run(t=1.0, progress=False, checkpoint=path)
+    a.run(until=1.0, progress=False, checkpoint=path)
     b = Simulation.load(path)
-    assert b.t == a.t and b.counts == a.counts
+    assert b.t == a.t == 1.0 and b.counts == a.counts
+    a.run(until=3.0, progress=False)
+    b.run(until=3.0, progress=False, checkpoint=path)
+    b.run(until=2.0, progress=False)  # already there: nothing to do
+    pd.testing.assert_frame_equal(a.snapshot(), b.snapshot(), check_exact=True)
+    with pytest.raises(ValueError, match="until"):
+        b.run(t=1.0, until=5.0)
 
 
 def test_eps_sampling_and_profile_normalisation():
