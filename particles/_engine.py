@@ -33,7 +33,7 @@ from ._layout import (C_CUT, C_ENTRY, C_GRAZE, C_STALE, C_TC, CH, CHECK, COLL_LO
                       STATIC, T, T_OCC, TC, VB, VEL, VIOLATIONS, X0, XHI, XLO)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def advance(i, t, x, z, vx, vz, tl, g):
     """Move disc i along its parabola to time t (changes representation, not path)."""
     dt = t - tl[i]
@@ -44,7 +44,7 @@ def advance(i, t, x, z, vx, vz, tl, g):
         tl[i] = t
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _better(a, b, et):
     if a < 0:
         return b
@@ -53,7 +53,7 @@ def _better(a, b, et):
     return a if et[a] <= et[b] else b
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def tree_build(tree, et, n, m):
     for k in range(m):
         tree[m + k] = k if k < n else -1
@@ -61,7 +61,7 @@ def tree_build(tree, et, n, m):
         tree[k] = _better(tree[2 * k], tree[2 * k + 1], et)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def tree_update(tree, et, i, m):
     k = (m + i) >> 1
     while k >= 1:
@@ -69,7 +69,7 @@ def tree_update(tree, et, i, m):
         k >>= 1
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def cell_insert(i, c, cell, head, nxt, prv):
     cell[i] = c
     prv[i] = -1
@@ -79,7 +79,7 @@ def cell_insert(i, c, cell, head, nxt, prv):
     head[c] = i
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def cell_remove(i, cell, head, nxt, prv):
     c = cell[i]
     if prv[i] >= 0:
@@ -90,7 +90,7 @@ def cell_remove(i, cell, head, nxt, prv):
         prv[nxt[i]] = prv[i]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def scan_pairs(i, t, jx0, jx1, jz0, jz1, x, z, vx, vz, tl, head, nxt, prm, iprm):
     """Earliest collision of disc i (at time t) with the discs of cells
     jx0 <= jx < jx1, jz0 <= jz < jz1 (clipped to the grid): (dt, partner)."""
@@ -118,7 +118,7 @@ def scan_pairs(i, t, jx0, jx1, jz0, jz1, x, z, vx, vz, tl, head, nxt, prm, iprm)
     return best, partner
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def cell_exit(i, x, z, vx, vz, cell, prm, iprm):
     """Time until disc i leaves its cell, and the direction (0 -x, 1 +x, 2 -z, 3 +z)."""
     g = prm[G]
@@ -144,7 +144,7 @@ def cell_exit(i, x, z, vx, vz, cell, prm, iprm):
     return best, d
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _schedule(i, t, x, z, vx, vz, cell, prm, iprm, et, ek, ej, pt, pk, pj):
     """Next event of i: its earliest physical event (pt, pk, pj) or leaving its cell."""
     dt, d = cell_exit(i, x, z, vx, vz, cell, prm, iprm)
@@ -154,7 +154,7 @@ def _schedule(i, t, x, z, vx, vz, cell, prm, iprm, et, ek, ej, pt, pk, pj):
         et[i], ek[i], ej[i] = pt[i], pk[i], pj[i]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def predict(i, t, x, z, vx, vz, tl, cnt, side, chan, cell, head, nxt, prm, iprm,
             et, ek, ej, ec, pt, pk, pj):
     """Earliest event of disc i (already advanced to t) against walls, slit, the discs
@@ -214,7 +214,7 @@ def predict(i, t, x, z, vx, vz, tl, cnt, side, chan, cell, head, nxt, prm, iprm,
     _schedule(i, t, x, z, vx, vz, cell, prm, iprm, et, ek, ej, pt, pk, pj)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def predict_after_cell(i, t, d, x, z, vx, vz, tl, cnt, cell, head, nxt, prm, iprm,
                        et, ek, ej, ec, pt, pk, pj):
     """Disc i just entered a new cell moving in direction d: its earlier predictions
@@ -241,7 +241,7 @@ def predict_after_cell(i, t, d, x, z, vx, vz, tl, cnt, cell, head, nxt, prm, ipr
     _schedule(i, t, x, z, vx, vz, cell, prm, iprm, et, ek, ej, pt, pk, pj)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def collide(i, j, t, x, z, vx, vz, lastc, prm, clock, counts):
     """Smooth inelastic hard-disc collision of i and j (both at time t). Elastic instead
     if either collided less than tc ago (TC model) or the normal speed is below
@@ -273,7 +273,7 @@ def collide(i, j, t, x, z, vx, vz, lastc, prm, clock, counts):
     lastc[j] = t
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def sample(ts, x, z, vx, vz, tl, side, prm, iprm, ist, eps_t, eps_n, prof):
     """Record eps at ts and add a snapshot of every disc to the (side, z) histograms."""
     if iprm[MODE] != MODE_COLUMN:
@@ -298,7 +298,7 @@ def sample(ts, x, z, vx, vz, tl, side, prm, iprm, ist, eps_t, eps_n, prof):
         ist[PROF_SAMPLES] += 1
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def check_disc(i, t, x, z, vx, vz, tl, side, chan, cell, prm, iprm, clock, ist):
     """Test-mode invariant for disc i at time t: no overlap with any other disc (exact,
     against all of them), inside the walls, consistent side / channel / cell flags."""
@@ -339,13 +339,13 @@ def check_disc(i, t, x, z, vx, vz, tl, side, chan, cell, prm, iprm, clock, ist):
     ist[VIOLATIONS] += bad
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def position(i, t, x, z, vx, vz, tl, g):
     dt = t - tl[i]
     return x[i] + vx[i] * dt, z[i] + (vz[i] - 0.5 * g * dt) * dt, vz[i] - g * dt
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def predict_all(t, x, z, vx, vz, tl, cnt, side, chan, cell, head, nxt, prm, iprm,
                 et, ek, ej, ec, pt, pk, pj, tree):
     for i in range(x.shape[0]):
@@ -356,7 +356,7 @@ def predict_all(t, x, z, vx, vz, tl, cnt, side, chan, cell, head, nxt, prm, iprm
     tree_build(tree, et, x.shape[0], iprm[M])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def run(x, z, vx, vz, tl, lastc, cnt, side, chan, cell, head, nxt, prv, et, ek, ej, ec,
         pt, pk, pj, tree, prm, iprm, clock, ist, counts, eps_t, eps_n, prof, occ_time, cross_out,
         t_end, pair_target, max_events):

@@ -15,7 +15,7 @@ from numba import njit
 INF = np.inf
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def pair_time(dx, dz, dvx, dvz, sigma2):
     """Time until two discs at separation (dx, dz), relative velocity (dvx, dvz), reach
     distance sqrt(sigma2). Gravity acts on both alike, so the relative motion is straight
@@ -34,7 +34,7 @@ def pair_time(dx, dz, dvx, dvz, sigma2):
     return c / (-b + math.sqrt(disc))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def fall_time(d, vz, g):
     """Time until the disc comes down to a level a height ``d`` below it (d >= 0).
     Gravity always brings it back, so this is finite."""
@@ -48,7 +48,7 @@ def fall_time(d, vz, g):
     return 2.0 * d / (q - vz)  # the other root's form, free of cancellation for vz < 0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def rise_time(d, vz, g):
     """Time until the disc rises to a level a height ``d`` above it, ``inf`` if its
     parabola stays below."""
@@ -62,7 +62,7 @@ def rise_time(d, vz, g):
     return 2.0 * d / (vz + math.sqrt(disc))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def line_time(d, v):
     """Time to cover the distance ``d`` at the speed ``v > 0`` towards a vertical line."""
     if d <= 0.0:
