@@ -17,6 +17,10 @@ the rectangles |x| < r, z < h - S/2 and |x| < r, z > h + S/2. A centre meets the
 vertical faces at x = +-r (bounce unless |z - h| < S/2, then it enters the channel) and,
 inside the channel, their horizontal ends z = h -+ S/2 (the slit edges, a vz bounce).
 So a centre crosses x = 0 exactly when |z - h| < S/2: the effusion opening is S itself.
+
+Speed: the kernels allocate nothing, so they are compiled without numba's reference
+counting (``_nrt=False``; otherwise every array handed to a helper costs atomic
+incref/decref pairs, which made the loop ~1.7x slower) and the helpers are inlined.
 """
 
 import math
@@ -26,8 +30,8 @@ from numba import njit
 
 from ._events import INF, fall_time, line_time, pair_time, rise_time
 from ._layout import (C_CUT, C_ENTRY, C_GRAZE, C_STALE, C_TC, CH, CHECK, COLL_LOSS, CW,
-                      DTS, DZP, E, EDGE_IMPULSE, EPS_FILL, EV_CELL, EV_CROSS, EV_DIVIDER, EV_EDGE,
-                      EV_EXIT, EV_FLOOR, EV_PAIR, EV_WALL, FLOOR_ENERGY, FLOOR_IMPULSE, G,
+                      DTS, DZP, E, EDGE_IMPULSE, EPS_FILL, EV_CELL, EV_CROSS, EV_DIVIDER,
+                      EV_EDGE, EV_EXIT, EV_FLOOR, EV_PAIR, EV_WALL, FLOOR_ENERGY, FLOOR_IMPULSE, G,
                       H, HALF_S, LAST_I, LAST_J, LAST_KIND, M, MAX_OVERLAP, MAX_SLIT_Z,
                       MODE, MODE_COLUMN, N_LEFT, NPROF, NX, NZ, PROF_SAMPLES, R, SAMPLE_K,
                       STATIC, T, T_OCC, TC, VB, VEL, VIOLATIONS, X0, XHI, XLO)
