@@ -25,13 +25,13 @@ incref/decref pairs, which made the loop ~1.7x slower) and the helpers are inlin
 
 import math
 
-import numpy as np
 from numba import njit
 
 from ._events import INF, fall_time, line_time, pair_time, rise_time
 from ._layout import (C_CUT, C_ENTRY, C_GRAZE, C_STALE, C_TC, CH, CHECK, COLL_LOSS, CW,
                       DTS, DZP, E, EDGE_IMPULSE, EPS_FILL, EV_CELL, EV_CROSS, EV_DIVIDER,
-                      EV_EDGE, EV_EXIT, EV_FLOOR, EV_PAIR, EV_WALL, FLOOR_ENERGY, FLOOR_IMPULSE, G,
+                      EV_EDGE, EV_EXIT, EV_FLOOR, EV_PAIR, EV_WALL, FLOOR_ENERGY,
+                      FLOOR_IMPULSE, G,
                       H, HALF_S, LAST_I, LAST_J, LAST_KIND, M, MAX_OVERLAP, MAX_SLIT_Z,
                       MODE, MODE_COLUMN, N_LEFT, NPROF, NX, NZ, PROF_SAMPLES, R, SAMPLE_K,
                       STATIC, T, T_OCC, TC, VB, VEL, VIOLATIONS, X0, XHI, XLO)

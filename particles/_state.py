@@ -65,5 +65,6 @@ def allocate(N, n_left, prm, iprm, grid, rng, T0):
 
 
 ARRAY_NAMES = ("x", "z", "vx", "vz", "tl", "lastc", "cnt", "side", "chan", "cell", "head",
-               "nxt", "prv", "et", "ek", "ej", "ec", "pt", "pk", "pj", "tree", "prm", "iprm", "clock", "ist",
+               "nxt", "prv", "et", "ek", "ej", "ec", "pt", "pk", "pj", "tree", "prm", "iprm",
+               "clock", "ist",
                "counts", "prof", "occ_time", "cross_out")

@@ -211,7 +211,8 @@ class Simulation:
         status = _engine.run(
             a["x"], a["z"], a["vx"], a["vz"], a["tl"], a["lastc"], a["cnt"], a["side"],
             a["chan"], a["cell"], a["head"], a["nxt"], a["prv"], a["et"], a["ek"], a["ej"],
-            a["ec"], a["pt"], a["pk"], a["pj"], a["tree"], a["prm"], a["iprm"], a["clock"], a["ist"], a["counts"],
+            a["ec"], a["pt"], a["pk"], a["pj"], a["tree"], a["prm"], a["iprm"], a["clock"],
+            a["ist"], a["counts"],
             eps_t, eps_n, a["prof"], a["occ_time"], a["cross_out"], float(t_end),
             int(pair_target), int(max_events))
         f = a["ist"][L.EPS_FILL]
@@ -219,10 +220,15 @@ class Simulation:
             self._eps_chunks.append(np.stack([eps_t[:f], eps_n[:f].astype(float)]))
         return status
 
+    def _events_done(self):
+        return int(self._a["counts"][:L.C_TC].sum())  # all kinds, stale included
+
     def step(self, events=1):
         """Process ``events`` events exactly (including stale and cell events); returns
         the kind of the last one (see ``particles._layout``), for tests and debugging."""
-        self._kernel(np.inf, np.iinfo(np.int64).max, _count("events", events))
+        target = self._events_done() + _count("events", events)
+        while self._events_done() < target:  # the kernel pauses when its eps buffer fills
+            self._kernel(np.inf, np.iinfo(np.int64).max, target - self._events_done())
         ist = self._a["ist"]
         return int(ist[L.LAST_KIND]), int(ist[L.LAST_I]), int(ist[L.LAST_J])
 

@@ -134,3 +134,16 @@ def test_paper_profile_case_table():
     assert df.attrs["info"]["N"] == 320 and df.attrs["info"]["mode"] == "column"
     assert df.attrs["captured"] == pytest.approx(1.0)  # every disc below the profile top
     assert (df.n.sum() * 0.02) == pytest.approx(320 / 1.6)  # integral of n = Nbar
+
+
+def test_step_counts_events_exactly_across_buffer_refills():
+    """step(n) processes exactly n events even when the eps buffer (2^16 samples)
+    fills on the way, and no sample is lost or doubled."""
+    sim = Simulation(SYSTEM, 60, 0.12, rng=6, sample_dt=1e-4)
+    sim.step(300_000)
+    c = sim.counts
+    assert sum(v for k, v in c.items()
+               if k not in ("tc_elastic", "cutoff_elastic", "grazing")) == 300_000
+    eps = sim.eps
+    assert len(eps) > 1 << 16
+    assert np.allclose(np.diff(eps.t), 1e-4)
