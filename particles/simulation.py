@@ -42,22 +42,30 @@ _EPS_BUFFER = 1 << 16
 _CHUNK_EVENTS = 1 << 20
 
 
-def _positive(name, v):
-    x = float(v)
-    if not (math.isfinite(x) and x > 0.0):
-        raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
+def _real(name, v, lo, strict):
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
+        x = math.nan
+    if not (math.isfinite(x) and (x > lo if strict else x >= lo)):
+        raise ValueError(f"{name} must be a finite number {'>' if strict else '>='} {lo}, "
+                         f"got {v!r}")
     return x
+
+
+def _positive(name, v):
+    return _real(name, v, 0.0, True)
 
 
 def _nonnegative(name, v):
-    x = float(v)
-    if not (math.isfinite(x) and x >= 0.0):
-        raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
-    return x
+    return _real(name, v, 0.0, False)
 
 
 def _count(name, v, lo=1):
-    if isinstance(v, (bool, np.bool_)) or int(v) != v or v < lo:
+    ok = isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_))
+    if not ok and isinstance(v, (float, np.floating)) and math.isfinite(v) and v == int(v):
+        ok = True
+    if not ok or v < lo:
         raise ValueError(f"{name} must be an integer >= {lo}, got {v!r}")
     return int(v)
 

@@ -14,7 +14,8 @@ SYSTEM = System(r=0.01, e=0.9, v_b=0.149, W=0.4, S=0.04)
     (dict(N=0), "N"), (dict(N=2.5), "N"), (dict(h=-1.0), "h"), (dict(h=0.02), "h"),
     (dict(mode="three"), "mode"), (dict(tc=-1.0), "tc"), (dict(v_elastic=np.nan), "v_elastic"),
     (dict(n_left=100), "n_left"), (dict(cell_size=0.01), "cell_size"),
-    (dict(check=3), "check"), (dict(T0=0.0), "T0"),
+    (dict(check=3), "check"), (dict(T0=0.0), "T0"), (dict(T0="hot"), "T0"),
+    (dict(N="many"), "N"), (dict(sample_dt=-0.1), "sample_dt"),
 ])
 def test_validation_names_parameter(kwargs, name):
     args = dict(N=50, h=0.12)
