@@ -148,3 +148,17 @@ def test_step_counts_events_exactly_across_buffer_refills():
     eps = sim.eps
     assert len(eps) > 1 << 16
     assert np.allclose(np.diff(eps.t), 1e-4)
+
+
+def test_collapse_guards_recorded_and_effective():
+    """tc and v_elastic are recorded; in a cold dense inelastic bed the TC model fires,
+    and with tc = 0 it never does."""
+    system = System(r=0.01, e=0.6, v_b=0.05, W=0.3, S=0.03)
+    a = Simulation(system, 200, 0.1, rng=8, tc=1e-4, v_elastic=1e-3, sample_dt=0.0)
+    a.run(collisions=50_000, progress=False)
+    info = a.info
+    assert info["tc"] == 1e-4 and info["v_elastic"] == 1e-3
+    assert info["tc_elastic"] > 0 and info["tc_elastic"] == a.counts["tc_elastic"]
+    b = Simulation(system, 200, 0.1, rng=8, tc=0.0, v_elastic=1e-3, sample_dt=0.0)
+    b.run(collisions=50_000, progress=False)
+    assert b.counts["tc_elastic"] == 0
