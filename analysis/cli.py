@@ -5,7 +5,8 @@ from pathlib import Path
 import sys
 import time
 
-BENCHES = {"hydro": "analysis.bench_hydro", "stochastic": "analysis.bench_stochastic"}
+BENCHES = {"hydro": "analysis.bench_hydro", "stochastic": "analysis.bench_stochastic",
+           "particles": "analysis.bench_particles"}
 
 
 def _cmd_run(args):
