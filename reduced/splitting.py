@@ -27,14 +27,20 @@ eps_start < lambda_0 < lambda_1 < ... < lambda_M = eps_target. One replica estim
    or falls back into A; p_i = fraction of successes, D_i = mean trial duration.
 
 Every excursion from lambda_0 ends in A or B; after a return to A the process starts
-afresh (exactly so for the chain: it re-enters A at n_A; for the diffusion up to the
-O(sqrt(dt)) overshoot), so the first passage is a geometric number of
-(basin run + excursion) cycles and, by Wald's identity,
+afresh, so the first passage is a geometric number of (basin run + excursion) cycles
+and, by Wald's identity,
 
-    T(A -> B) = (t_1 + E[d]) / P,   P = prod_i p_i,   E[d] = sum_i (prod_{j<i} p_j) D_i,
+    T(A -> B) = (t_1' + E[d]) / P + (t_1 - t_1'),
+    P = prod_i p_i,   E[d] = sum_i (prod_{j<i} p_j) D_i,
 
-with d the duration of one excursion (the time in the stages it reached). This is exact,
-not the usual 1/rate approximation: at small T the excursion time matters. The
+with d the duration of one excursion (the time in the stages it reached), t_1 the basin
+time from the start state and t_1' the basin time from where failed excursions
+re-entered A (measured from the end states of the failed stage-0 trials). For the
+skip-free chain t_1' = t_1, since A is re-entered at n_A exactly, and the formula is
+exact (tested to 3 SE over seven decades); a time-stepped diffusion overshoots into A
+by O(b sqrt(dt)) and the cycles are then independent only approximately. This is the
+MFPT itself, not the usual 1/rate approximation: at small T the excursion time matters.
+The
 numerator and P are both unbiased in FFS (multinomial resampling of the entrance
 states), so the estimate pooled over R independent replicas is the ratio of their means,
 ``T = mean(num_r) / mean(P_r)``; it is consistent (bias O(1/R)), and its standard error is
@@ -46,8 +52,10 @@ Interface placement (rule)
 --------------------------
 Fixed once, by a pilot run with its own random streams (so the replicas that give the
 estimate are independent of it and of each other): lambda_0 = eps_start plus
-``max(resolution, 0.01 (eps_target - eps_start))`` (one grid step n_A + 1 for the chain,
-rounded up to the grid); then from the states at lambda_i, ``n_pilot`` trials run until
+one grid step for a discrete order parameter (n_A + 1 for the chain) and
+``0.05 (eps_target - eps_start)`` for a continuous one (far enough from A that the
+overshoot of a time-stepped path into A, O(b sqrt(dt)), hardly changes the basin time
+t_1: with 0.01 instead, the double-well test is 3 % off at dt = 2e-3); then from the states at lambda_i, ``n_pilot`` trials run until
 A or B and record the largest eps they reach; lambda_{i+1} is the ``p_target`` upper
 quantile of those maxima (so that p_i ~ p_target), at least one resolution step above
 lambda_i, and set to eps_target once it reaches it; the states at lambda_{i+1} come from
@@ -77,6 +85,7 @@ from ._seeding import replica_states
 from ._validate import finite, positive
 
 N_LANES = 64  # random streams per batch; fixed, so results do not depend on threads
+AUTO_LOG_VAR = 0.25  # target per-replica variance of ln P for n_trials="auto"
 
 
 @dataclass(frozen=True)
@@ -361,6 +370,7 @@ def _pilot(dyn, A, B, lam0, p_target, n_pilot, seq, max_interfaces):
     work, runs = tr.work, n_pilot
     pool = tr.states
     lams = [lam0]
+    p_est = []
     step = dyn.resolution if dyn.resolution > 0 else 1e-3 * (B - A)
     k = max(1, int(math.ceil(p_target * n_pilot)))
     while lams[-1] < B:
@@ -372,6 +382,7 @@ def _pilot(dyn, A, B, lam0, p_target, n_pilot, seq, max_interfaces):
         lam = dyn.snap_up(max(q, lams[-1] + step))
         if lam >= B - 1e-12 or len(lams) >= max_interfaces - 1:
             lams.append(B)
+            p_est.append(max(np.mean(tr.max_order >= B), 1.0 / n_pilot))
             break
         tr = dyn.run_until(dyn.take(pool, gen.integers(len(pool), size=n_pilot)), A, lam, st)
         _check_trials(tr, "pilot trials")
@@ -382,7 +393,8 @@ def _pilot(dyn, A, B, lam0, p_target, n_pilot, seq, max_interfaces):
                                "raise n_pilot")
         pool = dyn.take(tr.states, ok)
         lams.append(lam)
-    return np.array(lams), work, runs
+        p_est.append(ok.size / n_pilot)
+    return np.array(lams), np.array(p_est), work, runs
 
 
 def _replica(dyn, A, lams, n_trials, seq):
@@ -397,30 +409,45 @@ def _replica(dyn, A, lams, n_trials, seq):
     logp = np.full(M, -math.inf)
     D = np.zeros(M)
     succ = np.zeros(M, dtype=np.int64)
+    returns = None
     for i in range(M):
         starts = dyn.take(pool, gen.integers(len(pool), size=n_trials))
         tr = dyn.run_until(starts, A, lams[i + 1], st)
         _check_trials(tr, f"stage {i}")
         work, runs = work + tr.work, runs + n_trials
         ok = np.flatnonzero(tr.code == 1)
+        if i == 0:
+            returns = dyn.take(tr.states, np.flatnonzero(tr.code == 0))
         D[i] = tr.elapsed.mean()
         succ[i] = ok.size
         if ok.size == 0:
             break  # P_r = 0: a legitimate (unbiased) draw; later stages carry no weight
         logp[i] = math.log(ok.size / n_trials)
         pool = dyn.take(tr.states, ok)
-    return t1, logp, D, succ, work, runs
+    # Later cycles start where a failed excursion re-entered A, not at the start state:
+    # for the skip-free chain that is the start state itself; a time-stepped or
+    # high-dimensional dynamics overshoots into A, and the basin time from there differs
+    # by O(overshoot / (lambda_0 - eps_start)), so it is measured from those states.
+    t1_ret = t1
+    if returns is not None and len(returns) and not np.all(dyn.order(returns) == dyn.order(dyn.initial(A, 1))[0]):
+        tr = dyn.run_until(dyn.take(returns, gen.integers(len(returns), size=n_trials)), -math.inf, lams[0], st)
+        _check_trials(tr, "basin runs from the returns")
+        t1_ret = float(tr.elapsed.mean())
+        work, runs = work + tr.work, runs + n_trials
+    return t1, t1_ret, logp, D, succ, work, runs
 
 
-def _replica_terms(t1, logp, D):
-    """(num_r, ln P_r): num = t_1 + sum_i prod_{j<i} p_j D_i."""
+def _replica_terms(t1_ret, logp, D):
+    """(num_r, ln P_r): num = t_1 + sum_i prod_{j<i} p_j D_i, t_1 from the return states."""
     reach = np.concatenate([[0.0], np.cumsum(logp)[:-1]])  # ln P(reach lambda_i)
     w = np.where(np.isfinite(reach), np.exp(reach), 0.0)
-    return t1 + float(np.sum(w * D)), float(np.sum(logp))
+    return t1_ret + float(np.sum(w * D)), float(np.sum(logp))
 
 
-def _pooled(num, logP):
-    """ln T = ln mean(num) - ln mean(P) and the jackknife standard error of ln T."""
+def _pooled(num, logP, shift=0.0):
+    """ln T, T = mean(num) / mean(P) + shift, and the jackknife standard error of ln T.
+    ``shift`` = t_1(start) - t_1(returns), the first cycle's different basin time
+    (O(t_1), negligible unless T is small; its own noise is ignored)."""
     num = np.asarray(num, dtype=float)
     logP = np.asarray(logP, dtype=float)
     R = num.size
@@ -428,14 +455,20 @@ def _pooled(num, logP):
         return math.inf, math.nan
     L = logP[np.isfinite(logP)].max()
     P = np.exp(logP - L)  # scaled, so tiny P do not underflow
-    lnT = math.log(num.mean()) - math.log(P.mean()) - L
+    def log_T(lm, lp):
+        lr = lm - lp - L
+        if shift == 0.0 or lr > 700.0:
+            return lr
+        return math.log(math.exp(lr) + shift)
+
+    lnT = log_T(math.log(num.mean()), math.log(P.mean()))
     if R < 2:
         return lnT, math.nan
     sn, sp = num.sum(), P.sum()
-    with np.errstate(divide="ignore"):
-        loo = np.log((sn - num) / (R - 1)) - np.log((sp - P) / (R - 1)) - L  # leave one out
-    if not np.all(np.isfinite(loo)):
+    if np.any(sp - P <= 0.0):
         return lnT, math.inf  # one replica carries all the weight: no error estimate
+    loo = np.array([log_T(math.log((sn - a) / (R - 1)), math.log((sp - b) / (R - 1)))
+                    for a, b in zip(num, P)])  # leave one out
     rel = np.exp(loo - lnT)  # T_(-r) / T
     return lnT, float(math.sqrt((R - 1) / R * np.sum((rel - rel.mean()) ** 2)))
 
@@ -445,7 +478,7 @@ def _root_sequence(rng):
     return info.replica(0), info
 
 
-def splitting_mfpt(dynamics, eps_start=None, eps_target=None, *, n_trials=1000, n_replicas=None,
+def splitting_mfpt(dynamics, eps_start=None, eps_target=None, *, n_trials="auto", n_replicas=None,
                    p_target=0.2, n_pilot=None, interfaces=None, lambda0=None, cpu_budget=None,
                    max_trajectories=None, rel_error=None, max_interfaces=500, rng=None,
                    progress=True):
@@ -463,21 +496,26 @@ def splitting_mfpt(dynamics, eps_start=None, eps_target=None, *, n_trials=1000, 
         states, ``switching.stable_asymmetry``; for the chain the grid points
         n_A = N - n_B, n_B = round(N (1/2 + eps*)), so that ``exact.mfpt(model, n_A, n_B)``
         is the reference).
-    n_trials : int
+    n_trials : int or "auto"
         Trials per interface in each replica (>= 2), also the number of basin runs.
+        "auto": 1000 with fixed interfaces, else enough that the predicted per-replica variance of
+        ln P, sum (1 - p_i) / (p_i n_trials) from the pilot's p_i, is 0.25, within
+        [100, 1e6]. Far smaller and the replicas' P become lognormal with a heavy tail,
+        so that their mean, and its error bar, rest on a few replicas.
     n_replicas : int, optional
         Independent replicas (>= 2) giving the estimate and its error bar. Default 16
         when no budget is given, else as many as the budget allows.
     p_target : float
         Target conditional probability per interface, in (0, 1) (see the rule above).
     n_pilot : int, optional
-        Pilot trials per interface for the placement (default ``n_trials``, at least 200).
+        Pilot trials per interface for the placement (default ``n_trials``, at least
+        200; 1000 with ``n_trials="auto"``).
     interfaces : array_like, optional
         Fixed interfaces lambda_0 < ... (the last may be eps_target, which is appended
         if missing); then no pilot runs.
     lambda0 : float, optional
-        First interface (default: eps_start + max(resolution, 0.01 (eps_target -
-        eps_start)), on the grid).
+        First interface (default: eps_start plus one grid step if eps is discrete, else
+        plus 0.05 (eps_target - eps_start)).
     cpu_budget : float, optional
         Stop starting replicas once this much CPU time (s, pilot included) is spent.
     max_trajectories : int, optional
@@ -506,11 +544,15 @@ def splitting_mfpt(dynamics, eps_start=None, eps_target=None, *, n_trials=1000, 
     if not -0.5 <= A < B <= 0.5:
         raise ValueError(f"eps_start, eps_target must satisfy -1/2 <= eps_start < eps_target <= 1/2, "
                          f"got {eps_start!r}, {eps_target!r}")
-    n_trials = _count("n_trials", n_trials, 2)
+    auto = isinstance(n_trials, str)
+    if auto and n_trials != "auto":
+        raise ValueError(f"n_trials must be an integer >= 2 or 'auto', got {n_trials!r}")
+    n_trials = 1000 if auto else _count("n_trials", n_trials, 2)
+    auto = auto and interfaces is None
     p_target = finite("p_target", p_target)
     if not 0.0 < p_target < 1.0:
         raise ValueError(f"p_target must lie in (0, 1), got {p_target!r}")
-    n_pilot = max(n_trials, 200) if n_pilot is None else _count("n_pilot", n_pilot, 10)
+    n_pilot = (1000 if auto else max(n_trials, 200)) if n_pilot is None else _count("n_pilot", n_pilot, 10)
     max_interfaces = _count("max_interfaces", max_interfaces, 2)
     budgets = (cpu_budget, max_trajectories, rel_error)
     if cpu_budget is not None:
@@ -538,12 +580,18 @@ def splitting_mfpt(dynamics, eps_start=None, eps_target=None, *, n_trials=1000, 
             raise ValueError("interfaces must increase strictly from above eps_start up to eps_target")
         lams[-1] = B
     else:
-        lam0 = dyn.snap_up(A + max(dyn.resolution, 0.01 * (B - A))) if lambda0 is None else finite("lambda0", lambda0)
+        lam0 = (dyn.snap_up(A + (dyn.resolution if dyn.resolution > 0 else 0.05 * (B - A)))
+                if lambda0 is None else finite("lambda0", lambda0))
         if not A < lam0 < B:
             raise ValueError(f"lambda0 must lie in (eps_start, eps_target) = ({A}, {B}), got {lam0!r}")
-        lams, work, runs = _pilot(dyn, A, B, lam0, p_target, n_pilot, pilot_seq, max_interfaces)
+        lams, p_est, work, runs = _pilot(dyn, A, B, lam0, p_target, n_pilot, pilot_seq, max_interfaces)
+        if auto:
+            # per-replica variance of ln P is about sum (1 - p_i) / (p_i m): keep it at
+            # AUTO_LOG_VAR, where the replicas' P are nearly Gaussian and the ratio of
+            # means and its jackknife error behave (much larger and one replica dominates)
+            n_trials = int(min(max(math.ceil(np.sum((1.0 - p_est) / p_est) / AUTO_LOG_VAR), 100), 10**6))
 
-    nums, logPs, succ, t1s = [], [], [], []
+    nums, logPs, succ, t1s, first = [], [], [], [], []
     bar = None
     if progress:
         from tqdm.auto import tqdm
@@ -557,14 +605,15 @@ def splitting_mfpt(dynamics, eps_start=None, eps_target=None, *, n_trials=1000, 
                     or (max_trajectories is not None and runs >= max_trajectories)
                     or (rel_error is not None and se <= rel_error)):
                 break
-            t1, logp, D, s, w, n = _replica(dyn, A, lams, n_trials, root.spawn(1)[0])
-            num, lP = _replica_terms(t1, logp, D)
+            t1, t1r, logp, D, s, w, n = _replica(dyn, A, lams, n_trials, root.spawn(1)[0])
+            num, lP = _replica_terms(t1r, logp, D)
             nums.append(num)
             logPs.append(lP)
             succ.append(s)
             t1s.append(t1)
+            first.append(t1 - t1r)
             work, runs = work + w, runs + n
-            lnT, se = _pooled(nums, logPs)
+            lnT, se = _pooled(nums, logPs, np.mean(first))
             if bar is not None:
                 bar.update(1)
                 bar.set_postfix(log10_T=f"{lnT / math.log(10):.3f}", rel_err=f"{se:.3g}")
