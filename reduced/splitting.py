@@ -86,6 +86,31 @@ from ._validate import finite, positive
 
 N_LANES = 64  # random streams per batch; fixed, so results do not depend on threads
 AUTO_LOG_VAR = 0.25  # target per-replica variance of ln P for n_trials="auto"
+PARALLEL_WORK = 200_000  # expected events/steps in a batch above which lanes go parallel
+
+
+class _Driver:
+    """Picks the serial or the parallel kernel from the expected work of a batch (the
+    mean work per trial of the previous batch); both give the same numbers."""
+
+    def __init__(self, serial, parallel):
+        self.serial, self.parallel = serial, parallel
+        self.per_trial = 0.0
+
+    def warm(self, *args):
+        """Compile or load both kernels now (empty batch), so that no timing includes it."""
+        self.serial(*args)
+        self.parallel(*args)
+
+    def __call__(self, m, *args):
+        import numba
+
+        big = numba.get_num_threads() > 1 and m * self.per_trial > PARALLEL_WORK
+        (self.parallel if big else self.serial)(*args)
+
+    def learn(self, m, work):
+        if m:
+            self.per_trial = work / m
 
 
 @dataclass(frozen=True)
@@ -161,6 +186,10 @@ class ChainDynamics(Dynamics):
             self._inv_up = 1.0 / tabs.p_up
             self._inv_dn = 1.0 / (1.0 - tabs.p_up)
         self._hold = tabs.hold
+        self._run = _Driver(_splitting.chain_trials, _splitting.chain_trials_parallel)
+        e_i, e_f = np.empty(0, np.int64), np.empty(0)
+        self._run.warm(e_i, np.empty((0, 4), np.uint64), self._p_up, self._inv_up, self._inv_dn,
+                       self._hold, 0, 1, 1, e_i, e_f, np.empty(0, np.int8), e_i, e_i)
 
     def n_of(self, eps):
         """Nearest n to eps."""
@@ -191,9 +220,10 @@ class ChainDynamics(Dynamics):
         code = np.empty(m, dtype=np.int8)
         mx = np.empty(m, dtype=np.int64)
         ev = np.empty(m, dtype=np.int64)
-        _splitting.chain_trials(np.ascontiguousarray(states, dtype=np.int64), streams, self._p_up,
-                                self._inv_up, self._inv_dn, self._hold, lo_n, hi_n,
-                                self.max_events, n_out, t_out, code, mx, ev)
+        self._run(m, np.ascontiguousarray(states, dtype=np.int64), streams, self._p_up,
+                  self._inv_up, self._inv_dn, self._hold, lo_n, hi_n,
+                  self.max_events, n_out, t_out, code, mx, ev)
+        self._run.learn(m, ev.sum())
         return Trials(n_out, t_out / self._scale, code, mx / N - 0.5, int(ev.sum()))
 
 
@@ -230,6 +260,10 @@ class LangevinDynamics(Dynamics):
         self.table = model if isinstance(model, SDETable) else SDETable.from_model(model, n_grid)
         self.model = None if isinstance(model, SDETable) else model
         self._tab = self.table.packed()
+        self._run = _Driver(_splitting.sde_trials, _splitting.sde_trials_parallel)
+        e_f = np.empty(0)
+        self._run.warm(e_f, np.empty((0, 4), np.uint64), self._tab, self.dt, self._scheme, 0.0, 0.0, 1,
+                       e_f, e_f, np.empty(0, np.int8), e_f, np.empty(0, np.int64))
 
     def initial(self, eps, size):
         return np.full(size, float(eps))
@@ -250,8 +284,9 @@ class LangevinDynamics(Dynamics):
         code = np.empty(m, dtype=np.int8)
         mx = np.empty(m)
         steps = np.empty(m, dtype=np.int64)
-        _splitting.sde_trials(np.ascontiguousarray(states, dtype=float), streams, self._tab, self.dt,
-                              self._scheme, float(lo), float(hi), self.max_steps, x, t, code, mx, steps)
+        self._run(m, np.ascontiguousarray(states, dtype=float), streams, self._tab, self.dt,
+                  self._scheme, float(lo), float(hi), self.max_steps, x, t, code, mx, steps)
+        self._run.learn(m, steps.sum())
         return Trials(x, t, code, mx, int(steps.sum()))
 
 

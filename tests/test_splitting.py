@@ -107,13 +107,16 @@ def test_double_well_against_quadrature():
     assert np.all((r.p_cond[:-1] > 0.1) & (r.p_cond[:-1] < 0.4))
 
 
-def test_same_seed_same_answer_whatever_the_threads():
-    m = SimplifiedFlux(30, 6.0)
+@pytest.mark.parametrize("dyn", [splitting.ChainDynamics(SimplifiedFlux(30, 6.0)),
+                                 splitting.LangevinDynamics(SimplifiedFlux(30, 6.0), 2e-3)])
+def test_same_seed_same_answer_whatever_the_threads(dyn, monkeypatch):
+    m = dyn
     old = numba.get_num_threads()
     try:
         numba.set_num_threads(1)
         a = splitting.splitting_mfpt(m, n_trials=200, n_replicas=3, rng=9, progress=False)
-        numba.set_num_threads(old)
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+        monkeypatch.setattr(splitting, "PARALLEL_WORK", 0)  # every batch on the parallel driver
         b = splitting.splitting_mfpt(m, n_trials=200, n_replicas=3, rng=9, progress=False)
     finally:
         numba.set_num_threads(old)

@@ -1,0 +1,200 @@
+"""Stages and outputs of the rare-switching scene: forward flux sampling
+(``reduced.splitting``) of the mean first-passage time between the two asymmetric
+states, against the exact chain value (``reduced.exact.mfpt``) and the Fokker-Planck
+value of the Langevin equation (``reduced.exact.fp_mfpt``), for the simplified and the
+hydrodynamic flux models, with its error against run time beside brute-force
+Gillespie simulation (``reduced.gillespie``) where that is feasible.
+
+The first passage is from n_A = N - n_B to n_B = round(N (1/2 + eps*)) for the chain
+(so that ``exact.mfpt(model, n_A, n_B)`` is the reference) and from -eps* to +eps* for
+the Langevin equation; eps* is the exact stable root (``switching.stable_asymmetry``).
+"""
+
+import dataclasses
+import math
+
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+from reduced import exact, gillespie, splitting
+from reduced.flux import HydroFlux
+from reduced.models import SimplifiedFlux
+from reduced.switching import mean_first_passage_time, residence_times, stable_asymmetry
+
+from ..executors import replica_seeds
+from ..report import save_figure
+from ..scene import POS, SEED, Field, register_section
+from ..stages import output, stage
+from .theory import system_of
+
+LN10 = math.log(10.0)
+DEFAULTS = dict(simplified_N=[50, 100, 200, 400], simplified_mu=[5.0, 6.0, 8.0], hydro_N=[90, 180, 360],
+                hydro_nbar=225.0, h=0.9, n_replicas=16, n_trials=0, p_target=0.2, langevin=True,
+                langevin_lambda_dt=0.02, langevin_max_N=200, wp_N=30, wp_mu=6.0,
+                wp_replicas=[2, 4, 8, 16, 32], wp_trials=200, wp_t_end=[3e4, 1e5, 3e5, 1e6, 3e6],
+                seed=7)
+register_section("rare", {
+    "simplified_N": Field("list"), "simplified_mu": Field("list"), "hydro_N": Field("list"),
+    "hydro_nbar": Field("float", **POS), "h": Field("float", **POS), "n_replicas": Field("int", lo=2),
+    "n_trials": Field("int", lo=0), "p_target": Field("float", lo=0.0, lo_open=True, hi=0.9),
+    "langevin": Field("bool"), "langevin_lambda_dt": Field("float", lo=0.0, lo_open=True, hi=0.5),
+    "langevin_max_N": Field("int", lo=0), "wp_N": Field("int", lo=4), "wp_mu": Field("float", lo=4.0, lo_open=True),
+    "wp_replicas": Field("list"), "wp_trials": Field("int", lo=2), "wp_t_end": Field("list"), "seed": SEED})
+
+
+def rare_settings(settings):
+    rs = DEFAULTS | settings.get("rare", {})
+    for key in ("simplified_N", "hydro_N", "wp_replicas"):
+        if not all(isinstance(v, int) and not isinstance(v, bool) and v >= 2 for v in rs[key]):
+            raise ValueError(f"rare.{key} must be a list of integers >= 2, got {rs[key]!r}")
+    for key in ("simplified_mu", "wp_t_end"):
+        if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0 for v in rs[key]):
+            raise ValueError(f"rare.{key} must be a list of positive numbers, got {rs[key]!r}")
+    if any(mu <= 4.0 for mu in rs["simplified_mu"]):
+        raise ValueError(f"rare.simplified_mu must lie above the pitchfork mu = 4, got {rs['simplified_mu']!r}")
+    return rs
+
+
+def _models(settings, rs):
+    """(label, model, mu) for every state point of the scene."""
+    out = [("simplified", SimplifiedFlux(N, float(mu)), float(mu))
+           for mu in rs["simplified_mu"] for N in rs["simplified_N"]]
+    s = system_of(settings)
+    for N in rs["hydro_N"]:
+        sN = dataclasses.replace(s, W=N / rs["hydro_nbar"])  # same Nbar, so the same mu
+        out.append(("hydro", HydroFlux(sN, N, rs["h"]), float(sN.mu(rs["h"], rs["hydro_nbar"]))))
+    return out
+
+
+def _relaxation_rate(model, e):
+    """|a'(eps*)| = F(N_l) * stiffness / N (``exact.FixedPoint``)."""
+    fp = min((p for p in exact.fixed_points(model) if p.stable), key=lambda p: abs(p.eps - e))
+    return float(np.exp(model.log_rate(model.N * (0.5 + e)))[()] * fp.stiffness / model.N)
+
+
+def _point_task(args):
+    label, model, mu, method, rs, seed = args
+    e = stable_asymmetry(model)
+    if e is None:
+        return None
+    N = model.N
+    nB = int(round(N * (0.5 + e)))
+    ref_chain = exact.log_mfpt(model, N - nB, nB)
+    ref_fp = exact.log_fp_mfpt(model, -e, e)
+    n_trials = rs["n_trials"] or "auto"
+    if method == "chain":
+        dyn, ref = splitting.ChainDynamics(model), ref_chain
+        dt = math.nan
+    else:
+        dt = rs["langevin_lambda_dt"] / _relaxation_rate(model, e)
+        dyn, ref = splitting.LangevinDynamics(model, dt, method="weak2"), ref_fp
+    r = splitting.splitting_mfpt(dyn, n_trials=n_trials, n_replicas=rs["n_replicas"], p_target=rs["p_target"],
+                                 rng=seed, progress=False)
+    return {"model": label, "N": N, "mu": mu, "eps_star": e, "dynamics": method, "dt": dt,
+            "log10_T": r.log_mfpt / LN10, "log10_T_se": r.log_stderr / LN10, "rel_se": r.log_stderr,
+            "log10_exact_chain": ref_chain / LN10, "log10_exact_fp": ref_fp / LN10,
+            "z": (math.exp(r.log_mfpt - ref) - 1.0) / r.log_stderr if r.log_stderr > 0 else math.nan,
+            "n_interfaces": r.interfaces.size, "n_trials": r.n_trials, "n_replicas": r.n_replicas,
+            "trajectories": r.trajectories, "work": r.work, "cpu_time": r.cpu_time}
+
+
+@stage("rare_mfpt", reads=("system", "rare"), version=1)
+def _rare_mfpt(settings, deps, ctx):
+    rs = rare_settings(settings)
+    tasks = []
+    for label, model, mu in _models(settings, rs):
+        tasks.append((label, model, mu, "chain"))
+        if rs["langevin"] and model.N <= rs["langevin_max_N"]:
+            tasks.append((label, model, mu, "langevin"))
+    seeds = replica_seeds(rs["seed"], len(tasks))
+    rows = ctx.map(_point_task, [t + (rs, s) for t, s in zip(tasks, seeds)])
+    return pd.DataFrame([r for r in rows if r is not None])
+
+
+def _wp_task(args):
+    kind, model, nA, nB, x, seed, n_trials = args
+    if kind == "splitting":
+        r = splitting.splitting_mfpt(model, nA / model.N - 0.5, nB / model.N - 0.5, n_trials=n_trials,
+                                     n_replicas=int(x), rng=seed, progress=False)
+        return r.mfpt, r.mfpt_stderr, r.cpu_time, r.work
+    # brute force with the package's SSA: hysteresis entries at n_A and n_B, so that each
+    # residence is a first passage n_A -> n_B (or its mirror image, with the same law)
+    gillespie.simulate(model, 1e-9, 1e-9, rng=0)  # load the compiled kernel outside the timing
+    g = gillespie.simulate(model, float(x), float(x), n0=nA, rng=seed, eps_in=nB / model.N - 0.5)
+    times = residence_times(g.switching)
+    if times.size < 2:
+        return math.nan, math.nan, g.cpu_time, int(g.events.sum())
+    fp = mean_first_passage_time(times)
+    return fp.mean, fp.stderr, g.cpu_time, int(g.events.sum())
+
+
+@stage("rare_error_vs_time", reads=("rare",), version=1)
+def _rare_error_vs_time(settings, deps, ctx):
+    rs = rare_settings(settings)
+    m = SimplifiedFlux(rs["wp_N"], float(rs["wp_mu"]))
+    e = stable_asymmetry(m)
+    nB = int(round(m.N * (0.5 + e)))
+    nA = m.N - nB
+    ref = exact.mfpt(m, nA, nB)
+    tasks = [("splitting", x) for x in rs["wp_replicas"]] + [("brute force SSA", x) for x in rs["wp_t_end"]]
+    seeds = replica_seeds(rs["seed"] + 1, len(tasks))
+    res = ctx.map(_wp_task, [(k, m, nA, nB, x, s, rs["wp_trials"]) for (k, x), s in zip(tasks, seeds)])
+    rows = [{"method": k, "effort": x, "mfpt": T, "stderr": se, "cpu_time": cpu, "work": w,
+             "exact": ref, "rel_error": abs(T / ref - 1.0), "rel_se": se / ref}
+            for (k, x), (T, se, cpu, w) in zip(tasks, res)]
+    return {"table": pd.DataFrame(rows), "N": m.N, "mu": m.mu, "nA": nA, "nB": nB, "exact": ref}
+
+
+def _figure(tab, wp):
+    fig = Figure(figsize=(9.0, 3.6), layout="constrained")
+    a, b = fig.subplots(1, 2)
+    for (model, dyn), g in tab.groupby(["model", "dynamics"]):
+        ref = g.log10_exact_chain if dyn == "chain" else g.log10_exact_fp
+        a.errorbar(ref, g.log10_T - ref, yerr=g.log10_T_se, fmt="o" if dyn == "chain" else "s", ms=4,
+                   label=f"{model}, {dyn} (vs its exact value)")
+    lang = tab[tab.dynamics == "chain"]
+    a.plot(lang.log10_exact_chain, lang.log10_exact_fp - lang.log10_exact_chain, "k+", ms=6,
+           label="Fokker-Planck minus chain (exact)")
+    a.axhline(0.0, color="0.5", lw=0.8)
+    a.set_xlabel("log10 exact MFPT")
+    a.set_ylabel("log10 (estimate / exact)")
+    a.legend(fontsize=7)
+    t = wp["table"]
+    for k, g in t.groupby("method"):
+        g = g[np.isfinite(g.mfpt)]
+        b.loglog(g.cpu_time, g.rel_error, "o", label=f"{k}: |error|")
+        b.loglog(g.cpu_time, g.rel_se, "--", label=f"{k}: reported SE")
+    b.set_xlabel("CPU time (s)")
+    b.set_ylabel("relative error of the MFPT")
+    b.set_title(f"simplified N = {wp['N']}, mu = {wp['mu']:g}: T = {wp['exact']:.3g}", fontsize=9)
+    b.legend(fontsize=7)
+    return fig
+
+
+@output("rare_switching", needs=("rare_mfpt", "rare_error_vs_time"),
+        doc="splitting (FFS) mean first-passage times against the exact chain and Fokker-Planck values, "
+            "and error against run time beside brute-force SSA")
+def _write_rare(values, out, settings):
+    tab = values["rare_mfpt"]
+    wp = values["rare_error_vs_time"]
+    tab.to_csv(out / "rare_mfpt.csv", index=False)
+    wp["table"].to_csv(out / "rare_error_vs_time.csv", index=False)
+    files = ["rare_mfpt.csv", "rare_error_vs_time.csv"] + [p.name for p in save_figure(_figure(tab, wp), out, "rare_switching")]
+    ch = tab[tab.dynamics == "chain"]
+    lv = tab[tab.dynamics == "langevin"]
+    text = (f"Forward flux sampling of the chain at {len(ch)} state points, exact MFPT from "
+            f"1e{ch.log10_exact_chain.min():.1f} to 1e{ch.log10_exact_chain.max():.1f}: largest |z| = "
+            f"{np.nanmax(np.abs(ch.z)):.2f} (z = (T/T_exact - 1)/SE), relative SE "
+            f"{ch.rel_se.min():.3f}-{ch.rel_se.max():.3f}, CPU {ch.cpu_time.sum():.1f} s in all "
+            f"(largest {ch.cpu_time.max():.1f} s).")
+    if len(lv):
+        gap = (lv.log10_exact_fp - lv.log10_exact_chain)
+        text += (f" Langevin equation (weak order 2) at {len(lv)} points against its Fokker-Planck value: largest "
+                 f"|z| = {np.nanmax(np.abs(lv.z)):.2f}; the diffusion's MFPT differs from the chain's by "
+                 f"{gap.min():+.1f} to {gap.max():+.1f} decades (the Langevin equation's wrong barrier, NOTES.md).")
+    t = wp["table"]
+    text += (f" Error against run time at N = {wp['N']}, mu = {wp['mu']:g} (T = {wp['exact']:.3g}): "
+             + "; ".join(f"{k} best {g.rel_error.min():.3f} in {g.loc[g.rel_error.idxmin(), 'cpu_time']:.2f} s"
+                         for k, g in t[np.isfinite(t.mfpt)].groupby("method")) + ".")
+    return files, text
