@@ -69,8 +69,9 @@ Dynamics interface
 ``ChainDynamics`` (the exact SSA of the birth-death chain, ``reduced.gillespie``
 tables), ``LangevinDynamics`` (the Ito SDE, Euler-Maruyama or weak order 2 with
 reflection at +-1/2, ``reduced.langevin.SDETable``) and, for the disc simulation,
-``reduced.splitting_particles.ParticleDynamics``. Any object with the methods of
-:class:`Dynamics` works.
+``reduced.splitting_particles.ParticleDynamics`` (perturbed copies of the deterministic
+event-driven state; see that module). Any object with the methods of :class:`Dynamics`
+works.
 """
 
 from dataclasses import dataclass
@@ -152,6 +153,7 @@ class Dynamics:
     """
 
     resolution = 0.0
+    markov_in_order = True  # the state is its eps (else basin times from returns are measured)
 
     def snap_up(self, eps):
         return eps
@@ -464,7 +466,9 @@ def _replica(dyn, A, lams, n_trials, seq):
     # high-dimensional dynamics overshoots into A, and the basin time from there differs
     # by O(overshoot / (lambda_0 - eps_start)), so it is measured from those states.
     t1_ret = t1
-    if returns is not None and len(returns) and not np.all(dyn.order(returns) == dyn.order(dyn.initial(A, 1))[0]):
+    same = (getattr(dyn, "markov_in_order", True) and returns is not None
+            and np.all(dyn.order(returns) == dyn.order(dyn.initial(A, 1))[0]))
+    if returns is not None and len(returns) and not same:
         tr = dyn.run_until(dyn.take(returns, gen.integers(len(returns), size=n_trials)), -math.inf, lams[0], st)
         _check_trials(tr, "basin runs from the returns")
         t1_ret = float(tr.elapsed.mean())
@@ -556,8 +560,9 @@ def splitting_mfpt(dynamics, eps_start=None, eps_target=None, *, n_trials="auto"
     max_trajectories : int, optional
         Stop starting replicas once this many trial trajectories ran.
     rel_error : float, optional
-        Stop once the jackknife relative error is below this, in (0, 1) (a sequential
-        stop: the error bar is then very slightly optimistic).
+        Stop once the jackknife relative error is below this, in (0, 1), after at
+        least 16 replicas (a sequential stop: the error bar is then slightly optimistic).
+        The cpu and trajectory budgets stop after at least 8 replicas.
     max_interfaces : int
         Cap on the number of interfaces the pilot places (>= 2).
     rng : None, int, SeedSequence or Generator
@@ -601,7 +606,9 @@ def splitting_mfpt(dynamics, eps_start=None, eps_target=None, *, n_trials="auto"
     if n_replicas is None:
         n_replicas = 16 if all(b is None for b in budgets) else 10**6
     n_replicas = _count("n_replicas", n_replicas, 2)
-    min_replicas = min(8, n_replicas)
+    # a budget may stop only after this many replicas: the jackknife needs a few, and a
+    # stop on the estimated error itself needs more, or it stops on lucky underestimates
+    min_replicas = min(16 if rel_error is not None else 8, n_replicas)
 
     root, info = _root_sequence(rng)
     pilot_seq = root.spawn(1)[0]  # spawned even with fixed interfaces: replica seeds stay put

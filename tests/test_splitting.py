@@ -136,7 +136,7 @@ def test_fixed_interfaces_and_budgets():
     b = splitting.splitting_mfpt(m, n_trials=200, max_trajectories=1, rng=1, progress=False)
     assert b.n_replicas == 8  # the minimum before a budget may stop
     e = splitting.splitting_mfpt(m, n_trials=200, rel_error=0.08, rng=1, progress=False)
-    assert e.rel_stderr <= 0.08 and e.n_replicas > 8
+    assert e.rel_stderr <= 0.08 and e.n_replicas >= 16
 
 
 @pytest.mark.parametrize("kw, name", [

@@ -1,0 +1,180 @@
+"""The event-driven disc simulation (``particles.Simulation``) as a dynamics for
+forward flux sampling (``reduced.splitting``).
+
+States are ``Simulation`` objects; eps = N_l / N - 1/2 (``Simulation.n_left``). A trial
+advances a state in chunks of ``check_dt`` simulated time and looks at n_left after
+each, so a crossing is detected up to ``check_dt`` late, and the state stored at an
+interface is the state at the end of that chunk (it may have moved on by a crossing
+or two: keep ``check_dt`` well below the mean time between slit crossings, ~1/(2F)).
+
+Branching a deterministic dynamics
+----------------------------------
+Between collisions the discs fly on parabolas and the sawtooth floor gives every disc
+the same deterministic kick, so the simulation is deterministic given its state: two
+copies of one state stay identical forever, and FFS trials started from the same stored
+state would all share one fate. Every trial therefore starts from a *perturbed* copy:
+the discs are moved to the current time, their velocities get independent Gaussian
+kicks of relative size ``perturbation`` (default 1e-9 of the rms speed) and are
+rescaled by one common factor so that the kinetic energy is unchanged (positions,
+sides and total energy are exact; momentum changes by ~1e-9 of its scale), and the
+event queue is rebuilt. Hard-disc dynamics is chaotic (Lyapunov time ~ the mean free
+time), so sibling trials decorrelate after ~ln(1e9) ~ 20 mean free times, a few time
+units here, while the physics (energy, momentum, collision rules) is changed by less
+than the rounding of one collision. What the splitting averages over is then the
+diversity of the stored entrance states (different histories), as FFS needs; sibling
+trials that are still correlated when they hit the next interface make each stage's
+binomial error too small, but the replicas are independent, so the jackknife error
+over replicas stays honest.
+
+This module reaches into the simulation's private arrays (``_a``, ``_predict_all``,
+``_eps_chunks``) for the perturbation and to drop the recorded eps series in copies;
+a public ``Simulation.copy()`` and ``Simulation.perturb_velocities(rng, scale)`` would
+remove that (requested from the particles owner).
+"""
+
+import copy
+import math
+
+import numpy as np
+
+from ._validate import positive
+from .splitting import Dynamics, Trials
+
+
+def _count(name, v, lo):
+    if isinstance(v, bool) or int(v) != v or v < lo:
+        raise ValueError(f"{name} must be an integer >= {lo}, got {v!r}")
+    return int(v)
+
+
+class ParticleDynamics(Dynamics):
+    """Disc simulation adapter for :func:`reduced.splitting.splitting_mfpt`.
+
+    Parameters
+    ----------
+    simulation : particles.Simulation
+        A warmed-up template (two-compartment mode). Start states are taken from a
+        copy of it that runs on (see :meth:`initial`); the template is not changed. Best built
+        with ``sample_dt=0`` (no eps series or profiles recorded in the trials).
+    check_dt : float
+        Simulated time between looks at n_left (> 0).
+    decorrelation : float
+        Simulated time between successive start states taken from the running
+        template (> 0; several relaxation times of eps are safe).
+    perturbation : float
+        Relative size of the velocity kicks at every branching (>= 0; 0 only for a
+        stochastic variant of the engine, else all siblings coincide).
+    max_time : float
+        Cap on the simulated time of one trial (a capped trial raises).
+    """
+
+    markov_in_order = False  # the state is not n_left alone
+
+    def __init__(self, simulation, check_dt, *, decorrelation=10.0, perturbation=1e-9, max_time=1e7):
+        if getattr(simulation, "mode", None) != "two-compartment":
+            raise ValueError("simulation must be a particles.Simulation in two-compartment mode")
+        self.template = simulation
+        self.N = int(simulation.N)
+        self.resolution = 1.0 / self.N
+        self.check_dt = positive("check_dt", check_dt)
+        p = float(perturbation)
+        if not (math.isfinite(p) and p >= 0.0):
+            raise ValueError(f"perturbation must be a finite number >= 0, got {perturbation!r}")
+        self.perturbation = p
+        self.max_time = positive("max_time", max_time)
+        self.decorrelation = positive("decorrelation", decorrelation)
+        self._start = {}
+
+    def snap_up(self, eps):
+        return math.ceil(self.N * (0.5 + eps) - 1e-9) / self.N - 0.5
+
+    def _copy(self, sim):
+        chunks, sim._eps_chunks = sim._eps_chunks, []
+        try:
+            out = copy.deepcopy(sim)
+        finally:
+            sim._eps_chunks = chunks
+        return out
+
+    def initial(self, eps, size):
+        """``size`` distinct start states in A = {eps' <= eps}: a source copy of the
+        template runs on, and a state is taken each time it is in A at least
+        ``decorrelation`` after the previous one (never reused, so replicas stay
+        independent). Copies of one state would not do: the basin runs are too short
+        for the perturbations to grow, so all entrance states at lambda_0 would share
+        one history. The source's running is preparation, not part of any passage."""
+        src = self._start.get(eps)
+        if src is None:
+            src = self._start[eps] = [self._copy(self.template), -math.inf]
+        out = []
+        t0 = src[0].t
+        while len(out) < size:
+            s = src[0]
+            if s.n_left / self.N - 0.5 <= eps + 1e-12 and s.t - src[1] >= self.decorrelation:
+                out.append(self._copy(s))
+                src[1] = s.t
+                t0 = s.t
+                continue
+            if s.t - t0 > self.max_time:
+                raise RuntimeError(f"the template did not return to eps <= {eps} within max_time")
+            s.run(t=self.check_dt, progress=False)
+        return out
+
+    def order(self, states):
+        return np.array([s.n_left / self.N - 0.5 for s in states])
+
+    def take(self, states, idx):
+        return [self._copy(states[i]) for i in np.asarray(idx).ravel()]
+
+    def streams(self, seq):
+        return np.random.default_rng(seq)
+
+    def perturb(self, sim, rng):
+        """Kick the velocities (relative rms ``perturbation``) at constant kinetic energy."""
+        if self.perturbation == 0.0:
+            return
+        a = sim._a
+        t, g = sim.t, sim.system.g
+        dt = t - a["tl"]
+        a["x"] += a["vx"] * dt
+        a["z"] += (a["vz"] - 0.5 * g * dt) * dt
+        a["vz"] -= g * dt
+        a["tl"][:] = t
+        ke = float(np.sum(a["vx"] ** 2 + a["vz"] ** 2))
+        scale = self.perturbation * math.sqrt(ke / self.N)
+        a["vx"] += scale * rng.standard_normal(self.N)
+        a["vz"] += scale * rng.standard_normal(self.N)
+        f = math.sqrt(ke / float(np.sum(a["vx"] ** 2 + a["vz"] ** 2)))
+        a["vx"] *= f
+        a["vz"] *= f
+        sim._predict_all()
+
+    def run_until(self, states, lo, hi, rng):
+        m = len(states)
+        elapsed = np.empty(m)
+        code = np.empty(m, dtype=np.int8)
+        mx = np.empty(m)
+        work = 0
+        N = self.N
+        for i, s in enumerate(states):
+            self.perturb(s, rng)
+            t0, c0 = s.t, s.counts["pair"]
+            e = s.n_left / N - 0.5
+            top = e
+            code[i] = -1
+            while True:
+                if e >= hi - 1e-12:
+                    code[i] = 1
+                    break
+                if e <= lo + 1e-12:
+                    code[i] = 0
+                    break
+                if s.t - t0 > self.max_time:
+                    break
+                s.run(t=self.check_dt, progress=False)
+                e = s.n_left / N - 0.5
+                top = max(top, e)
+            elapsed[i] = s.t - t0
+            mx[i] = top
+            work += s.counts["pair"] - c0
+        return Trials(list(states), elapsed, code, mx, int(work))
