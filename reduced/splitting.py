@@ -46,7 +46,12 @@ states), so the estimate pooled over R independent replicas is the ratio of thei
 ``T = mean(num_r) / mean(P_r)``; it is consistent (bias O(1/R)), and its standard error is
 the jackknife over replicas, which the tests check for honesty (z-scores over seeds).
 Products of probabilities are kept in log space (P can be far below 1e-300).
-The rate is k = 1/T with the same relative error.
+The rate is k = 1/T with the same relative error. For a state with memory beyond eps
+(the disc simulation: ``markov_in_order = False``) the stages start from entrance
+states at lambda_0 reached from re-entry states (after a burn-in batch of stage-0
+trials), the steady cycle; the first cycle's own excursion statistics are not
+estimated separately (a correction of order the excursion time, negligible unless T is
+small).
 
 Interface placement (rule)
 --------------------------
@@ -443,6 +448,23 @@ def _replica(dyn, A, lams, n_trials, seq):
     t1 = float(tr.elapsed.mean())
     work, runs = tr.work, n_trials
     pool = tr.states
+    t1_ret = None
+    if not getattr(dyn, "markov_in_order", True) and M > 0:
+        # A state with memory beyond eps (the disc simulation) re-enters A unlike a
+        # typical state in A, and leaves it again unlike one: a burn-in batch of
+        # stage-0 trials gives re-entry states, basin runs from those give t_1' and the
+        # steady entrance states at lambda_0 that the stages start from.
+        tr = dyn.run_until(dyn.take(pool, gen.integers(len(pool), size=n_trials)), A, lams[1], st)
+        _check_trials(tr, "burn-in stage")
+        work, runs = work + tr.work, runs + n_trials
+        back = np.flatnonzero(tr.code == 0)
+        if back.size:
+            tr = dyn.run_until(dyn.take(tr.states, back[gen.integers(back.size, size=n_trials)]),
+                               -math.inf, lams[0], st)
+            _check_trials(tr, "basin runs from the returns")
+            work, runs = work + tr.work, runs + n_trials
+            t1_ret = float(tr.elapsed.mean())
+            pool = tr.states
     logp = np.full(M, -math.inf)
     D = np.zeros(M)
     succ = np.zeros(M, dtype=np.int64)
@@ -453,7 +475,7 @@ def _replica(dyn, A, lams, n_trials, seq):
         _check_trials(tr, f"stage {i}")
         work, runs = work + tr.work, runs + n_trials
         ok = np.flatnonzero(tr.code == 1)
-        if i == 0:
+        if i == 0 and t1_ret is None:
             returns = dyn.take(tr.states, np.flatnonzero(tr.code == 0))
         D[i] = tr.elapsed.mean()
         succ[i] = ok.size
@@ -465,9 +487,10 @@ def _replica(dyn, A, lams, n_trials, seq):
     # for the skip-free chain that is the start state itself; a time-stepped or
     # high-dimensional dynamics overshoots into A, and the basin time from there differs
     # by O(overshoot / (lambda_0 - eps_start)), so it is measured from those states.
+    if t1_ret is not None:
+        return t1, t1_ret, logp, D, succ, work, runs
     t1_ret = t1
-    same = (getattr(dyn, "markov_in_order", True) and returns is not None
-            and np.all(dyn.order(returns) == dyn.order(dyn.initial(A, 1))[0]))
+    same = (returns is not None and np.all(dyn.order(returns) == dyn.order(dyn.initial(A, 1))[0]))
     if returns is not None and len(returns) and not same:
         tr = dyn.run_until(dyn.take(returns, gen.integers(len(returns), size=n_trials)), -math.inf, lams[0], st)
         _check_trials(tr, "basin runs from the returns")

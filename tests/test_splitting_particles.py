@@ -1,0 +1,75 @@
+"""The disc-simulation adapter of the splitting estimator (reduced.splitting_particles):
+branching needs the velocity perturbation (the engine is deterministic), the
+perturbation leaves energy and positions alone, and FFS on the engine agrees with
+direct first passages of the same engine."""
+
+import math
+
+import numpy as np
+import pytest
+
+particles = pytest.importorskip("particles")
+
+from reduced import System, splitting  # noqa: E402
+from reduced.splitting_particles import ParticleDynamics  # noqa: E402
+
+N, W, H = 20, 0.1, 0.5
+
+
+@pytest.fixture(scope="module")
+def template():
+    s = System(W=W)
+    sim = particles.Simulation(s, N, H, rng=3, T0=s.T_inf(N / W / 2), sample_dt=0.0)
+    sim.run(t=20.0, progress=False)
+    return sim
+
+
+def _state(sim):
+    snap = sim.snapshot()
+    return snap[["x", "z"]].to_numpy(), snap[["vx", "vz"]].to_numpy()
+
+
+def test_copies_are_deterministic_and_perturbed_copies_diverge(template):
+    dyn0 = ParticleDynamics(template, 0.5, perturbation=0.0)
+    a, b = dyn0.take([template], [0, 0])
+    for s in (a, b):
+        dyn0.perturb(s, np.random.default_rng(0))
+        s.run(t=20.0, progress=False)
+    assert np.array_equal(_state(a)[0], _state(b)[0])  # no randomness: identical futures
+
+    dyn = ParticleDynamics(template, 0.5, perturbation=1e-9)
+    c, d = dyn.take([template], [0, 0])
+    x0, v0 = _state(c)
+    rng = np.random.default_rng(1)
+    dyn.perturb(c, rng)
+    x1, v1 = _state(c)
+    assert np.allclose(x1, x0, rtol=0, atol=1e-12)  # positions untouched
+    assert np.sum(v1 ** 2) == pytest.approx(np.sum(v0 ** 2), rel=1e-12)  # kinetic energy kept
+    assert 0 < np.abs(v1 - v0).max() < 1e-7
+    dyn.perturb(d, rng)
+    for s in (c, d):
+        s.run(t=20.0, progress=False)
+    assert np.abs(_state(c)[0] - _state(d)[0]).max() > 1e-3  # chaos: the kick grew
+
+
+def test_ffs_on_the_engine_agrees_with_direct_first_passages(template):
+    # a short passage in a monostable state (eps from -0.2 to 0.2, T ~ 18): cheap to
+    # simulate directly, so the splitting machinery (interfaces, resampling, perturbed
+    # branching, burn-in to the steady entrance states) is checked against brute force
+    A, B = -0.2, 0.2
+    dyn = ParticleDynamics(template, 0.1, decorrelation=2.0)
+    direct = splitting.direct_mfpt(dyn, A, B, n_runs=300, rng=4)
+    r = splitting.splitting_mfpt(dyn, A, B, n_trials=40, n_pilot=40, n_replicas=10, rng=5, progress=False)
+    assert r.interfaces.size >= 2 and np.all(r.p_cond < 0.5)
+    diff = r.mfpt - direct.mfpt
+    assert abs(diff) < 3.0 * math.hypot(r.mfpt_stderr, direct.mfpt_stderr)
+    assert r.rel_stderr < 0.3 and direct.mfpt_stderr < 0.1 * direct.mfpt
+
+
+def test_adapter_validation(template):
+    with pytest.raises(ValueError, match="check_dt"):
+        ParticleDynamics(template, 0.0)
+    with pytest.raises(ValueError, match="perturbation"):
+        ParticleDynamics(template, 0.1, perturbation=-1.0)
+    with pytest.raises(ValueError, match="eps_start"):
+        splitting.splitting_mfpt(ParticleDynamics(template, 0.1), progress=False)
