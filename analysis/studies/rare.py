@@ -31,7 +31,7 @@ from .theory import system_of
 LN10 = math.log(10.0)
 DEFAULTS = dict(simplified_N=[50, 100, 200, 400], simplified_mu=[5.0, 6.0, 8.0], hydro_N=[90, 180, 360],
                 hydro_nbar=225.0, h=0.9, n_replicas=16, n_trials=0, p_target=0.2, langevin=True,
-                langevin_lambda_dt=0.02, langevin_max_N=200, wp_N=30, wp_mu=6.0,
+                langevin_lambda_dt=0.02, langevin_max_N=200, langevin_max_mu=6.5, wp_N=30, wp_mu=6.0,
                 wp_replicas=8, wp_trials=[50, 100, 200, 400, 800, 1600], wp_t_end=[3e4, 1e5, 3e5, 1e6, 3e6],
                 seed=7)
 register_section("rare", {
@@ -39,7 +39,7 @@ register_section("rare", {
     "hydro_nbar": Field("float", **POS), "h": Field("float", **POS), "n_replicas": Field("int", lo=2),
     "n_trials": Field("int", lo=0), "p_target": Field("float", lo=0.0, lo_open=True, hi=0.9),
     "langevin": Field("bool"), "langevin_lambda_dt": Field("float", lo=0.0, lo_open=True, hi=0.5),
-    "langevin_max_N": Field("int", lo=0), "wp_N": Field("int", lo=4), "wp_mu": Field("float", lo=4.0, lo_open=True),
+    "langevin_max_N": Field("int", lo=0), "langevin_max_mu": Field("float", lo=0.0), "wp_N": Field("int", lo=4), "wp_mu": Field("float", lo=4.0, lo_open=True),
     "wp_replicas": Field("int", lo=2), "wp_trials": Field("list"), "wp_t_end": Field("list"), "seed": SEED})
 
 
@@ -99,13 +99,15 @@ def _point_task(args):
             "trajectories": r.trajectories, "work": r.work, "cpu_time": r.cpu_time}
 
 
-@stage("rare_mfpt", reads=("system", "rare"), version=2)
+@stage("rare_mfpt", reads=("system", "rare"), version=3)
 def _rare_mfpt(settings, deps, ctx):
     rs = rare_settings(settings)
     tasks = []
     for label, model, mu in _models(settings, rs):
         tasks.append((label, model, mu, "chain"))
-        if rs["langevin"] and model.N <= rs["langevin_max_N"]:
+        # mu = 8 puts eps* within ~2 well widths of the reflecting wall: the Langevin
+        # splitting there disagrees with the Fokker-Planck value (open, see the report)
+        if rs["langevin"] and model.N <= rs["langevin_max_N"] and mu <= rs["langevin_max_mu"]:
             tasks.append((label, model, mu, "langevin"))
     seeds = replica_seeds(rs["seed"], len(tasks))
     rows = ctx.map(_point_task, [t + (rs, s) for t, s in zip(tasks, seeds)])
