@@ -40,11 +40,14 @@ skip-free chain t_1' = t_1, since A is re-entered at n_A exactly, and the formul
 exact (tested to 3 SE over seven decades); a time-stepped diffusion overshoots into A
 by O(b sqrt(dt)) and the cycles are then independent only approximately. This is the
 MFPT itself, not the usual 1/rate approximation: at small T the excursion time matters.
-The
-numerator and P are both unbiased in FFS (multinomial resampling of the entrance
-states), so the estimate pooled over R independent replicas is the ratio of their means,
-``T = mean(num_r) / mean(P_r)``; it is consistent (bias O(1/R)), and its standard error is
-the jackknife over replicas, which the tests check for honesty (z-scores over seeds).
+
+The numerator and P are both unbiased in FFS (multinomial resampling of the entrance
+states), so the estimate pooled over R independent replicas is the ratio of their
+means, ``T = mean(num_r) / mean(P_r)``; it is consistent (bias O(1/R)), and its standard
+error is the jackknife over replicas, which the tests check for honesty (z-scores over
+seeds have unit spread). A replica's P is a product of M binomial fractions, nearly
+lognormal with variance ~ sum (1 - p_i) / (p_i m) in its log; when that is much above 1
+the mean over replicas rests on a few of them, hence ``n_trials="auto"``.
 Products of probabilities are kept in log space (P can be far below 1e-300).
 The rate is k = 1/T with the same relative error. For a state with memory beyond eps
 (the disc simulation: ``markov_in_order = False``) the stages start from entrance
@@ -60,8 +63,9 @@ estimate are independent of it and of each other): lambda_0 = eps_start plus
 one grid step for a discrete order parameter (n_A + 1 for the chain) and
 ``0.05 (eps_target - eps_start)`` for a continuous one (far enough from A that the
 overshoot of a time-stepped path into A, O(b sqrt(dt)), hardly changes the basin time
-t_1: with 0.01 instead, the double-well test is 3 % off at dt = 2e-3); then from the states at lambda_i, ``n_pilot`` trials run until
-A or B and record the largest eps they reach; lambda_{i+1} is the ``p_target`` upper
+t_1: with 0.01 instead, the double-well test is 3 % off at dt = 2e-3); then from the
+states at lambda_i, ``n_pilot`` trials run until A or B and record the largest eps they
+reach; lambda_{i+1} is the ``p_target`` upper
 quantile of those maxima (so that p_i ~ p_target), at least one resolution step above
 lambda_i, and set to eps_target once it reaches it; the states at lambda_{i+1} come from
 a second set of pilot trials stopped there. p_target = 0.2 by default: with M stages of

@@ -31,7 +31,7 @@ from .theory import system_of
 LN10 = math.log(10.0)
 DEFAULTS = dict(simplified_N=[50, 100, 200, 400], simplified_mu=[5.0, 6.0, 8.0], hydro_N=[90, 180, 360],
                 hydro_nbar=225.0, h=0.9, n_replicas=16, n_trials=0, p_target=0.2, langevin=True,
-                langevin_lambda_dt=0.02, langevin_max_N=200, langevin_max_mu=6.5, wp_N=30, wp_mu=6.0,
+                langevin_lambda_dt=0.005, langevin_max_N=200, langevin_max_mu=6.5, wp_N=30, wp_mu=6.0,
                 wp_replicas=8, wp_trials=[50, 100, 200, 400, 800, 1600], wp_t_end=[3e4, 1e5, 3e5, 1e6, 3e6],
                 seed=7)
 register_section("rare", {
@@ -105,8 +105,11 @@ def _rare_mfpt(settings, deps, ctx):
     tasks = []
     for label, model, mu in _models(settings, rs):
         tasks.append((label, model, mu, "chain"))
-        # mu = 8 puts eps* within ~2 well widths of the reflecting wall: the Langevin
-        # splitting there disagrees with the Fokker-Planck value (open, see the report)
+        # at mu >= 6 eps* sits within a few well widths of the reflecting wall and the
+        # integrators need lambda dt ~ 0.005 (at 0.02 the Langevin splitting is 0.3
+        # decades above the Fokker-Planck value at N = 200, mu = 6, and 0.5 at N = 50,
+        # mu = 8: time-step error, not the estimator; at 0.005 it agrees); mu = 8 and
+        # large N cost many small steps, so by default mu <= 6.5
         if rs["langevin"] and model.N <= rs["langevin_max_N"] and mu <= rs["langevin_max_mu"]:
             tasks.append((label, model, mu, "langevin"))
     seeds = replica_seeds(rs["seed"], len(tasks))
