@@ -17,10 +17,12 @@ the discs are moved to the current time, their velocities get independent Gaussi
 kicks of relative size ``perturbation`` (default 1e-9 of the rms speed) and are
 rescaled by one common factor so that the kinetic energy is unchanged (positions,
 sides and total energy are exact; momentum changes by ~1e-9 of its scale), and the
-event queue is rebuilt. Hard-disc dynamics is chaotic (Lyapunov time ~ the mean free
-time), so sibling trials decorrelate after ~ln(1e9) ~ 20 mean free times, a few time
-units here, while the physics (energy, momentum, collision rules) is changed by less
-than the rounding of one collision. What the splitting averages over is then the
+event queue is rebuilt. Hard-disc dynamics is strongly chaotic: at N = 40, W = 0.2,
+h = 1.16 a difference at rounding level (1e-16) grows to 1e-10 in 0.5 time units and to
+O(1) in 2, and a 1e-9 kick is O(1) after ~1 time unit (measured; re-predicting the
+queue without a kick reproduces the trajectory to rounding), so siblings decorrelate
+within a few slit crossings, while the physics (energy, momentum, collision rules) is
+changed by less than the rounding of a few collisions. What the splitting averages over is then the
 diversity of the stored entrance states (different histories), as FFS needs; sibling
 trials that are still correlated when they hit the next interface make each stage's
 binomial error too small, but the replicas are independent, so the jackknife error

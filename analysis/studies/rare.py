@@ -212,9 +212,9 @@ def _write_rare(values, out, settings):
 # fed by the flux measured in the same engine
 # ----------------------------------------------------------------------------------
 
-P_DEFAULTS = dict(enabled=True, N=40, W=0.2, h=1.16, t_warm=200.0, t_measure=30000.0, sample_dt=0.2,
+P_DEFAULTS = dict(enabled=True, N=40, W=0.2, h=1.16, t_warm=200.0, t_measure=200000.0, sample_dt=0.2,
                   check_dt=0.2, decorrelation=10.0, perturbation=1e-9, n_trials=50, n_pilot=50,
-                  n_replicas=8, p_target=0.2, seed=11)
+                  n_replicas=16, p_target=0.2, seed=11)
 register_section("rare_particles", {
     "enabled": Field("bool"), "N": Field("int", lo=8), "W": Field("float", **POS), "h": Field("float", **POS),
     "t_warm": Field("float", lo=0.0), "t_measure": Field("float", **POS), "sample_dt": Field("float", **POS),
@@ -283,7 +283,7 @@ def _ffs_disc_task(args):
             "replicas": r.n_replicas}
 
 
-@stage("rare_particles", reads=("system", "rare_particles"), version=1)
+@stage("rare_particles", reads=("system", "rare_particles"), version=2)
 def _rare_particles(settings, deps, ctx):
     from reduced.switching import switching_times
 
@@ -355,6 +355,10 @@ def _write_rare_particles(values, out, settings):
     files = ["rare_particles.csv", "rare_particles_flux.csv"] + [p.name for p in save_figure(fig, out, "rare_particles")]
     d = (f"{v['direct_mfpt']:.4g} +- {v['direct_stderr']:.2g} from {v['direct_passages']} passages"
          if v["direct_mfpt"] is not None else f"not measurable ({v['direct_passages']} passages in t = {v['direct_time']:g})")
+    if v["direct_mfpt"] is not None:
+        gap = f["mfpt"] - v["direct_mfpt"]
+        err = math.hypot(f["stderr"], v["direct_stderr"])
+        d += f"; FFS minus direct = {gap:.3g} +- {err:.2g} ({gap / err:+.1f} SE)"
     text = (f"N = {N} discs, W = {v['W']}, h = {v['h']} (simplified mu = {v['mu']:.2f}); first passage from n = {v['nA']} "
             f"to n = {v['nB']} (the hydrodynamic eps* = {v['eps_star_hydro']:.3f}). FFS on the disc simulation: "
             f"{f['mfpt']:.4g} +- {f['stderr']:.2g} ({f['replicas']} replicas, {f['trajectories']} trials, "
@@ -362,5 +366,9 @@ def _write_rare_particles(values, out, settings):
             f"{', '.join(str(int(x)) for x in f['interfaces'])}). Direct disc simulation: {d} "
             f"({v['direct_cpu']:.0f} s CPU). Exact chain with the flux measured in the direct run: "
             f"{v['T_chain_measured']:.4g}; with the hydrodynamic flux: {v['T_chain_hydro']:.4g}. "
-            f"Branching perturbs velocities by a relative 1e-9 at constant energy (reduced/splitting_particles.py).")
+            f"The two simulation estimates measure the same engine; the chains are Markov in n, which the "
+            f"disc system is not (its occupation histogram here has a central hump besides the two states, "
+            f"and quick back-and-forth recrossings of the slit inflate the measured F), so their distance "
+            f"from the simulation is the reduced model's error. Branching perturbs velocities by a relative "
+            f"1e-9 at constant energy; siblings decorrelate within ~2 time units (reduced/splitting_particles.py).")
     return files, text
