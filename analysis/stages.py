@@ -116,11 +116,14 @@ def _store(path, value):
 
 @dataclass
 class Context:
-    """What a stage may use besides its settings: the executor and run-wide options."""
+    """What a stage may use besides its settings: the executor, run-wide options and
+    the cache folder (None when caching is off), which long tasks use to keep their
+    finished work and checkpoints (:func:`task_cache`)."""
 
     executor: object = None
     quick: bool = False
     progress: bool = True
+    cache: object = None
 
     def map(self, func, *iterables):
         if self.executor is None:
@@ -137,10 +140,37 @@ class RunRecord:
     timings: dict = field(default_factory=dict)
 
 
+def task_cache(cache, kind, description):
+    """(path of the finished result, path for checkpoints) of one long task inside a
+    stage, keyed by its description, or (None, None) without a cache: a stage killed
+    half-way keeps the tasks it finished and resumes the one it was running."""
+    if cache is None:
+        return None, None
+    key = make_key({"kind": kind, **description})[:40]
+    folder = Path(cache) / "tasks"
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder / f"{kind}-{key}.pkl", folder / f"{kind}-{key}.ckpt"
+
+
+def load_result(path):
+    """A task's stored result, or None (absent or unreadable)."""
+    if path is None:
+        return None
+    found, value = _load(path)
+    return value if found else None
+
+
+def store_result(path, value):
+    if path is not None:
+        _store(Path(path), value)
+
+
 def run_stages(names, settings, ctx, *, cache=None):
     """Compute (or load) the stages ``names`` in order."""
     rec = RunRecord()
     folder = cache_dir(cache) / "stages"
+    if cache is not False and ctx.cache is None:
+        ctx.cache = str(cache_dir(cache))
     for name in names:
         st = STAGES[name]
         desc = {"stage": name, "version": st.version, "settings": _subset(settings, st.reads),

@@ -1,0 +1,89 @@
+"""The built-in scenes with the disc simulation: quick variants end to end, physics
+checks on their tables, and resumption of an interrupted disc run."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from analysis import run as run_mod
+from analysis.studies import discs
+from particles import Simulation
+from reduced import System
+
+
+def _quick(name, tmp_path):
+    out = tmp_path / name
+    rec = run_mod.run_scene(name, out, quick=True, cache=tmp_path / "cache", max_workers=1, progress=False)
+    return out, rec
+
+
+def test_fig2_simulated_column_integrates_to_nbar(tmp_path):
+    out, _ = _quick("fig2", tmp_path)
+    df = pd.read_csv(out / "profiles_discs.csv")
+    assert {"z", "n_sim", "T_sim", "n_full", "T_full", "n_const"} <= set(df.columns)
+    dz = df.z.iloc[1] - df.z.iloc[0]
+    assert df.n_sim.sum() * dz == pytest.approx(320 / 1.6, rel=1e-9)  # every disc is binned
+    # above the dense bottom layer the simulated column is close to the full theory
+    mid = df[(df.z > 0.15) & (df.z < 0.6)]
+    assert np.all(np.abs(mid.T_sim / mid.T_full - 1) < 0.2)
+    assert (out / "fig2_profiles_discs.png").stat().st_size > 0
+
+
+def test_fig3_tables_and_critical_heights(tmp_path):
+    out, rec = _quick("fig3", tmp_path)
+    discs_t = pd.read_csv(out / "fig3_discs.csv")
+    assert {"h", "mean_abs", "mean_abs_se", "binder", "binder_se", "std_within", "pair_collisions"} <= set(discs_t.columns)
+    assert np.all(discs_t.mean_abs_se > 0) and np.all(discs_t.pair_collisions > 0)
+    hop = pd.read_csv(out / "fig3_hopping.csv")
+    crit = pd.read_csv(out / "fig3_critical.csv").set_index("source").h_c
+    # the exact hopping chain: |eps| grows with h and, far above h_c, approaches the
+    # full theory's stable root (N = 360 is large)
+    assert np.all(np.diff(hop.mean_abs) > -1e-12)
+    full = pd.read_csv(out / "bifurcation.csv")
+    top = full[(full.theory == "full") & (full.eps > 0) & full.stable & (full.h > 1.2)]
+    h = top.h.iloc[0]
+    assert np.interp(h, hop.h, hop.mean_abs) == pytest.approx(top.eps.iloc[0], abs=0.01)
+    # the finite-N (Binder) critical height of the chain is close to the theory's
+    assert crit["hopping model (exact, Binder)"] == pytest.approx(crit["full theory"], rel=0.05)
+    assert crit["simplified theory"] < crit["full theory"]
+
+
+def test_fig4_compares_three_dynamics(tmp_path):
+    out, _ = _quick("fig4", tmp_path)
+    df = pd.read_csv(out / "fig4_eps.csv")
+    assert set(df.source) == {"discs", "hopping model", "Langevin (weak2)"}
+    assert df.eps.between(-0.5, 0.5).all()
+    text = (out / "report.md").read_text()
+    assert "W = 0.8" in text and "Nbar = N/W = 225" in text
+
+
+def test_crosscheck_table(tmp_path):
+    out, _ = _quick("crosscheck", tmp_path)
+    df = pd.read_csv(out / "crosscheck.csv")
+    assert df.model.nunique() == 3
+    for col in ("disc_mean_abs", "disc_mean_abs_se", "model_mean_abs", "z_mean_abs", "disc_std", "model_std", "z_std"):
+        assert np.all(np.isfinite(df[col])), col
+    # hydrodynamic hopping chain and its diffusion agree closely on <|eps|> (large N)
+    hyd = df.set_index("model").model_mean_abs
+    assert hyd["hopping, hydrodynamic flux (exact)"] == pytest.approx(hyd["Langevin, hydrodynamic flux (Fokker-Planck)"], rel=0.02)
+
+
+def test_an_interrupted_disc_run_resumes_and_finished_runs_are_kept(tmp_path, monkeypatch):
+    s = System(W=0.4)
+    seed = np.random.SeedSequence(3).spawn(1)[0]
+    args = (s.params(), 24, 0.6, 5.0, 20.0, 0.5, 1e-5, None, seed, str(tmp_path / "c"))
+    whole = discs._disc_task(args[:-1] + (None,))  # no cache: one uninterrupted run
+    # an interrupted run: its checkpoint written half-way through the warm-up
+    done, ckpt = discs.task_cache(str(tmp_path / "c"), "disc-run", {
+        "system": s.params(), "N": 24, "h": 0.6, "t_warmup": 5.0, "t_run": 20.0, "sample_dt": 0.5,
+        "tc": 1e-5, "v_elastic": None, "seed": [seed.entropy, list(seed.spawn_key)]})
+    sim = Simulation(s, 24, 0.6, rng=seed, tc=1e-5, sample_dt=0.5, T0=s.T_inf(24 / 0.4 / 2))
+    sim.run(until=2.5, progress=False)
+    sim.save(ckpt)
+    resumed = discs._disc_task(args)
+    np.testing.assert_array_equal(resumed["eps"], whole["eps"])
+    assert not ckpt.exists() and done.exists()
+    # a finished run is loaded, not run again
+    monkeypatch.setattr(discs, "Simulation", None)
+    again = discs._disc_task(args)
+    np.testing.assert_array_equal(again["eps"], whole["eps"])
