@@ -91,3 +91,34 @@ def test_every_builtin_scene_is_valid():
     from analysis.scene import builtin_names
     for name in builtin_names():
         run_mod.load_scene(name)
+
+
+HYDRO_HOPPING = """
+name = "t-hydro-hopping"
+outputs = ["hopping"]
+[system]
+W = 0.2
+[hopping]
+model = "hydro"
+N = 24
+h = 0.9
+t_end = 200.0
+dt_sample = 1.0
+n_replicas = 1
+seed = 1
+"""
+
+
+def test_hydrodynamic_rates_are_solved_once_and_reused(tmp_path, monkeypatch):
+    kw = dict(cache=tmp_path / "c", max_workers=1)
+    monkeypatch.setenv("SANDDEMON_CACHE", str(tmp_path / "c"))
+    run_mod.run_scene(_write(tmp_path, HYDRO_HOPPING), tmp_path / "o1", **kw)
+
+    def forbidden(*a, **k):
+        raise AssertionError("a profile was solved again")
+
+    monkeypatch.setattr("reduced.flux.solve_profile", forbidden)
+    # another seed: the hopping stage runs again, its flux table comes from the cache
+    rec = run_mod.run_scene(_write(tmp_path, HYDRO_HOPPING.replace("seed = 1", "seed = 2"), "s2.toml"),
+                            tmp_path / "o2", **kw)
+    assert rec.ran == ["hopping"]

@@ -394,11 +394,15 @@ def _write_crosscheck(values, out, settings):
                              diff_std=st.std_within - sd, z_std=(st.std_within - sd) / st.std_within_se))
     df = pd.DataFrame(rows)
     df.to_csv(out / "crosscheck.csv", index=False)
-    worst = df.groupby("model")[["z_mean_abs", "z_std"]].apply(lambda g: g.abs().max())
-    summary = "; ".join(f"{m}: max |z| {r.z_mean_abs:.1f} in <|eps|>, {r.z_std:.1f} in the std"
-                        for m, r in worst.iterrows())
-    text = ("Differences disc - model in units of the disc estimate's standard error (batch means) at each h. "
-            + summary + ". The hopping model fed by the flux measured in the same runs tests the Markov "
-            "assumption (uncorrelated slit passages); the hydrodynamic one adds the error of the column theory; "
-            "the Langevin equation adds the diffusion approximation.")
+    parts = []
+    for m, g in df.groupby("model", sort=False):
+        ok = int(np.sum((np.abs(g.z_mean_abs) < 3) & (np.abs(g.z_std) < 3)))
+        parts.append(f"{m}: within 3 SE in both <|eps|> and the std at {ok} of {len(g)} heights "
+                     f"(max |z| {g.z_mean_abs.abs().max():.1f} and {g.z_std.abs().max():.1f})")
+    text = ("Differences disc - model in units of the disc estimate's standard error (batch means), "
+            "one row per height and model in crosscheck.csv. " + "; ".join(parts) + ". The hopping chain "
+            "fed by the flux measured in the same runs tests the Markov assumption of the hopping model "
+            "(uncorrelated slit passages); the hydrodynamic flux adds the error of the column theory; the "
+            "Langevin equation adds the diffusion approximation. Runs that have not left the symmetric state "
+            "by the end of the warm-up show up as large |z| against the bistable models.")
     return ["crosscheck.csv"], text
