@@ -125,10 +125,15 @@ class Context:
     progress: bool = True
     cache: object = None
 
-    def map(self, func, *iterables):
-        if self.executor is None:
-            return list(map(func, *iterables))
-        return list(self.executor.map(func, *iterables))
+    def map(self, func, *iterables, desc=None):
+        """``[func(*args) ...]`` in order, on the executor, with a progress bar."""
+        items = [list(it) for it in iterables]
+        n = len(items[0]) if items else 0
+        it = map(func, *items) if self.executor is None else self.executor.map(func, *items)
+        if self.progress and n > 1:
+            from tqdm.auto import tqdm
+            it = tqdm(it, total=n, desc=desc or getattr(func, "__name__", "tasks").strip("_"), unit="task")
+        return list(it)
 
 
 @dataclass
