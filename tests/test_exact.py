@@ -366,3 +366,27 @@ def test_fp_quadrature_is_converged_at_large_N(N, mu, x0, y):
     fine = ex._log_fp_mfpt_up(d, x0, y, max_dphi=2.0, cutoff=150.0)
     assert ex.log_fp_mfpt(m, x0, y) == pytest.approx(fine, abs=1e-7)
     assert ex._log_normalization(d) == pytest.approx(ex._log_normalization(d, 1.0, 200.0), abs=1e-9)
+
+
+def test_integrated_autocorrelation_time_against_the_generator():
+    """tau = int C(t) dt / C(0) from the dense generator: C(t) = f' P diag(pi) exp(Qt) f,
+    integrated as -f' diag(pi) Q^+ f (pseudo-inverse on the mean-zero subspace)."""
+    import scipy.linalg
+    from reduced.exact import integrated_autocorrelation_time
+    for N, mu in ((12, 3.0), (20, 5.0), (25, 6.5)):
+        m = SimplifiedFlux(N, mu)
+        ld, lu = m.log_rates()
+        Q = np.zeros((N + 1, N + 1))
+        for n in range(N + 1):
+            if n < N:
+                Q[n, n + 1] = np.exp(lu[n])
+            if n > 0:
+                Q[n, n - 1] = np.exp(ld[n])
+            Q[n, n] = -Q[n].sum()
+        pi = scipy.linalg.null_space(Q.T)[:, 0]
+        pi /= pi.sum()
+        for obs, f in (("eps", np.arange(N + 1) / N - 0.5), ("abs_eps", np.abs(np.arange(N + 1) / N - 0.5))):
+            fc = f - pi @ f
+            g = np.linalg.lstsq(-Q, fc, rcond=None)[0]  # -Q g = fc, g defined up to a constant
+            tau = (pi * fc) @ g / (pi @ fc**2)
+            assert integrated_autocorrelation_time(m, obs) == pytest.approx(tau, rel=1e-8)

@@ -61,8 +61,11 @@ def test_crosscheck_table(tmp_path):
     out, _ = _quick("crosscheck", tmp_path)
     df = pd.read_csv(out / "crosscheck.csv")
     assert df.model.nunique() == 3
-    for col in ("disc_mean_abs", "disc_mean_abs_se", "model_mean_abs", "z_mean_abs", "disc_std", "model_std", "z_std"):
+    for col in ("disc_mean_abs", "disc_mean_abs_se", "model_mean_abs", "z_mean_abs", "disc_std", "model_std", "z_std",
+                "disc_tau_int"):
         assert np.all(np.isfinite(df[col])), col
+    hop = df[df.model.str.startswith("hopping")]
+    assert np.all(np.isfinite(hop.model_tau_int)) and np.all(hop.model_tau_int > 0)
     # hydrodynamic hopping chain and its diffusion agree closely on <|eps|> (large N)
     hyd = df.set_index("model").model_mean_abs
     assert hyd["hopping, hydrodynamic flux (exact)"] == pytest.approx(hyd["Langevin, hydrodynamic flux (Fokker-Planck)"], rel=0.02)

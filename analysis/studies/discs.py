@@ -131,9 +131,16 @@ def eps_statistics(runs):
     a = np.abs(eps)
     folded = mean_abs > 3.0 * a.std()  # two separated states: fold them onto one
     within = batch_means(a if folded else eps, "well_std", n_batches=n_b)
+    # integrated autocorrelation time of the same observable from the batch means:
+    # SE(mean)^2 = 2 tau Var / (total time)
+    obs = a if folded else eps
+    dt = float(np.median(np.diff(runs[0]["t"])))
+    bm = np.array([b.mean() for b in np.array_split(obs, n_b, axis=1)])
+    tau = (bm.var(ddof=1) / n_b) * obs.size * dt / (2.0 * obs.var())
     return dict(mean_abs=mean_abs, mean_abs_se=se_abs, second=m2, second_se=se2, binder=binder,
                 binder_se=float(np.std(U, ddof=1) / math.sqrt(n_b)), std_within=within[0],
                 std_within_se=within[1], folded=bool(folded), samples=int(eps.size),
+                tau_int=float(tau), tau_int_rel_se=math.sqrt(2.0 / (n_b - 1)),
                 cpu_time=float(sum(r["cpu_time"] for r in runs)),
                 pair_collisions=int(sum(r["counts"]["pair"] for r in runs)))
 
@@ -156,7 +163,7 @@ def window_chain_statistics(flux, N):
     F = dict(zip(flux.N_side.astype(int), flux.F))
     n_ok = [n for n in range(N) if (n + 1) in F and (N - n) in F and F[n + 1] > 0 and F[N - n] > 0]
     if len(n_ok) < 3:
-        return dict(mean_abs=np.nan, std_within=np.nan, states=0)
+        return dict(mean_abs=np.nan, std_abs=np.nan, rms=np.nan, states=0, tau_abs=np.nan, tau_eps=np.nan)
     # the longest run of consecutive states around the most visited region
     runs, cur = [], [n_ok[0]]
     for n in n_ok[1:]:
@@ -174,7 +181,10 @@ def window_chain_statistics(flux, N):
     eps = n / N - 0.5
     a = np.abs(eps)
     mean_abs = float(p @ a)
-    return dict(mean_abs=mean_abs, std_within=float(np.sqrt(p @ (a - mean_abs) ** 2)), states=int(n.size))
+    log_up = np.array([math.log(F[N - k]) for k in n[:-1]] + [0.0])
+    tau = {obs: exact.birth_death_autocorrelation_time(lp, log_up, f) for obs, f in (("abs", a), ("eps", eps))}
+    return dict(mean_abs=mean_abs, std_abs=float(np.sqrt(p @ (a - mean_abs) ** 2)),
+                rms=float(np.sqrt(p @ eps**2)), states=int(n.size), tau_abs=tau["abs"], tau_eps=tau["eps"])
 
 
 # -- Fig. 2: the simulated column -------------------------------------------------------
@@ -219,7 +229,7 @@ def _write_profiles_discs(values, out, settings):
 
 # -- Fig. 3: eps against h ---------------------------------------------------------------
 
-@stage("disc_sweep", reads=("system", "discs"))
+@stage("disc_sweep", reads=("system", "discs"), version=2)
 def _disc_sweep(settings, deps, ctx):
     d = run_settings(settings)
     runs = _run_all(settings, ctx)
@@ -384,10 +394,15 @@ def _write_crosscheck(values, out, settings):
         fp_std = exact_value(hydro, "well_std", of="diffusion") if folded else \
             math.sqrt(exact_value(hydro, "second_moment", of="diffusion"))
         meas = window_chain_statistics(measured_flux(group), N)
-        for name, m_abs, sd in (("hopping, hydrodynamic flux (exact)", ex.mean_abs, hop_std),
-                                ("hopping, measured flux (exact, window)", meas["mean_abs"], meas["std_within"]),
-                                ("Langevin, hydrodynamic flux (Fokker-Planck)", fp_mean, fp_std)):
-            rows.append(dict(h=h, model=name, disc_mean_abs=st.mean_abs, disc_mean_abs_se=st.mean_abs_se,
+        meas_std = meas["std_abs"] if folded else meas["rms"]  # the discs' definition (eps_statistics)
+        meas_tau = meas["tau_abs"] if folded else meas["tau_eps"]
+        hyd_tau = exact.integrated_autocorrelation_time(hydro, "abs_eps" if folded else "eps")
+        for name, m_abs, sd, tau in (("hopping, hydrodynamic flux (exact)", ex.mean_abs, hop_std, hyd_tau),
+                                     ("hopping, measured flux (exact, window)", meas["mean_abs"], meas_std, meas_tau),
+                                     ("Langevin, hydrodynamic flux (Fokker-Planck)", fp_mean, fp_std, np.nan)):
+            rows.append(dict(h=h, model=name, disc_tau_int=st.tau_int, model_tau_int=tau,
+                             tau_ratio=st.tau_int / tau, tau_ratio_rel_se=st.tau_int_rel_se,
+                             disc_mean_abs=st.mean_abs, disc_mean_abs_se=st.mean_abs_se,
                              model_mean_abs=m_abs, diff_mean_abs=st.mean_abs - m_abs,
                              z_mean_abs=(st.mean_abs - m_abs) / st.mean_abs_se,
                              disc_std=st.std_within, disc_std_se=st.std_within_se, model_std=sd,
@@ -399,10 +414,14 @@ def _write_crosscheck(values, out, settings):
         ok = int(np.sum((np.abs(g.z_mean_abs) < 3) & (np.abs(g.z_std) < 3)))
         parts.append(f"{m}: within 3 SE in both <|eps|> and the std at {ok} of {len(g)} heights "
                      f"(max |z| {g.z_mean_abs.abs().max():.1f} and {g.z_std.abs().max():.1f})")
+    meas = df[df.model.str.startswith("hopping, measured")]
     text = ("Differences disc - model in units of the disc estimate's standard error (batch means), "
-            "one row per height and model in crosscheck.csv. " + "; ".join(parts) + ". The hopping chain "
-            "fed by the flux measured in the same runs tests the Markov assumption of the hopping model "
-            "(uncorrelated slit passages); the hydrodynamic flux adds the error of the column theory; the "
-            "Langevin equation adds the diffusion approximation. Runs that have not left the symmetric state "
-            "by the end of the warm-up show up as large |z| against the bistable models.")
+            "one row per height and model in crosscheck.csv. " + "; ".join(parts) + ". The hydrodynamic "
+            "flux carries the error of the column theory, the Langevin equation adds the diffusion "
+            "approximation. For the chain fed by the flux measured in the same runs, agreement in the static "
+            "moments is nearly an identity (the occupation times of any birth-death path satisfy detailed "
+            "balance with its own jump rates), so the test of the Markov assumption (uncorrelated slit "
+            "passages) is dynamic: the integrated autocorrelation time of eps in the runs over the chain's "
+            "exact one is " + ", ".join(f"{r.tau_ratio:.2f} +- {r.tau_ratio * r.tau_ratio_rel_se:.2f} "
+                                          f"(h = {r.h:g})" for r in meas.itertuples()) + ".")
     return ["crosscheck.csv"], text
