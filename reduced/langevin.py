@@ -191,6 +191,23 @@ def _sdeint_paths(table_or_model, method, x0, dt, n_steps, stride, dW, seed):
     return out
 
 
+def _check_step(model, dt):
+    """Refuse a step longer than the linear relaxation time 1/|a'(eps*)| of a stable
+    state: beyond it the schemes do not approximate the SDE (Euler-Maruyama is unstable
+    for |a'| dt > 2 and its stationary variance is off by 1/(1 - |a'| dt / 2) below),
+    and the result would be a silent wrong answer. |a'(eps*)| = F(N_l*) s / N with s
+    the fixed point's stiffness (``reduced.exact.FixedPoint``)."""
+    from .exact import fixed_points
+    N = model.N
+    for p in fixed_points(model):
+        if p.stable:
+            rate = float(np.exp(model.log_rate(np.array([N * (0.5 + p.eps)]))[0])) * p.stiffness / N
+            if rate * dt > 1.0:
+                raise ValueError(f"dt = {dt:g} exceeds the relaxation time 1/|a'| = {1.0 / rate:.3g} of the "
+                                 f"stable state eps = {p.eps:.4g}: the integrators need dt * |a'| <= 1 "
+                                 "(use dt well below it; the bias grows like |a'| dt)")
+
+
 def simulate(model, t_end, dt, dt_sample, *, method="em", n_replicas=1, eps0=None, rng=None,
              dW=None, eps_in="auto", n_grid=2**14, max_switches=None):
     """Integrate independent replicas of the Langevin equation.
@@ -250,6 +267,8 @@ def simulate(model, t_end, dt, dt_sample, *, method="em", n_replicas=1, eps0=Non
 
     table = model if isinstance(model, SDETable) else SDETable.from_model(model, n_grid)
     flux = None if isinstance(model, SDETable) else model
+    if flux is not None:
+        _check_step(flux, dt)
     if isinstance(eps_in, str):
         if eps_in != "auto":
             raise ValueError(f"eps_in must be 'auto', None or a float in (0, 1/2), got {eps_in!r}")
