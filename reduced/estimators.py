@@ -72,15 +72,29 @@ def _thresholds(N, eps_in):
     return N - n_hi, n_hi
 
 
+def _fp_grid(model, n):
+    """Uniform grid on [-1/2, 1/2] plus 4001 points across +-30 linear-noise standard
+    deviations of every stable state: at large mu and N the wells are far narrower than
+    any uniform grid (mu = 20, N = 1e6: std ~ 5e-6, 5e-5 from the wall)."""
+    pts = [np.linspace(-0.5, 0.5, n)]
+    for p in exact.fixed_points(model):
+        if p.stable:
+            try:
+                sd = math.sqrt(exact.linear_noise_variance(model, p.eps))
+            except FloatingPointError:  # marginal: the uniform grid resolves a broad law
+                continue
+            pts.append(np.clip(np.linspace(p.eps - 30 * sd, p.eps + 30 * sd, 4001), -0.5, 0.5))
+    return np.unique(np.concatenate(pts))
+
+
 def _fp_moment(model, name, n=20001):
-    e = np.linspace(-0.5, 0.5, n)
+    e = _fp_grid(model, n)
     lp = exact.fp_log_stationary_density(model, e)
     if name == "well_std":
         e, lp = e[e > 0], lp[e > 0]
-    w = np.exp(lp - lp.max())
-    # Simpson-like accuracy is not needed here: trapezoid weights on a fine grid
-    w[0] *= 0.5
-    w[-1] *= 0.5
+    # trapezoid weights on the (non-uniform) grid
+    d = np.diff(e)
+    w = np.exp(lp - lp.max()) * np.concatenate([[d[0]], d[:-1] + d[1:], [d[-1]]]) / 2
     w /= w.sum()
     if name == "well_std":
         m = w @ e

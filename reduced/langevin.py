@@ -309,6 +309,11 @@ def simulate(model, t_end, dt, dt_sample, *, method="em", n_replicas=1, eps0=Non
         out = _sdeint_paths(flux if flux is not None else table, method, x0, dt, n_steps,
                             stride, dW, seed)
     cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+    if not np.all(np.abs(out) <= 0.5):  # a step overshot past the far wall: unstable dt
+        slope = float(np.abs(np.gradient(table.a, 1.0 / table.n_grid)).max())
+        raise FloatingPointError(f"a path left [-1/2, 1/2] (dt = {dt:g} against the drift's steepest "
+                                 f"slope max|a'| = {slope:.3g}: dt * max|a'| = {dt * slope:.3g}); the scheme "
+                                 "is unstable there, use dt well below 1/max|a'|")
     t = np.arange(n_samples) * dt_sample
 
     switching = None
