@@ -191,12 +191,17 @@ def _sdeint_paths(table_or_model, method, x0, dt, n_steps, stride, dW, seed):
     return out
 
 
-def _check_step(model, dt):
-    """Refuse a step longer than the linear relaxation time 1/|a'(eps*)| of a stable
-    state: beyond it the schemes do not approximate the SDE (Euler-Maruyama is unstable
-    for |a'| dt > 2 and its stationary variance is off by 1/(1 - |a'| dt / 2) below),
-    and the result would be a silent wrong answer. |a'(eps*)| = F(N_l*) s / N with s
-    the fixed point's stiffness (``reduced.exact.FixedPoint``)."""
+def _check_step(model, dt, n_grid):
+    """Refuse what would be a silent wrong answer at a stable state eps*:
+
+    - a step longer than the linear relaxation time 1/|a'(eps*)|: beyond it the schemes
+      do not approximate the SDE (Euler-Maruyama is unstable for |a'| dt > 2 and its
+      stationary variance is off by 1/(1 - |a'| dt / 2) below);
+    - a drift table coarser than the well: an interval 1/n_grid wider than the
+      linear-noise std 1/sqrt(N s) (at large mu and N the well is a few 1e-6 wide).
+
+    |a'(eps*)| = F(N_l*) s / N with s the fixed point's stiffness
+    (``reduced.exact.FixedPoint``)."""
     from .exact import fixed_points
     N = model.N
     for p in fixed_points(model):
@@ -206,6 +211,11 @@ def _check_step(model, dt):
                 raise ValueError(f"dt = {dt:g} exceeds the relaxation time 1/|a'| = {1.0 / rate:.3g} of the "
                                  f"stable state eps = {p.eps:.4g}: the integrators need dt * |a'| <= 1 "
                                  "(use dt well below it; the bias grows like |a'| dt)")
+            sd = 1.0 / math.sqrt(N * p.stiffness)
+            if 1.0 / n_grid > sd:
+                raise ValueError(f"n_grid = {n_grid} is too coarse for the stable state eps = {p.eps:.6g}: its "
+                                 f"width (std {sd:.3g}) is below the table interval {1.0 / n_grid:.3g}; "
+                                 f"use n_grid >= {2 ** math.ceil(math.log2(2.0 / sd))}")
 
 
 def simulate(model, t_end, dt, dt_sample, *, method="em", n_replicas=1, eps0=None, rng=None,
@@ -268,7 +278,7 @@ def simulate(model, t_end, dt, dt_sample, *, method="em", n_replicas=1, eps0=Non
     table = model if isinstance(model, SDETable) else SDETable.from_model(model, n_grid)
     flux = None if isinstance(model, SDETable) else model
     if flux is not None:
-        _check_step(flux, dt)
+        _check_step(flux, dt, table.n_grid)
     if isinstance(eps_in, str):
         if eps_in != "auto":
             raise ValueError(f"eps_in must be 'auto', None or a float in (0, 1/2), got {eps_in!r}")
