@@ -1,3 +1,3 @@
 """The studies: each module registers the stages and outputs of one family of scenes."""
 
-from . import critical, hopping, switching, theory, variance, work_precision_study  # noqa: F401  (register stages and outputs)
+from . import critical, hopping, stiff, switching, theory, variance, work_precision_study  # noqa: F401  (register stages and outputs)
