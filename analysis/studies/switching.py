@@ -40,7 +40,7 @@ from ..stages import output, stage
 from .common import list_of, relaxation_time
 
 DEFAULTS = dict(N=[10, 20, 30, 40, 60, 80, 120, 160, 240, 320], mu=[4.5, 5.0, 6.0], fraction=0.5,
-                target_switches=400, min_switches=30, max_events=4e8, max_steps=4e8, n_replicas=2,
+                target_switches=400, min_switches=50, max_events=4e8, max_steps=4e8, n_replicas=1,
                 dt_relax=0.025, seed=7)
 register_section("switching", {
     "N": Field("list"), "mu": Field("list"), "fraction": Field("float", **POS, hi=0.95),
@@ -127,7 +127,7 @@ def _switching_sim(settings, deps, ctx):
                 r = langevin.simulate(m, 4 * n * dt, dt, n * dt, method="weak2", n_replicas=R, rng=ss[1],
                                       eps_in=ex.eps_in)
             times = np.concatenate([residence_times(r.switching, state=s) for s in (1, -1)])
-            if times.size < 2:
+            if times.size < v["min_switches"]:  # too few for an honest standard error
                 continue
             est, se, count = mfpt_estimate(r.switching)
             ks = stats.kstest(times, "expon", args=(0.0, exact_own))

@@ -66,14 +66,15 @@ def mu_grid(v):
     return 4.0 + np.geomspace(v["mu_min"] - 4.0, v["mu_max"] - 4.0, v["n_mu"])
 
 
-def scaling_limit(s, n_x=4001):
+def scaling_limit(s, n_x=8001):
     """N -> infinity limit of R = std * sqrt(4N(mu-4)) at fixed s = sqrt(N)(mu-4):
     ``2 sqrt(s) std_x`` under ``p(x) ~ exp(s x^2 - (8/3) x^4)`` on x > 0 (one state)."""
     s = np.atleast_1d(np.asarray(s, dtype=float))
     out = np.empty(s.size)
     for i, si in enumerate(s):
         x_peak = math.sqrt(max(si, 0.0) * 3.0 / 16.0)
-        x = np.linspace(0.0, x_peak + 12.0 / math.sqrt(4.0 * si + 1.0) + 3.0, n_x)
+        sd = 1.0 / math.sqrt(4.0 * si + 1.0)  # width of the peak (1/sqrt(4s) for large s)
+        x = np.linspace(max(0.0, x_peak - 15.0 * sd), x_peak + 15.0 * sd + 2.5, n_x)
         lp = si * x * x - QUARTIC * x ** 4
         w = np.exp(lp - lp.max())
         w[0] *= 0.5  # trapezoid weights; x = 0 is the edge of the half line

@@ -1,0 +1,38 @@
+"""The stiff scene: no cell may be a silent wrong answer."""
+
+import pandas as pd
+import pytest
+
+from analysis.run import run_scene
+from analysis.studies.stiff import run_cell
+
+
+@pytest.fixture(scope="module")
+def table(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("stiff")
+    run_scene("stiff", tmp / "out", quick=True, cache=tmp / "cache", max_workers=1)
+    return pd.read_csv(tmp / "out" / "stiff.csv", keep_default_na=False, na_values=[""])
+
+
+def test_every_cell_is_accurate_or_refused(table):
+    assert set(table.status) <= {"accurate", "refused"}, table[table.status == "WRONG"]
+    acc = table[table.status == "accurate"]
+    assert (acc.error <= acc.tolerance).all()
+    ref = table[table.status == "refused"]
+    assert ref.message.str.match(r"^(ValueError|FloatingPointError|ProfileError): \S").all()
+    assert (table.run_time >= 0).all()
+
+
+def test_the_table_covers_every_component_and_both_outcomes(table):
+    assert {"profile solver", "flux table", "bifurcation", "exact formulas", "Gillespie",
+            "Langevin"} <= set(table.component)
+    assert {"accurate", "refused"} == set(table.status)
+
+
+def test_a_wrong_answer_or_an_unexpected_error_is_not_hidden():
+    assert run_cell("c", "x", lambda rng: (1.0, 0.5, "ref"), None)["status"] == "WRONG"
+    assert run_cell("c", "x", lambda rng: (float("nan"), 0.5, "ref"), None)["status"] == "WRONG"
+    row = run_cell("c", "x", lambda rng: (_ for _ in ()).throw(FloatingPointError("overflow")), None)
+    assert row["status"] == "refused" and row["message"] == "FloatingPointError: overflow"
+    with pytest.raises(ZeroDivisionError):  # not a refusal: a bug, and it propagates
+        run_cell("c", "x", lambda rng: 1 / 0, None)
