@@ -25,7 +25,7 @@ def test_every_cell_is_accurate_or_refused(table):
 
 def test_the_table_covers_every_component_and_both_outcomes(table):
     assert {"profile solver", "flux table", "bifurcation", "exact formulas", "Gillespie",
-            "Langevin"} <= set(table.component)
+            "Langevin", "disc simulation"} <= set(table.component)
     assert {"accurate", "refused"} == set(table.status)
 
 

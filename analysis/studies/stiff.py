@@ -12,6 +12,10 @@ relaxation time. Each cell runs one component on one case and is
 - ``WRONG``: neither; an answer outside its tolerance, i.e. a silent wrong answer. The
   scene's test asserts there is none.
 
+The disc simulation (``particles``) is checked through its exact balances and the
+equilibrium effusion law; N = 1e6 discs is not attempted (memory and run time), nor mu,
+which the event-driven run does not take as an input.
+
 Every cell records its run time. Cells are plain functions returning
 ``(error, tolerance, reference)``; add one by decorating it with :func:`cell`.
 """
@@ -370,6 +374,83 @@ def _l5(rng):
     est, se = batch_means(r.eps, "mean_abs", n_batches=20, discard=20)
     ex = exact_value(m, "mean_abs", of="diffusion")
     return abs(est - ex), 4 * se + 0.01, "Fokker-Planck <|eps|> (reflecting walls), tolerance 4 SE + wall-reflection bias"
+
+
+# ---------------------------------------------------------------- disc simulation
+
+def _disc_ledger_error(sim, pz0):
+    """The event-driven run's exact balances, from its ledger (NOTES.md): energy change =
+    floor input - collisional loss, and floor + slit-edge impulse - N m g t = change of
+    the total vertical momentum (from snapshots). Relative to the floor's input."""
+    L = sim.ledger
+    pz = float(sim.snapshot().vz.sum())
+    e_err = abs(L["energy_change"] - (L["floor_energy_in"] - L["collisional_loss"])) / max(L["floor_energy_in"], 1e-300)
+    p_err = abs(L["floor_impulse"] + L["edge_impulse"] - L["N_m_g"] * L["time"] - (pz - pz0)) / L["floor_impulse"]
+    return max(e_err, p_err)
+
+
+def _disc_run(system, N, h, rng, **run):
+    from particles import Simulation
+    sim = Simulation(system, N, h, rng=rng)
+    pz0 = float(sim.snapshot().vz.sum())
+    sim.run(progress=False, **run)
+    return _disc_ledger_error(sim, pz0), 1e-9, "exact energy and momentum balances of the run (ledger, snapshots)"
+
+
+@cell("disc simulation", "e = 1, static floor, N = 50: energy conservation")
+def _d1(rng):
+    from particles import Simulation
+    sim = Simulation(System(e=1.0), 50, 0.3, rng=rng, static_floor=True, T0=0.5)
+    E0 = sim.energy()
+    sim.run(t=500, progress=False)
+    return abs(sim.energy() / E0 - 1.0), 1e-9, "conservation of kinetic + potential energy"
+
+
+@cell("disc simulation", "slit S = 0.002 (a tenth of a disc diameter): effusion rate")
+def _d2(rng):
+    from particles import Simulation
+    s = System(e=1.0, S=0.002)
+    sim = Simulation(s, 50, 0.3, rng=rng, static_floor=True, T0=0.5, sample_dt=0.5)
+    sim.run(t=200, progress=False)
+    sim.reset_averages()
+    sim.run(t=20000, progress=False)
+    if not sim.max_slit_offset < s.S / 2:
+        return np.inf, 0.0, "a centre crossed outside the slit"
+    p = sim.profiles()
+    # equilibrium with an elastic static floor: Maxwellian at T, barometric n(z);
+    # the effusion rate of each side is S n_side(h) sqrt(T / 2 pi) (NOTES.md)
+    F_ref, crossings = 0.0, int(sim.crossings().query("side == 'both'").crossings.sum())
+    for side, d in p.groupby("side"):
+        dz = d.z.iloc[1] - d.z.iloc[0]
+        T = float((d["T"] * d.samples).sum() / d.samples.sum())
+        nbar_side = float(d.n.sum() * dz)
+        F_ref += s.S * nbar_side * s.g / T * math.exp(-s.g * sim.h / T) * math.sqrt(T / (2 * math.pi))
+    F = crossings / sim.ledger["time"]
+    rel_se = 1.0 / math.sqrt(max(crossings, 1))
+    return abs(F / F_ref - 1.0), 4 * rel_se + 0.03, \
+        f"effusion S n(h) sqrt(T/2pi), barometric n; tolerance 4 Poisson SE + 3% density corrections ({crossings} crossings)"
+
+
+@cell("disc simulation", "slit at the floor, h = S/2")
+def _d3(rng):
+    from particles import Simulation
+    Simulation(System(), 100, System().S / 2, rng=rng)
+    return np.inf, 0.0, "must refuse"
+
+
+@cell("disc simulation", "N = 2, sawtooth floor (no stationary state: the discs heat up)")
+def _d4(rng):
+    return _disc_run(System(), 2, 0.9, rng, t=20000)
+
+
+@cell("disc simulation", "e = 0.5, N = 360: dense and inelastic (TC model)")
+def _d5(rng):
+    return _disc_run(System(e=0.5), 360, 0.9, rng, collisions=200_000)
+
+
+@cell("disc simulation", "e = 0.9999, N = 360: hot and tall")
+def _d6(rng):
+    return _disc_run(System(e=0.9999), 360, 0.9, rng, collisions=50_000)
 
 
 # ---------------------------------------------------------------- the table
