@@ -140,24 +140,29 @@ def _variance_sim(settings, deps, ctx):
 
 
 def validity_window(table, tolerance):
-    """Per N, the contiguous range of the mu grid around the best point where
-    |R_chain - 1| <= tolerance (NaN bounds if no grid point qualifies)."""
+    """Per N, the range of the mu grid where the formula holds: the first run of
+    grid points with |R_chain - 1| <= tolerance at or after the maximum of R (coming
+    out of the critical region R overshoots 1 before settling; the crossing on the way
+    up is not a window), extended below the maximum only if the maximum itself is in
+    the band. NaN bounds if no such point."""
     rows = []
     for N, g in table.groupby("N"):
         g = g.sort_values("mu")
-        dev = np.abs(g.R_chain.to_numpy() - 1.0)
-        ok = dev <= tolerance
-        best = int(np.argmin(dev))
-        row = dict(N=N, best_mu=g.mu.iloc[best], best_R=g.R_chain.iloc[best], mu_lo=np.nan, mu_hi=np.nan,
-                   s_lo=np.nan, s_hi=np.nan, fails_below=bool(dev[0] > tolerance), fails_above=bool(dev[-1] > tolerance))
-        if ok[best]:
-            lo = best
-            while lo > 0 and ok[lo - 1]:
-                lo -= 1
-            hi = best
+        R = g.R_chain.to_numpy()
+        ok = np.abs(R - 1.0) <= tolerance
+        peak = int(np.argmax(R))
+        row = dict(N=N, R_max=R[peak], s_at_R_max=g.s.iloc[peak], mu_lo=np.nan, mu_hi=np.nan, s_lo=np.nan,
+                   s_hi=np.nan, n_points=0, fails_below=bool(not ok[0]), fails_above=bool(not ok[-1]))
+        inside = np.flatnonzero(ok[peak:])
+        if inside.size:
+            lo = hi = peak + int(inside[0])
             while hi < ok.size - 1 and ok[hi + 1]:
                 hi += 1
-            row.update(mu_lo=g.mu.iloc[lo], mu_hi=g.mu.iloc[hi], s_lo=g.s.iloc[lo], s_hi=g.s.iloc[hi])
+            if lo == peak:
+                while lo > 0 and ok[lo - 1]:
+                    lo -= 1
+            row.update(mu_lo=g.mu.iloc[lo], mu_hi=g.mu.iloc[hi], s_lo=g.s.iloc[lo], s_hi=g.s.iloc[hi],
+                       n_points=hi - lo + 1)
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -204,17 +209,19 @@ def _write_variance(values, out, settings):
              f"{table.mu.max():.4g}]. The paper's formula is within {v['tolerance']:.0%} of the exact std in "
              "(computed on the grid, `variance_window.csv`):", ""]
     for r in win.itertuples():
+        head = f"- N = {r.N}: R peaks at {r.R_max:.3f} (sqrt(N)(mu-4) = {r.s_at_R_max:.3g}); "
         if np.isnan(r.mu_lo):
-            lines.append(f"- N = {r.N}: nowhere on the grid (closest R = {r.best_R:.3f} at mu = {r.best_mu:.4g})")
+            lines.append(head + "the formula is within the tolerance nowhere past the peak on the grid")
         else:
-            lines.append(f"- N = {r.N}: {r.mu_lo:.4g} <= mu <= {r.mu_hi:.4g}, i.e. {r.s_lo:.3g} <= sqrt(N)(mu-4) <= "
-                         f"{r.s_hi:.3g}")
-    ok = win.dropna()
-    if len(ok):
-        lines += ["", f"The window opens with N: its lower edge sits at sqrt(N)(mu-4) ~ {ok.s_lo.median():.3g} "
-                      f"(the critical region mu - 4 ~ N^(-1/2), where R falls towards 0), its upper edge at "
-                      f"mu - 4 ~ {ok.mu_hi.max() - 4:.3g} for the largest N (the nonlinearity of the "
-                      "drift: the exact linear-noise variance departs from its leading order)."]
+            lines.append(head + f"within {v['tolerance']:.0%} for {r.mu_lo:.4g} <= mu <= {r.mu_hi:.4g}, i.e. "
+                         f"{r.s_lo:.3g} <= sqrt(N)(mu-4) <= {r.s_hi:.3g} ({r.n_points} grid points"
+                         + (": R only crosses the band)" if r.n_points == 1 else ")"))
+    last = win.iloc[-1]
+    if not np.isnan(last.mu_lo):
+        lines += ["", f"At the largest N = {int(last.N)} the window is {last.s_lo:.3g} <= sqrt(N)(mu-4) (below: the "
+                      f"critical region mu - 4 ~ N^(-1/2), where R overshoots and then falls towards 0) and "
+                      f"mu - 4 <= {last.mu_hi - 4:.3g} (above: the nonlinearity of the drift, where the exact "
+                      "linear-noise variance departs from its leading order)."]
     inside = np.abs(limit.R_limit.to_numpy() - 1) <= v["tolerance"]
     stays = np.flip(np.logical_and.accumulate(np.flip(inside)))  # within from here on
     if stays.any():
