@@ -31,7 +31,7 @@ off-diagonal ``sqrt(W+(n) W-(n+1))``; its eigenvalues are 0 > -lambda_1 > ..., a
 relaxation time is ``tau = 1/lambda_1`` (the slowest, odd, mode), computed exactly by
 ``scipy.linalg.eigh_tridiagonal``. Scaling: at mu = 4, near eps = 0, the Langevin
 drift is a = (W+ - W-)/N = W u / N = -(32/3) (W/N) eps^3 and b^2 = 2 W / N^2, W = F(N/2);
-with x = N^(1/4) eps and the time ``s = r_1 N^(1/2) t`` (r_1 = F(N/2)/(N/2), the hop rate
+with x = N^(1/4) eps and the time ``s = r_1 N^(-1/2) t`` (r_1 = F(N/2)/(N/2), the hop rate
 of one disc) the Langevin equation becomes ``dx = -(16/3) x^3 ds + dB_s``, whose generator
 ``(1/2) d^2/dx^2 - (16/3) x^3 d/dx`` has a spectral gap lambda_s (computed here by a fine
 detailed-balance discretization). Hence critical slowing down
