@@ -52,7 +52,8 @@ REGIMES = {
     "large-N": dict(N=20000, mu=6.0, estimator="well_std"),
     "switching": dict(N=30, mu=5.0, estimator="mfpt"),
 }
-# (method, dt in units of dt_sample (None: chain), tau_error) per regime
+# Langevin steps per sampling interval (dt_sample = 0.8 tau): dt = 0.2, 0.05, 0.0125 tau
+# for Euler-Maruyama, 0.8, 0.2, 0.05 tau for the weak order 2 scheme
 STEPS = {"em": (4, 16, 64), "weak2": (1, 4, 16)}
 DEFAULTS = dict(budget=20000.0, n_budgets=3, sdeint_budget=100.0, mfpt_switches=400.0, n_replicas=2,
                 weak_order_relax=1e6, targets=[0.1, 0.03, 0.01, 0.003], seed=9)
@@ -118,7 +119,8 @@ def _work_precision(settings, deps, ctx):
         for i, te in enumerate((0.1, 0.03)):
             parts.append(_tau_leap_rows(m, est, leap, te, [v["seed"], j, 1 + i], kw))
         # sdeint: the reference path, slow; one small budget each
-        t_sd = (v["sdeint_budget"] * (tau if est != "mfpt" else T_switch / tau * tau / 10.0))
+        # (not for the MFPT: a few switches would take sdeint minutes)
+        t_sd = v["sdeint_budget"] * tau
         sd = [("sdeint-euler", dts / 16, t_sd), ("sdeint-sri2", dts / 4, t_sd)]
         if est != "mfpt":
             try:
