@@ -202,13 +202,17 @@ def _write_switching(values, out, settings):
              f"states) for N in {sorted(map(int, ex.N.unique()))} and mu in {sorted(map(float, ex.mu.unique()))} (`switching_exact.csv`, "
              "logs: the times overflow quickly)."]
     if len(sim):
-        z = sim.z.abs()
+        zs = {m: sim[sim.method == m].z.abs() for m in ("gillespie", "langevin-weak2")}
         lines.append(f"Simulated where >= {switching_settings(settings)['min_switches']} switches fit the budget "
-                     f"({len(sim)} estimates, N up to {sim.N.max()}): |estimate - exact| / SE has median "
-                     f"{z.median():.2f}, maximum {z.max():.2f} (Gillespie against the chain, Langevin against "
-                     f"the Fokker-Planck MFPT). Kolmogorov-Smirnov against exp(-t/T_exact): smallest p-value "
-                     f"{sim.ks_pvalue.min():.3g} (the residence time includes a relaxation into the well, so "
-                     "the law is exponential only for rare switching).")
+                     f"({len(sim)} estimates, N up to {sim.N.max()}). |estimate - exact| / SE: Gillespie against the "
+                     f"chain median {zs['gillespie'].median():.2f}, max {zs['gillespie'].max():.2f}; Langevin against "
+                     f"the Fokker-Planck MFPT median {zs['langevin-weak2'].median():.2f}, max "
+                     f"{zs['langevin-weak2'].max():.2f}. The Langevin passage times carry the O(dt^1/2) bias of "
+                     "discretely monitored thresholds and reflected walls, largest at small N near mu = 4 where "
+                     "a few steps' noise spans the distance between threshold, saddle and wall (dt = "
+                     f"{switching_settings(settings)['dt_relax']:g} relaxation times here). Kolmogorov-Smirnov "
+                     f"against exp(-t/T_exact): smallest p-value {sim.ks_pvalue.min():.3g} (the residence time "
+                     "includes a relaxation into the well, so the law is exponential only for rare switching).")
     for r in growth.itertuples():
         lines.append(f"- mu = {r.mu:g}: the Langevin equation underestimates the switching time by a factor "
                      f"{r.miss_at_largest_N:.3g} at N = {r.largest_N}; ln(T_chain/T_FP) grows with slope "
