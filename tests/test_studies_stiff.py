@@ -36,3 +36,18 @@ def test_a_wrong_answer_or_an_unexpected_error_is_not_hidden():
     assert row["status"] == "refused" and row["message"] == "FloatingPointError: overflow"
     with pytest.raises(ZeroDivisionError):  # not a refusal: a bug, and it propagates
         run_cell("c", "x", lambda rng: 1 / 0, None)
+
+
+@pytest.mark.parametrize("case,error", [
+    ("dt = 10 relaxation times (EM)", "ValueError: dt = "),
+    ("N = 1e6, mu = 20, default drift table", "ValueError: n_grid = 16384 is too coarse"),
+    ("N = 200, mu = 20 (EM, dt = 0.02 tau at the well, far beyond the stiff middle)",
+     "FloatingPointError: a path left [-1/2, 1/2]"),
+    ("N = 1e4, mu = 20: MFPT overflows double", "FloatingPointError: mfpt = exp("),
+    ("N = 1e6, t_end beyond double range", "ValueError: t_end * R_max"),
+    ("e = 0.95, N = 1e6 (dense)", "ProfileError: "),
+    ("slit at the floor, h = S/2", "ValueError: h must be > S/2 + r"),
+])
+def test_hopeless_inputs_are_refused_with_their_reason(table, case, error):
+    row = table.set_index("case").loc[case]
+    assert row.status == "refused" and row.message.startswith(error)
