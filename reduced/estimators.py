@@ -29,7 +29,7 @@ import math
 import numpy as np
 
 from . import exact
-from .switching import mean_first_passage_time, residence_times
+from .switching import mean_first_passage_time, residence_times, threshold_states
 
 ESTIMATORS = ("well_std", "second_moment", "mean_abs", "mfpt")
 
@@ -65,11 +65,6 @@ def mfpt_estimate(switching):
     times = np.concatenate([residence_times(switching, state=s) for s in (1, -1)])
     fp = mean_first_passage_time(times)
     return fp.mean, fp.stderr, fp.count
-
-
-def _thresholds(N, eps_in):
-    n_hi = int(math.ceil(N * (0.5 + eps_in) - 1e-9))
-    return N - n_hi, n_hi
 
 
 def _fp_grid(model, n):
@@ -112,7 +107,7 @@ def exact_value(model, name, *, of="chain", eps_in=None):
         if eps_in is None:
             raise ValueError("eps_in is required for the mfpt estimator")
         if of == "chain":
-            lo, hi = _thresholds(model.N, eps_in)
+            lo, hi = threshold_states(model.N, eps_in)
             return exact.mfpt(model, hi, lo)
         return exact.fp_mfpt(model, eps_in, -eps_in)
     if of == "chain":

@@ -37,7 +37,7 @@ from . import _gillespie
 from ._seeding import SeedInfo, replica_states
 from ._validate import finite, positive
 from .switching import (SwitchingEvents, _check_eps_in, _switch_capacity, hysteresis_threshold,
-                        stable_asymmetry)
+                        stable_asymmetry, threshold_states)
 
 _LN2 = math.log(2.0)
 
@@ -155,11 +155,6 @@ class ChainResult:
         return np.rint((self.eps + 0.5) * self.N).astype(np.int64)
 
 
-def _thresholds(N, eps_in):
-    n_hi = int(math.ceil(N * (0.5 + eps_in) - 1e-9))
-    return N - n_hi, n_hi
-
-
 def simulate(model, t_end, dt_sample, *, n_replicas=1, n0=None, rng=None, method="ssa",
              eps_in="auto", tau_error=0.03, max_switches=None):
     """Simulate independent replicas of the hopping model.
@@ -219,7 +214,7 @@ def simulate(model, t_end, dt_sample, *, n_replicas=1, n0=None, rng=None, method
         eps_in = hysteresis_threshold(model)
     elif eps_in is not None:
         eps_in = _check_eps_in(eps_in)
-    n_lo, n_hi = (-1, N + 1) if eps_in is None else _thresholds(N, eps_in)
+    n_lo, n_hi = (-1, N + 1) if eps_in is None else threshold_states(N, eps_in)
 
     if n0 is None:
         e = stable_asymmetry(model)

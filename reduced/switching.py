@@ -13,6 +13,7 @@ rather than by a quick recrossing.
 """
 
 from dataclasses import dataclass
+import math
 
 import numpy as np
 
@@ -68,6 +69,13 @@ def hysteresis_threshold(model, fraction=0.5):
         raise ValueError(f"fraction must lie in (0, 1), got {fraction!r}")
     e = stable_asymmetry(model)
     return None if e is None else fraction * e
+
+
+def threshold_states(N, eps_in):
+    """(n_lo, n_hi): the chain enters the upper state at n >= n_hi and the lower one at
+    n <= n_lo = N - n_hi, the particle numbers of the hysteresis thresholds +-eps_in."""
+    n_hi = int(math.ceil(N * (0.5 + eps_in) - 1e-9))
+    return N - n_hi, n_hi
 
 
 def _switch_capacity(max_switches, n_replicas):

@@ -8,6 +8,7 @@ from scipy import stats
 from . import naive_chain as nc
 from reduced import _rng, gillespie
 from reduced.models import FluxModel, SimplifiedFlux
+from reduced.switching import threshold_states
 
 
 def test_rng_matches_python_xoshiro256starstar():
@@ -65,7 +66,7 @@ def test_ssa_event_by_event_against_python_ssa():
     assert np.array_equal(res.n[0], samples)
     assert len(times) == res.events[0]
     # switching entries at exactly the event times the Python loop reaches the thresholds
-    n_lo, n_hi = gillespie._thresholds(20, res.switching.eps_in)
+    n_lo, n_hi = threshold_states(20, res.switching.eps_in)
     w, ref_t = 0, []
     for t, n in zip(times, states):
         w2 = 1 if n >= n_hi else (-1 if n <= n_lo else w)
@@ -102,7 +103,7 @@ def test_ssa_mfpt_against_exact_chain():
     res = gillespie.simulate(m, 8000.0, 1.0, n_replicas=8, rng=5)
     from reduced.switching import mean_first_passage_time, residence_times
     est = mean_first_passage_time(residence_times(res.switching))
-    n_lo, n_hi = gillespie._thresholds(30, res.switching.eps_in)
+    n_lo, n_hi = threshold_states(30, res.switching.eps_in)
     exact = nc.mfpt(m, n_hi, n_lo)  # from the entry state to the other threshold
     assert est.count > 1500
     assert abs(est.mean - exact) < 3 * est.stderr
