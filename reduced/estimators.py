@@ -29,7 +29,7 @@ import math
 import numpy as np
 
 from . import exact
-from .switching import mean_first_passage_time, residence_times
+from .switching import mean_first_passage_time, residence_times, threshold_states
 
 ESTIMATORS = ("well_std", "second_moment", "mean_abs", "mfpt")
 
@@ -67,20 +67,29 @@ def mfpt_estimate(switching):
     return fp.mean, fp.stderr, fp.count
 
 
-def _thresholds(N, eps_in):
-    n_hi = int(math.ceil(N * (0.5 + eps_in) - 1e-9))
-    return N - n_hi, n_hi
+def _fp_grid(model, n):
+    """Uniform grid on [-1/2, 1/2] plus 4001 points across +-30 linear-noise standard
+    deviations of every stable state: at large mu and N the wells are far narrower than
+    any uniform grid (mu = 20, N = 1e6: std ~ 5e-6, 5e-5 from the wall)."""
+    pts = [np.linspace(-0.5, 0.5, n)]
+    for p in exact.fixed_points(model):
+        if p.stable:
+            try:
+                sd = math.sqrt(exact.linear_noise_variance(model, p.eps))
+            except FloatingPointError:  # marginal: the uniform grid resolves a broad law
+                continue
+            pts.append(np.clip(np.linspace(p.eps - 30 * sd, p.eps + 30 * sd, 4001), -0.5, 0.5))
+    return np.unique(np.concatenate(pts))
 
 
 def _fp_moment(model, name, n=20001):
-    e = np.linspace(-0.5, 0.5, n)
+    e = _fp_grid(model, n)
     lp = exact.fp_log_stationary_density(model, e)
     if name == "well_std":
         e, lp = e[e > 0], lp[e > 0]
-    w = np.exp(lp - lp.max())
-    # Simpson-like accuracy is not needed here: trapezoid weights on a fine grid
-    w[0] *= 0.5
-    w[-1] *= 0.5
+    # trapezoid weights on the (non-uniform) grid
+    d = np.diff(e)
+    w = np.exp(lp - lp.max()) * np.concatenate([[d[0]], d[:-1] + d[1:], [d[-1]]]) / 2
     w /= w.sum()
     if name == "well_std":
         m = w @ e
@@ -98,7 +107,7 @@ def exact_value(model, name, *, of="chain", eps_in=None):
         if eps_in is None:
             raise ValueError("eps_in is required for the mfpt estimator")
         if of == "chain":
-            lo, hi = _thresholds(model.N, eps_in)
+            lo, hi = threshold_states(model.N, eps_in)
             return exact.mfpt(model, hi, lo)
         return exact.fp_mfpt(model, eps_in, -eps_in)
     if of == "chain":
