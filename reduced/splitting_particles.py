@@ -28,6 +28,13 @@ trials that are still correlated when they hit the next interface make each stag
 binomial error too small, but the replicas are independent, so the jackknife error
 over replicas stays honest.
 
+Status: at N = 40, W = 0.2, h = 1.16 (the rare-switching scene) FFS on the engine
+came out 1.3-3 times above direct first passages of the same engine in three runs
+(+1.9 and +2.2 combined SE with 16 replicas); the cause is not identified (candidates:
+the 0.2-time-unit look at n_left while n flickers by quick slit recrossings, re-entry
+states taken from stage-0 failures only, heavy-tailed replica estimates at 50 trials
+per interface). On a short monostable passage the two agree (tests).
+
 This module reaches into the simulation's private arrays (``_a``, ``_predict_all``,
 ``_eps_chunks``) for the perturbation and to drop the recorded eps series in copies;
 a public ``Simulation.copy()`` and ``Simulation.perturb_velocities(rng, scale)`` would

@@ -154,28 +154,36 @@ def _rare_error_vs_time(settings, deps, ctx):
 
 
 def _figure(tab, wp):
-    fig = Figure(figsize=(9.0, 3.6), layout="constrained")
-    a, b = fig.subplots(1, 2)
+    fig = Figure(figsize=(12.0, 3.6), layout="constrained")
+    a, b, c = fig.subplots(1, 3)
     for (model, dyn), g in tab.groupby(["model", "dynamics"]):
         ref = g.log10_exact_chain if dyn == "chain" else g.log10_exact_fp
-        a.errorbar(ref, g.log10_T - ref, yerr=g.log10_T_se, fmt="o" if dyn == "chain" else "s", ms=4,
-                   label=f"{model}, {dyn} (vs its exact value)")
-    lang = tab[tab.dynamics == "chain"]
-    a.plot(lang.log10_exact_chain, lang.log10_exact_fp - lang.log10_exact_chain, "k+", ms=6,
-           label="Fokker-Planck minus chain (exact)")
+        a.plot(ref, g.z, "o" if dyn == "chain" else "s", ms=4, label=f"{model}, {dyn}")
+    for y in (-3, 3):
+        a.axhline(y, color="0.6", lw=0.8, ls=":")
     a.axhline(0.0, color="0.5", lw=0.8)
-    a.set_xlabel("log10 exact MFPT")
-    a.set_ylabel("log10 (estimate / exact)")
+    a.set_xlabel("log10 exact MFPT (chain, or Fokker-Planck for Langevin)")
+    a.set_ylabel("z = (T / T_exact - 1) / SE")
     a.legend(fontsize=7)
+    ch = tab[tab.dynamics == "chain"].sort_values("log10_exact_chain")
+    b.plot(ch.log10_exact_chain, ch.log10_T - ch.log10_exact_chain, "o", ms=4, label="FFS, chain")
+    b.plot(ch.log10_exact_chain, ch.log10_exact_fp - ch.log10_exact_chain, "k+", ms=7,
+           label="Fokker-Planck (exact)")
+    lv = tab[tab.dynamics == "langevin"]
+    b.plot(lv.log10_exact_chain, lv.log10_T - lv.log10_exact_chain, "s", mfc="none", ms=6, label="FFS, Langevin")
+    b.axhline(0.0, color="0.5", lw=0.8)
+    b.set_xlabel("log10 exact chain MFPT")
+    b.set_ylabel("log10 (T / T_chain)")
+    b.legend(fontsize=7)
     t = wp["table"]
     for k, g in t.groupby("method"):
-        g = g[np.isfinite(g.mfpt)]
-        b.loglog(g.cpu_time, g.rel_error, "o", label=f"{k}: |error|")
-        b.loglog(g.cpu_time, g.rel_se, "--", label=f"{k}: reported SE")
-    b.set_xlabel("CPU time (s)")
-    b.set_ylabel("relative error of the MFPT")
-    b.set_title(f"simplified N = {wp['N']}, mu = {wp['mu']:g}: T = {wp['exact']:.3g}", fontsize=9)
-    b.legend(fontsize=7)
+        g = g[np.isfinite(g.mfpt)].sort_values("cpu_time")
+        line, = c.loglog(g.cpu_time, g.rel_error, "o", label=f"{k}: |error|")
+        c.loglog(g.cpu_time, g.rel_se, "--", color=line.get_color(), label=f"{k}: reported SE")
+    c.set_xlabel("CPU time (s)")
+    c.set_ylabel("relative error of the MFPT")
+    c.set_title(f"simplified N = {wp['N']}, mu = {wp['mu']:g}: T = {wp['exact']:.3g}", fontsize=9)
+    c.legend(fontsize=7)
     return fig
 
 
@@ -195,11 +203,12 @@ def _write_rare(values, out, settings):
             f"{np.nanmax(np.abs(ch.z)):.2f} (z = (T/T_exact - 1)/SE), relative SE "
             f"{ch.rel_se.min():.3f}-{ch.rel_se.max():.3f}, CPU {ch.cpu_time.sum():.1f} s in all "
             f"(largest {ch.cpu_time.max():.1f} s).")
+    gap = ch.log10_exact_fp - ch.log10_exact_chain
     if len(lv):
-        gap = (lv.log10_exact_fp - lv.log10_exact_chain)
         text += (f" Langevin equation (weak order 2) at {len(lv)} points against its Fokker-Planck value: largest "
-                 f"|z| = {np.nanmax(np.abs(lv.z)):.2f}; the diffusion's MFPT differs from the chain's by "
-                 f"{gap.min():+.1f} to {gap.max():+.1f} decades (the Langevin equation's wrong barrier, NOTES.md).")
+                 f"|z| = {np.nanmax(np.abs(lv.z)):.2f}.")
+    text += (f" The exact Fokker-Planck MFPT differs from the chain's by {gap.max():+.1f} to {gap.min():+.1f} "
+             f"decades over the grid (the Langevin equation's wrong barrier, NOTES.md).")
     t = wp["table"]
     text += (f" Error against run time at N = {wp['N']}, mu = {wp['mu']:g} (T = {wp['exact']:.3g}): "
              + "; ".join(f"{k} best {g.rel_error.min():.3f} in {g.loc[g.rel_error.idxmin(), 'cpu_time']:.2f} s"
