@@ -48,19 +48,20 @@ def test_chain_far_tail_in_log_space():
 
 
 def test_chain_standard_error_is_honest():
-    """z = (T - T_exact) / SE over 24 seeds: unit spread. With R = 10 replicas the
-    jackknife z is about Student-t with 9 degrees of freedom (sd 1.13)."""
+    """z = (T - T_exact) / SE over 40 seeds: unit spread (measured: mean 0.10, sd 1.12).
+    With R = 16 replicas the jackknife z is about Student-t with 15 degrees of freedom
+    (sd 1.07); with R = 10 the tails are heavier (one z of -5 in 24 seeds), hence 16."""
     N = 40
     m = SimplifiedFlux(N, 6.0)
     dyn = splitting.ChainDynamics(m)
     z = []
-    for seed in range(24):
-        r = splitting.splitting_mfpt(dyn, n_trials=1000, n_replicas=10, rng=100 + seed, progress=False)
+    for seed in range(40):
+        r = splitting.splitting_mfpt(dyn, n_trials=600, n_replicas=16, rng=100 + seed, progress=False)
         ref = exact.mfpt(m, *_chain_states(r, N))
         z.append((r.mfpt - ref) / r.mfpt_stderr)
     z = np.array(z)
-    assert abs(z.mean()) < 0.6  # 2.5 sd of the mean of 24
-    assert 0.7 < z.std(ddof=1) < 1.5
+    assert abs(z.mean()) < 0.5  # 2.8 sd of the mean of 40
+    assert 0.7 < z.std(ddof=1) < 1.4
 
 
 def test_direct_chain_first_passages_match_exact():
