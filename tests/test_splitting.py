@@ -108,6 +108,18 @@ def test_double_well_against_quadrature():
     assert np.all((r.p_cond[:-1] > 0.1) & (r.p_cond[:-1] < 0.4))
 
 
+def test_double_well_standard_error_is_honest():
+    """z against the quadrature over 12 seeds (measured over 20: mean -0.13, sd 0.99);
+    the time-step bias at dt = 2e-3 is ~1 %, a fifth of one SE here."""
+    table, c, T = _double_well()
+    dyn = splitting.LangevinDynamics(table, 2e-3, method="weak2")
+    z = np.array([(r.mfpt - T) / r.mfpt_stderr for r in (
+        splitting.splitting_mfpt(dyn, -c, c, n_trials=300, n_replicas=16, rng=200 + s, progress=False)
+        for s in range(12))])
+    assert abs(z.mean()) < 0.7  # 2.4 sd of the mean of 12
+    assert 0.6 < z.std(ddof=1) < 1.5
+
+
 @pytest.mark.parametrize("dyn", [splitting.ChainDynamics(SimplifiedFlux(30, 6.0)),
                                  splitting.LangevinDynamics(SimplifiedFlux(30, 6.0), 2e-3)])
 def test_same_seed_same_answer_whatever_the_threads(dyn, monkeypatch):
