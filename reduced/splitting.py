@@ -49,12 +49,15 @@ seeds have unit spread). A replica's P is a product of M binomial fractions, nea
 lognormal with variance ~ sum (1 - p_i) / (p_i m) in its log; when that is much above 1
 the mean over replicas rests on a few of them, hence ``n_trials="auto"``.
 Products of probabilities are kept in log space (P can be far below 1e-300).
-The rate is k = 1/T with the same relative error. For a state with memory beyond eps
-(the disc simulation: ``markov_in_order = False``) the stages start from entrance
-states at lambda_0 reached from re-entry states (after a burn-in batch of stage-0
-trials), the steady cycle; the first cycle's own excursion statistics are not
-estimated separately (a correction of order the excursion time, negligible unless T is
-small).
+The rate is k = 1/T with the same relative error.
+
+For a state with memory beyond eps (the disc simulation: ``markov_in_order = False``)
+successive cycles are not independent. The flux through lambda_0 then comes from the
+standard FFS basin simulation: ``BASIN_PATHS`` long trajectories per replica, each run
+on from every crossing of lambda_0 back into A and up again, so that T = tau / P with
+tau the trajectory time per crossing (failed excursions included; a path that reaches
+B starts afresh, an O(P) effect); the crossing states are the entrance states of the
+stages. This is the usual FFS rate k = Phi_0 P, up to an O(tau) term in T.
 
 Interface placement (rule)
 --------------------------
@@ -96,6 +99,7 @@ from ._validate import finite, positive
 
 N_LANES = 64  # random streams per batch; fixed, so results do not depend on threads
 AUTO_LOG_VAR = 0.25  # target per-replica variance of ln P for n_trials="auto"
+BASIN_PATHS = 10  # long basin trajectories per replica for dynamics with memory
 PARALLEL_WORK = 200_000  # expected events/steps in a batch above which lanes go parallel
 
 
@@ -452,23 +456,31 @@ def _replica(dyn, A, lams, n_trials, seq):
     t1 = float(tr.elapsed.mean())
     work, runs = tr.work, n_trials
     pool = tr.states
-    t1_ret = None
+    tau = None
     if not getattr(dyn, "markov_in_order", True) and M > 0:
-        # A state with memory beyond eps (the disc simulation) re-enters A unlike a
-        # typical state in A, and leaves it again unlike one: a burn-in batch of
-        # stage-0 trials gives re-entry states, basin runs from those give t_1' and the
-        # steady entrance states at lambda_0 that the stages start from.
-        tr = dyn.run_until(dyn.take(pool, gen.integers(len(pool), size=n_trials)), A, lams[1], st)
-        _check_trials(tr, "burn-in stage")
-        work, runs = work + tr.work, runs + n_trials
-        back = np.flatnonzero(tr.code == 0)
-        if back.size:
-            tr = dyn.run_until(dyn.take(tr.states, back[gen.integers(back.size, size=n_trials)]),
-                               -math.inf, lams[0], st)
-            _check_trials(tr, "basin runs from the returns")
-            work, runs = work + tr.work, runs + n_trials
-            t1_ret = float(tr.elapsed.mean())
-            pool = tr.states
+        # A state with memory beyond eps (the disc simulation): the cycles are not
+        # independent, so the flux through lambda_0 comes from long basin trajectories
+        # (standard FFS), each run on from every crossing back into A and again to
+        # lambda_0; the time per crossing (tau, failed excursions included) replaces
+        # t_1' + E[d], and the crossing states, sampled from the cycles as they follow
+        # one another, are the entrance states the stages start from.
+        n_paths = min(BASIN_PATHS, n_trials)
+        per = -(-n_trials // n_paths)
+        total, pool = 0.0, []
+        for path in dyn.initial(A, n_paths):
+            cur = [path]
+            for _ in range(per):
+                tr = dyn.run_until(cur, -math.inf, lams[0], st)
+                _check_trials(tr, "basin trajectory")
+                total += float(tr.elapsed[0])
+                work, runs = work + tr.work, runs + 1
+                pool += dyn.take(tr.states, [0])
+                tr = dyn.run_until(tr.states, A, lams[-1], st)
+                _check_trials(tr, "basin trajectory")
+                total += float(tr.elapsed[0])
+                work = work + tr.work
+                cur = dyn.initial(A, 1) if tr.code[0] == 1 else tr.states  # B reached: start afresh
+        tau = total / len(pool)
     logp = np.full(M, -math.inf)
     D = np.zeros(M)
     succ = np.zeros(M, dtype=np.int64)
@@ -479,7 +491,7 @@ def _replica(dyn, A, lams, n_trials, seq):
         _check_trials(tr, f"stage {i}")
         work, runs = work + tr.work, runs + n_trials
         ok = np.flatnonzero(tr.code == 1)
-        if i == 0 and t1_ret is None:
+        if i == 0 and tau is None:
             returns = dyn.take(tr.states, np.flatnonzero(tr.code == 0))
         D[i] = tr.elapsed.mean()
         succ[i] = ok.size
@@ -491,8 +503,8 @@ def _replica(dyn, A, lams, n_trials, seq):
     # for the skip-free chain that is the start state itself; a time-stepped or
     # high-dimensional dynamics overshoots into A, and the basin time from there differs
     # by O(overshoot / (lambda_0 - eps_start)), so it is measured from those states.
-    if t1_ret is not None:
-        return t1, t1_ret, logp, D, succ, work, runs
+    if tau is not None:  # num = tau: the excursions are already in it
+        return tau, tau, logp, np.zeros(M), succ, work, runs
     t1_ret = t1
     same = (returns is not None and np.all(dyn.order(returns) == dyn.order(dyn.initial(A, 1))[0]))
     if returns is not None and len(returns) and not same:

@@ -28,12 +28,14 @@ trials that are still correlated when they hit the next interface make each stag
 binomial error too small, but the replicas are independent, so the jackknife error
 over replicas stays honest.
 
-Status: at N = 40, W = 0.2, h = 1.16 (the rare-switching scene) FFS on the engine
-came out 1.3-3 times above direct first passages of the same engine in three runs
-(+1.9 and +2.2 combined SE with 16 replicas); the cause is not identified (candidates:
-the 0.2-time-unit look at n_left while n flickers by quick slit recrossings, re-entry
-states taken from stage-0 failures only, heavy-tailed replica estimates at 50 trials
-per interface). On a short monostable passage the two agree (tests).
+Memory: the disc state is not its n_left (a dense column relaxes slowly; here a state
+deep in A takes ~60 time units to leave it, against ~3 after a quick dip), so successive
+cycles are correlated and the flux through lambda_0 is measured on long basin
+trajectories (``markov_in_order = False``; see ``reduced.splitting``). With that, FFS at
+N = 40, W = 0.2, h = 1.16 gave 4150 +- 860 against 3580 +- 390 and 4420 +- 540 from
+direct first passages of the same engine; an earlier variant that took the entrance
+states after one burn-in cycle came out 1.5-3 times high. On a short monostable
+passage the two agree as well (tests).
 
 This module reaches into the simulation's private arrays (``_a``, ``_predict_all``,
 ``_eps_chunks``) for the perturbation and to drop the recorded eps series in copies;

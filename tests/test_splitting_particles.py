@@ -55,7 +55,7 @@ def test_copies_are_deterministic_and_perturbed_copies_diverge(template):
 def test_ffs_on_the_engine_agrees_with_direct_first_passages(template):
     # a short passage in a monostable state (eps from -0.2 to 0.2, T ~ 18): cheap to
     # simulate directly, so the splitting machinery (interfaces, resampling, perturbed
-    # branching, burn-in to the steady entrance states) is checked against brute force
+    # branching, long basin trajectories for the flux) is checked against brute force
     A, B = -0.2, 0.2
     dyn = ParticleDynamics(template, 0.1, decorrelation=2.0)
     direct = splitting.direct_mfpt(dyn, A, B, n_runs=300, rng=4)
