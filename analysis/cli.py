@@ -6,7 +6,7 @@ import sys
 import time
 
 BENCHES = {"hydro": "analysis.bench_hydro", "stochastic": "analysis.bench_stochastic",
-           "particles": "analysis.bench_particles"}
+           "particles": "analysis.bench_particles", "rare": "analysis.bench_rare"}
 
 
 def _cmd_run(args):

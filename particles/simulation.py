@@ -368,6 +368,43 @@ class Simulation:
         s = self.snapshot()
         return float(0.5 * (s.vx ** 2 + s.vz ** 2).sum() + self.system.g * s.z.sum())
 
+    def copy(self, *, history=False):
+        """An independent copy of the simulation (state, event queue, averages), without
+        the recorded eps series unless ``history``: a copy continues exactly as the
+        original would (the dynamics is deterministic given the state)."""
+        import copy as _copy
+        chunks = self._eps_chunks
+        if not history:
+            self._eps_chunks = []
+        try:
+            return _copy.deepcopy(self)
+        finally:
+            self._eps_chunks = chunks
+
+    def perturb_velocities(self, rng, relative):
+        """Kick every velocity by independent Gaussians of ``relative`` times the rms
+        speed, then rescale all by one factor so that the kinetic energy is unchanged;
+        positions, sides and the total energy stay exact. Used to branch trajectories
+        of this deterministic dynamics (rare-event sampling)."""
+        relative = _nonnegative("relative", relative)
+        if relative == 0.0:
+            return
+        a = self._a
+        t, g = self.t, self.system.g
+        dt = t - a["tl"]  # bring every disc to the current time first
+        a["x"] += a["vx"] * dt
+        a["z"] += (a["vz"] - 0.5 * g * dt) * dt
+        a["vz"] -= g * dt
+        a["tl"][:] = t
+        ke = float(np.sum(a["vx"] ** 2 + a["vz"] ** 2))
+        scale = relative * math.sqrt(ke / self.N)
+        a["vx"] += scale * rng.standard_normal(self.N)
+        a["vz"] += scale * rng.standard_normal(self.N)
+        f = math.sqrt(ke / float(np.sum(a["vx"] ** 2 + a["vz"] ** 2)))
+        a["vx"] *= f
+        a["vz"] *= f
+        self._predict_all()
+
     def reset_averages(self):
         """Start the time averages (profiles, crossings, occupation times, ledger) afresh
         from now, e.g. after a warm-up."""

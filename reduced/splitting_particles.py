@@ -37,13 +37,10 @@ direct first passages of the same engine; an earlier variant that took the entra
 states after one burn-in cycle came out 1.5-3 times high. On a short monostable
 passage the two agree as well (tests).
 
-This module reaches into the simulation's private arrays (``_a``, ``_predict_all``,
-``_eps_chunks``) for the perturbation and to drop the recorded eps series in copies;
-a public ``Simulation.copy()`` and ``Simulation.perturb_velocities(rng, scale)`` would
-remove that (requested from the particles owner).
+It uses only the simulation's public interface (``copy``, ``perturb_velocities``,
+``run``, ``n_left``, ``t``, ``counts``) and imports nothing from ``particles``.
 """
 
-import copy
 import math
 
 import numpy as np
@@ -100,12 +97,7 @@ class ParticleDynamics(Dynamics):
         return math.ceil(self.N * (0.5 + eps) - 1e-9) / self.N - 0.5
 
     def _copy(self, sim):
-        chunks, sim._eps_chunks = sim._eps_chunks, []
-        try:
-            out = copy.deepcopy(sim)
-        finally:
-            sim._eps_chunks = chunks
-        return out
+        return sim.copy()
 
     def initial(self, eps, size):
         """``size`` distinct start states in A = {eps' <= eps}: a source copy of the
@@ -142,23 +134,7 @@ class ParticleDynamics(Dynamics):
 
     def perturb(self, sim, rng):
         """Kick the velocities (relative rms ``perturbation``) at constant kinetic energy."""
-        if self.perturbation == 0.0:
-            return
-        a = sim._a
-        t, g = sim.t, sim.system.g
-        dt = t - a["tl"]
-        a["x"] += a["vx"] * dt
-        a["z"] += (a["vz"] - 0.5 * g * dt) * dt
-        a["vz"] -= g * dt
-        a["tl"][:] = t
-        ke = float(np.sum(a["vx"] ** 2 + a["vz"] ** 2))
-        scale = self.perturbation * math.sqrt(ke / self.N)
-        a["vx"] += scale * rng.standard_normal(self.N)
-        a["vz"] += scale * rng.standard_normal(self.N)
-        f = math.sqrt(ke / float(np.sum(a["vx"] ** 2 + a["vz"] ** 2)))
-        a["vx"] *= f
-        a["vz"] *= f
-        sim._predict_all()
+        sim.perturb_velocities(rng, self.perturbation)
 
     def run_until(self, states, lo, hi, rng):
         m = len(states)

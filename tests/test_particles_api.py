@@ -162,3 +162,21 @@ def test_collapse_guards_recorded_and_effective():
     b = Simulation(system, 200, 0.1, rng=8, tc=0.0, v_elastic=1e-3, sample_dt=0.0)
     b.run(collisions=50_000, progress=False)
     assert b.counts["tc_elastic"] == 0
+
+
+def test_copy_continues_identically_and_perturbation_keeps_the_energy():
+    import numpy as np
+    from particles import Simulation
+    from reduced import System
+    s = System(W=0.3)
+    sim = Simulation(s, 20, 0.5, rng=4, sample_dt=0.5)
+    sim.run(t=5.0, progress=False)
+    twin = sim.copy()
+    sim.run(t=5.0, progress=False)
+    twin.run(t=5.0, progress=False)
+    assert twin.t == sim.t and twin.n_left == sim.n_left and twin.counts == sim.counts
+    e0, n0 = sim.energy(), sim.n_left
+    sim.perturb_velocities(np.random.default_rng(1), 1e-6)
+    assert sim.energy() == pytest.approx(e0, rel=1e-12) and sim.n_left == n0
+    with pytest.raises(ValueError, match="relative"):
+        sim.perturb_velocities(np.random.default_rng(1), -1.0)
