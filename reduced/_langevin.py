@@ -42,6 +42,19 @@ def _reflect(x):
     return x
 
 
+@njit(cache=True)
+def weak2_step(tab, M, x, z, dt, sq):
+    """One step of Platen's explicit weak order 2 scheme (Kloeden & Platen 15.1.1) from
+    x with increment z (sq = sqrt(dt)), before reflection."""
+    a, b = _lookup(tab, M, x)
+    base = x + a * dt
+    au, _ = _lookup(tab, M, base + b * z)
+    _, bp = _lookup(tab, M, base + b * sq)
+    _, bm = _lookup(tab, M, base - b * sq)
+    return (x + 0.5 * (au + a) * dt + 0.25 * (bp + bm + 2.0 * b) * z
+            + 0.25 * (bp - bm) * (z * z - dt) / sq)
+
+
 @njit(cache=True, parallel=True)
 def integrate(x0, state, tab, dt, n_steps, stride, scheme, use_dw, dW, e_in,
               out, sw_t, sw_w, sw_count, reflections):
@@ -84,13 +97,7 @@ def integrate(x0, state, tab, dt, n_steps, stride, scheme, use_dw, dW, e_in,
                 else:
                     u, s0, s1, s2, s3 = uniform(s0, s1, s2, s3)
                     z = -sq3 if u < 1.0 / 6.0 else (sq3 if u > 5.0 / 6.0 else 0.0)
-                a, b = _lookup(tab, M, x)
-                base = x + a * dt
-                au, _ = _lookup(tab, M, base + b * z)
-                _, bp = _lookup(tab, M, base + b * sq)
-                _, bm = _lookup(tab, M, base - b * sq)
-                y = (x + 0.5 * (au + a) * dt + 0.25 * (bp + bm + 2.0 * b) * z
-                     + 0.25 * (bp - bm) * (z * z - dt) / sq)
+                y = weak2_step(tab, M, x, z, dt, sq)
             if y > 0.5 or y < -0.5:
                 y = _reflect(y)
                 nref += 1

@@ -15,7 +15,7 @@ import math
 
 from numba import njit, prange
 
-from ._langevin import EM, _lookup, _reflect
+from ._langevin import EM, _lookup, _reflect, weak2_step
 from ._rng import ZIG_F, ZIG_X, normal, uniform
 
 
@@ -90,13 +90,7 @@ def _sde_step(x, tab, M, dt, sq, sq3, scheme, s0, s1, s2, s3):
     else:
         u, s0, s1, s2, s3 = uniform(s0, s1, s2, s3)
         z = -sq3 if u < 1.0 / 6.0 else (sq3 if u > 5.0 / 6.0 else 0.0)
-        a, b = _lookup(tab, M, x)
-        base = x + a * dt
-        au, _ = _lookup(tab, M, base + b * z)
-        _, bp = _lookup(tab, M, base + b * sq)
-        _, bm = _lookup(tab, M, base - b * sq)
-        y = (x + 0.5 * (au + a) * dt + 0.25 * (bp + bm + 2.0 * b) * z
-             + 0.25 * (bp - bm) * (z * z - dt) / sq)
+        y = weak2_step(tab, M, x, z, dt, sq)
     if y > 0.5 or y < -0.5:
         y = _reflect(y)
     return y, s0, s1, s2, s3

@@ -556,6 +556,22 @@ def _root_sequence(rng):
     return info.replica(0), info
 
 
+def _endpoints(dynamics, eps_start, eps_target):
+    """(dynamics, A, B): a plain flux model becomes ChainDynamics; missing states default
+    to the stable states; -1/2 <= A < B <= 1/2 is checked."""
+    dyn = dynamics if hasattr(dynamics, "run_until") else ChainDynamics(dynamics)
+    if eps_start is None or eps_target is None:
+        a, b = _default_states(dyn)
+        eps_start = a if eps_start is None else eps_start
+        eps_target = b if eps_target is None else eps_target
+    A = finite("eps_start", eps_start)
+    B = finite("eps_target", eps_target)
+    if not -0.5 <= A < B <= 0.5:
+        raise ValueError(f"eps_start, eps_target must satisfy -1/2 <= eps_start < eps_target <= 1/2, "
+                         f"got {eps_start!r}, {eps_target!r}")
+    return dyn, A, B
+
+
 def splitting_mfpt(dynamics, eps_start=None, eps_target=None, *, n_trials="auto", n_replicas=None,
                    p_target=0.2, n_pilot=None, interfaces=None, lambda0=None, cpu_budget=None,
                    max_trajectories=None, rel_error=None, max_interfaces=500, rng=None,
@@ -613,16 +629,7 @@ def splitting_mfpt(dynamics, eps_start=None, eps_target=None, *, n_trials="auto"
     -------
     SplittingResult
     """
-    dyn = dynamics if hasattr(dynamics, "run_until") else ChainDynamics(dynamics)
-    if eps_start is None or eps_target is None:
-        a, b = _default_states(dyn)
-        eps_start = a if eps_start is None else eps_start
-        eps_target = b if eps_target is None else eps_target
-    A = finite("eps_start", eps_start)
-    B = finite("eps_target", eps_target)
-    if not -0.5 <= A < B <= 0.5:
-        raise ValueError(f"eps_start, eps_target must satisfy -1/2 <= eps_start < eps_target <= 1/2, "
-                         f"got {eps_start!r}, {eps_target!r}")
+    dyn, A, B = _endpoints(dynamics, eps_start, eps_target)
     auto = isinstance(n_trials, str)
     if auto and n_trials != "auto":
         raise ValueError(f"n_trials must be an integer >= 2 or 'auto', got {n_trials!r}")
@@ -743,16 +750,7 @@ def direct_mfpt(dynamics, eps_start=None, eps_target=None, *, n_runs=100, rng=No
     """Brute force: ``n_runs`` independent runs from eps_start until eps >= eps_target;
     their mean duration and its standard error (sd / sqrt(n)). Feasible only when the
     MFPT is small; the reference :func:`splitting_mfpt` is compared with in the scenes."""
-    dyn = dynamics if hasattr(dynamics, "run_until") else ChainDynamics(dynamics)
-    if eps_start is None or eps_target is None:
-        a, b = _default_states(dyn)
-        eps_start = a if eps_start is None else eps_start
-        eps_target = b if eps_target is None else eps_target
-    A = finite("eps_start", eps_start)
-    B = finite("eps_target", eps_target)
-    if not -0.5 <= A < B <= 0.5:
-        raise ValueError(f"eps_start, eps_target must satisfy -1/2 <= eps_start < eps_target <= 1/2, "
-                         f"got {eps_start!r}, {eps_target!r}")
+    dyn, A, B = _endpoints(dynamics, eps_start, eps_target)
     n_runs = _count("n_runs", n_runs, 2)
     root, _ = _root_sequence(rng)
     c0, w0 = time.process_time(), time.perf_counter()
