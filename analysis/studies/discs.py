@@ -424,4 +424,21 @@ def _write_crosscheck(values, out, settings):
             "passages) is dynamic: the integrated autocorrelation time of eps in the runs over the chain's "
             "exact one is " + ", ".join(f"{r.tau_ratio:.2f} +- {r.tau_ratio * r.tau_ratio_rel_se:.2f} "
                                           f"(h = {r.h:g})" for r in meas.itertuples()) + ".")
-    return ["crosscheck.csv"], text
+    fig = Figure(figsize=(8.0, 3.4), layout="constrained")
+    a, b = fig.subplots(1, 2)
+    first = df.drop_duplicates("h")
+    a.errorbar(first.h, first.disc_mean_abs, yerr=2 * first.disc_mean_abs_se, fmt="ko", ms=4, capsize=2,
+               label="discs (2 SE)")
+    for k, (m, g) in enumerate(df.groupby("model", sort=False)):
+        a.plot(g.h, g.model_mean_abs, "s--"[k % 2] if k < 2 else "^:", color=f"C{k}", ms=4, label=m)
+        if np.isfinite(g.tau_ratio).any():
+            b.errorbar(g.h, g.tau_ratio, yerr=g.tau_ratio * g.tau_ratio_rel_se, fmt="o", color=f"C{k}",
+                       capsize=2, label=m)
+    b.axhline(1.0, color="k", lw=0.6)
+    a.set_xlabel("h")
+    a.set_ylabel("<|eps|>")
+    a.legend(fontsize=6)
+    b.set_xlabel("h")
+    b.set_ylabel("tau_int(discs) / tau_int(chain)")
+    b.legend(fontsize=6)
+    return ["crosscheck.csv"] + [p.name for p in save_figure(fig, out, "crosscheck")], text

@@ -5,7 +5,9 @@ import numpy as np
 import pandas as pd
 
 from reduced import System
-from reduced.bifurcation import bifurcation_diagram, critical_height
+from matplotlib.figure import Figure
+
+from reduced.bifurcation import bifurcation_diagram, critical_height, eps_leading_order
 from reduced.hydro import constant_temperature_profile, solve_profile
 
 from ..figures import bifurcation_figure, default_heights, profiles_figure
@@ -105,8 +107,24 @@ def _critical_text(s, parts):
 def _write_bif_simplified(values, out, settings):
     s = system_of(settings)
     v = values["bifurcation_simplified"]
-    v["table"].to_csv(out / "bifurcation_simplified.csv", index=False)
-    return ["bifurcation_simplified.csv"], f"Nbar = {v['nbar']:g}. Critical height: " + _critical_text(s, [("simplified", v)]) + "."
+    df = v["table"]
+    df.to_csv(out / "bifurcation_simplified.csv", index=False)
+    fig = Figure(figsize=(5.0, 3.6), layout="constrained")
+    ax = fig.subplots()
+    for stable, style in ((True, "-"), (False, "--")):
+        for sign in (1, -1, 0):
+            g = df[(np.sign(df.eps) == sign) & (df.stable == stable)].sort_values("h")
+            ax.plot(g.h, g.eps, style, color="C2", label=("stable" if stable else "unstable") if sign == 1 else None)
+    mu = df.mu.to_numpy()
+    up = mu > 4
+    ax.plot(df.h[up], eps_leading_order(mu[up]), ":", color="C3", label="leading order sqrt(3(mu-4)/16)")
+    ax.axvline(v["h_c"], color="k", lw=0.6)
+    ax.set_xlabel("h")
+    ax.set_ylabel("eps")
+    ax.set_ylim(-0.55, 0.55)
+    ax.legend(fontsize=7)
+    files = ["bifurcation_simplified.csv"] + [p.name for p in save_figure(fig, out, "bifurcation_simplified")]
+    return files, f"Nbar = {v['nbar']:g}. Critical height: " + _critical_text(s, [("simplified", v)]) + "."
 
 
 @output("bifurcation", needs=("bifurcation_full", "bifurcation_simplified"),
