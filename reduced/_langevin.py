@@ -13,7 +13,7 @@ import math
 
 from numba import njit, prange
 
-from ._rng import ZIG_X, ZIG_F, normal, uniform
+from ._rng import ZIG_X, ZIG_F, normal, three_point
 
 EM, WEAK2 = 0, 1
 
@@ -95,8 +95,7 @@ def integrate(x0, state, tab, dt, n_steps, stride, scheme, use_dw, dW, e_in,
                 if use_dw:
                     z = dW[r, j]
                 else:
-                    u, s0, s1, s2, s3 = uniform(s0, s1, s2, s3)
-                    z = -sq3 if u < 1.0 / 6.0 else (sq3 if u > 5.0 / 6.0 else 0.0)
+                    z, s0, s1, s2, s3 = three_point(s0, s1, s2, s3, sq3)
                 y = weak2_step(tab, M, x, z, dt, sq)
             if y > 0.5 or y < -0.5:
                 y = _reflect(y)

@@ -98,6 +98,14 @@ ZIG_X, ZIG_F = _zig_tables()
 
 
 @njit(cache=True)
+def three_point(s0, s1, s2, s3, sq3):
+    """The weak schemes' increment: +-sq3 with probability 1/6 each, else 0
+    (sq3 = sqrt(3 dt): mean 0, variance dt, fourth moment 3 dt^2 as a Gaussian's)."""
+    u, s0, s1, s2, s3 = uniform(s0, s1, s2, s3)
+    return (-sq3 if u < 1.0 / 6.0 else (sq3 if u > 5.0 / 6.0 else 0.0)), s0, s1, s2, s3
+
+
+@njit(cache=True)
 def normal(s0, s1, s2, s3, zx, zf):
     """Standard normal by the ziggurat; ``zx, zf`` are ``ZIG_X, ZIG_F``."""
     while True:

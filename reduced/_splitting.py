@@ -16,7 +16,7 @@ import math
 from numba import njit, prange
 
 from ._langevin import EM, _lookup, _reflect, weak2_step
-from ._rng import ZIG_F, ZIG_X, normal, uniform
+from ._rng import ZIG_F, ZIG_X, normal, three_point, uniform
 
 
 @njit(cache=True)
@@ -88,8 +88,7 @@ def _sde_step(x, tab, M, dt, sq, sq3, scheme, s0, s1, s2, s3):
         a, b = _lookup(tab, M, x)
         y = x + a * dt + b * g * sq
     else:
-        u, s0, s1, s2, s3 = uniform(s0, s1, s2, s3)
-        z = -sq3 if u < 1.0 / 6.0 else (sq3 if u > 5.0 / 6.0 else 0.0)
+        z, s0, s1, s2, s3 = three_point(s0, s1, s2, s3, sq3)
         y = weak2_step(tab, M, x, z, dt, sq)
     if y > 0.5 or y < -0.5:
         y = _reflect(y)
