@@ -240,14 +240,18 @@ def _disc_sweep(settings, deps, ctx):
     return {"table": pd.DataFrame(rows), "runs": runs, "N": d["N"], "seed": d["seed"]}
 
 
-def _hopping_table(s, N, hs):
-    """Exact stationary statistics of the hopping chain with hydrodynamic rates at each
-    h, from one flux table over (n, h) (one profile per n serves every h)."""
+def hydro_models(s, N, hs):
+    """Hydrodynamic flux models at each h, from ONE cached flux table over (n, h): a
+    profile gives the flux at every height, so each n is solved once for all h."""
     n = np.arange(1, N + 1, dtype=float)
-    tab = flux_table(s, n / s.W, hs)
+    tab = flux_table(s, n / s.W, np.asarray(hs, dtype=float))
+    return [TabulatedFlux(N, n, np.exp(tab.log_flux[:, j])) for j in range(len(hs))]
+
+
+def _hopping_table(s, N, hs):
+    """Exact stationary statistics of the hopping chain with hydrodynamic rates at each h."""
     rows = []
-    for j, h in enumerate(hs):
-        model = TabulatedFlux(N, n, np.exp(tab.log_flux[:, j]))
+    for h, model in zip(hs, hydro_models(s, N, hs)):
         m = exact.stationary_moments(model)
         w = exact.well_moments(model, split="halves")
         rows.append(dict(h=h, mean_abs=m.mean_abs, binder=m.binder, std_within=w.std))
@@ -381,10 +385,12 @@ def _write_crosscheck(values, out, settings):
     s = run_system(settings)
     N = d["N"]
     rows = []
+    order = np.argsort(d["hs"])  # the flux table wants increasing heights
+    models = dict(zip(np.asarray(d["hs"])[order], hydro_models(s, N, np.asarray(d["hs"])[order])))
     for i, h in enumerate(d["hs"]):
         group = disc["runs"][i * d["n_replicas"]:(i + 1) * d["n_replicas"]]
         st = disc["table"].iloc[i]
-        hydro = HydroFlux(s, N, h)
+        hydro = models[h]
         ex = exact.stationary_moments(hydro)
         w = exact.well_moments(hydro, split="halves")
         folded = bool(st.folded)

@@ -231,13 +231,18 @@ def _e2(rng):
     return abs(std / lna - 1.0), 1e-3, "linear-noise approximation, exact to O(1/N)"
 
 
+def _log_mfpt_against_wkb(N, mu):
+    """Relative gap between the exact log MFPT (well to saddle) and its WKB asymptotics."""
+    m = SimplifiedFlux(N, mu)
+    e = exact.fixed_points(m)[-1].eps
+    lt = exact.log_mfpt(m, int(round(N * (0.5 + e))), N // 2)
+    wkb = exact.log_kramers_mfpt(m, "saddle") + N * (exact.wkb_barrier(m) - exact.fp_barrier(m))
+    return abs(lt / wkb - 1.0)
+
+
 @cell("exact formulas", "N = 1e6, mu = 6: log MFPT")
 def _e3(rng):
-    m = SimplifiedFlux(10 ** 6, 6.0)
-    e = exact.fixed_points(m)[-1].eps
-    lt = exact.log_mfpt(m, int(round(1e6 * (0.5 + e))), 500_000)
-    wkb = exact.log_kramers_mfpt(m, "saddle") + 1e6 * (exact.wkb_barrier(m) - exact.fp_barrier(m))
-    return abs(lt / wkb - 1.0), 1e-5, "WKB asymptotics (well to saddle), exact as N -> inf"
+    return _log_mfpt_against_wkb(10 ** 6, 6.0), 1e-5, "WKB asymptotics (well to saddle), exact as N -> inf"
 
 
 @cell("exact formulas", "N = 1e4, mu = 20: MFPT overflows double")
@@ -249,11 +254,7 @@ def _e4(rng):
 
 @cell("exact formulas", "N = 1e4, mu = 20: log MFPT")
 def _e5(rng):
-    m = SimplifiedFlux(10 ** 4, 20.0)
-    e = exact.fixed_points(m)[-1].eps
-    lt = exact.log_mfpt(m, int(round(1e4 * (0.5 + e))), 5000)
-    wkb = exact.log_kramers_mfpt(m, "saddle") + 1e4 * (exact.wkb_barrier(m) - exact.fp_barrier(m))
-    return abs(lt / wkb - 1.0), 1e-3, "WKB asymptotics (well to saddle)"
+    return _log_mfpt_against_wkb(10 ** 4, 20.0), 1e-3, "WKB asymptotics (well to saddle)"
 
 
 @cell("exact formulas", "N = 1e6, mu = 20: Fokker-Planck within-state std")
