@@ -25,6 +25,7 @@ incref/decref pairs, which made the loop ~1.7x slower) and the helpers are inlin
 
 import math
 
+import numpy as np
 from numba import njit
 
 from ._events import INF, fall_time, line_time, pair_time, rise_time
@@ -48,29 +49,38 @@ def advance(i, t, x, z, vx, vz, tl, g):
         tl[i] = t
 
 
-@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _better(a, b, et):
-    if a < 0:
-        return b
-    if b < 0:
-        return a
-    return a if et[a] <= et[b] else b
-
-
 @njit(cache=True, error_model="numpy", _nrt=False)
-def tree_build(tree, et, n, m):
+def tree_build(tree, et):
+    """Tournament tree over the next-event times et (length m, a power of two; slots
+    beyond the discs hold inf): tree[m + k] = k, and tree[k] is the earlier of its
+    children (the left one on ties), so tree[1] is the next event."""
+    m = et.shape[0]
     for k in range(m):
-        tree[m + k] = k if k < n else -1
+        tree[m + k] = k
     for k in range(m - 1, 0, -1):
-        tree[k] = _better(tree[2 * k], tree[2 * k + 1], et)
+        a = tree[2 * k]
+        b = tree[2 * k + 1]
+        tree[k] = a if et[a] <= et[b] else b
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def tree_update(tree, et, i, m):
-    k = (m + i) >> 1
-    while k >= 1:
-        tree[k] = _better(tree[2 * k], tree[2 * k + 1], et)
+    """Disc i has a new time et[i]: replay the matches on its path to the root, as
+    tree_build would. The winner rides along in registers and is chosen without a
+    branch: which side wins is a coin flip to the branch predictor, and a mispredicted
+    branch on each of the log2(m) levels cost more than the rest of the update."""
+    k = m + i
+    wi = i
+    wt = et[i]
+    while k > 1:
+        s = tree[k ^ 1]
+        st = et[s]
+        # the sibling wins if earlier, or on a tie when it is the left child
+        take = (st < wt) | ((st == wt) & ((k & 1) == 1))
+        wi = wi ^ ((wi ^ s) & -np.int64(take))
+        wt = min(st, wt)
         k >>= 1
+        tree[k] = wi
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -357,7 +367,7 @@ def predict_all(t, x, z, vx, vz, tl, cnt, side, chan, cell, head, nxt, prm, iprm
     for i in range(x.shape[0]):
         predict(i, t, x, z, vx, vz, tl, cnt, side, chan, cell, head, nxt, prm, iprm,
                 et, ek, ej, ec, pt, pk, pj)
-    tree_build(tree, et, x.shape[0], iprm[M])
+    tree_build(tree, et)
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)

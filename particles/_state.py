@@ -45,7 +45,7 @@ def allocate(N, n_left, prm, iprm, grid, rng, T0):
         tl=np.zeros(N), lastc=np.full(N, -np.inf), cnt=np.zeros(N, np.int64), side=side,
         chan=np.zeros(N, np.int64), cell=np.full(N, -1, np.int64),
         head=np.full(nx * nz, -1, np.int64), nxt=np.full(N, -1, np.int64),
-        prv=np.full(N, -1, np.int64), et=np.zeros(N), ek=np.zeros(N, np.int64),
+        prv=np.full(N, -1, np.int64), et=np.full(m, np.inf), ek=np.zeros(N, np.int64),
         ej=np.zeros(N, np.int64), ec=np.zeros(N, np.int64), pt=np.zeros(N),
         pk=np.zeros(N, np.int64), pj=np.zeros(N, np.int64), tree=np.zeros(2 * m, np.int64),
         prm=prm, iprm=iprm, clock=np.zeros(L.N_CLOCK), ist=np.zeros(L.N_IST, np.int64),

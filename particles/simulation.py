@@ -508,6 +508,10 @@ class Simulation:
         self.system = System(**meta["system"])
         self.N, self.h, self.mode = meta["N"], meta["h"], meta["mode"]
         self._meta = meta
+        m = int(arrays["iprm"][L.M])
+        if arrays["et"].shape[0] < m:  # written before et was padded to the tree's width
+            arrays["et"] = np.concatenate([arrays["et"], np.full(m - self.N, np.inf)])
+            _engine.tree_build(arrays["tree"], arrays["et"])
         self._a = arrays
         self._eps_chunks = [eps] if eps.shape[1] else []
         return self
