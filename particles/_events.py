@@ -22,16 +22,15 @@ def pair_time(dx, dz, dvx, dvz, sigma2):
     and this is the usual quadratic; the root is taken in the cancellation-free form
     c / (-b + sqrt(b^2 - a c))."""
     b = dx * dvx + dz * dvz
-    if b >= 0.0:  # receding or sliding past: no collision
-        return INF
     c = dx * dx + dz * dz - sigma2
-    if c <= 0.0:  # round-off overlap while approaching: collide now
-        return 0.0
     a = dvx * dvx + dvz * dvz
     disc = b * b - a * c
-    if disc < 0.0:
-        return INF
-    return c / (-b + math.sqrt(disc))
+    # Computed in full and selected without branching: whether a neighbour approaches
+    # (b < 0) is a coin flip that the branch predictor lost about half the time. For
+    # b < 0 the denominator is > 0; c <= 0 (round-off overlap while approaching) gives
+    # a root <= 0, i.e. collide now. Values for b >= 0 are discarded.
+    dt = max(c / (-b + math.sqrt(max(disc, 0.0))), 0.0)
+    return dt if (b < 0.0) & (disc >= 0.0) else INF
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
