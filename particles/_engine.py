@@ -21,6 +21,9 @@ So a centre crosses x = 0 exactly when |z - h| < S/2: the effusion opening is S 
 Speed: the kernels allocate nothing, so they are compiled without numba's reference
 counting (``_nrt=False``; otherwise every array handed to a helper costs atomic
 incref/decref pairs, which made the loop ~1.7x slower) and the helpers are inlined.
+The two decisions that are coin flips to the branch predictor, which side wins a match
+in the event tree and whether a neighbour approaches, are taken without branching
+(cmov / select); mispredicted, they cost more than the arithmetic they skipped.
 """
 
 import math
