@@ -376,10 +376,11 @@ def predict_all(t, x, z, vx, vz, tl, cnt, side, chan, cell, head, nxt, prm, iprm
 @njit(cache=True, error_model="numpy", _nrt=False)
 def run(x, z, vx, vz, tl, lastc, cnt, side, chan, cell, head, nxt, prv, et, ek, ej, ec,
         pt, pk, pj, tree, prm, iprm, clock, ist, counts, eps_t, eps_n, prof, occ_time, cross_out,
-        t_end, pair_target, max_events):
-    """Process events until time t_end, pair_target pair collisions in total, or
-    max_events events (0 = t_end reached, 1 = pair target, 2 = event budget,
-    3 = eps buffer full). ``cross_out[d, n]`` counts crossings out of side d (0 left,
+        t_end, pair_target, max_events, n_lo, n_hi):
+    """Process events until time t_end, pair_target pair collisions in total,
+    max_events events, or a slit crossing that leaves N_left <= n_lo or >= n_hi
+    (0 = t_end reached, 1 = pair target, 2 = event budget, 3 = eps buffer full,
+    4 = N_left bound). ``cross_out[d, n]`` counts crossings out of side d (0 left,
     1 right) while N_left = n; ``occ_time[n]`` is the time spent at N_left = n."""
     g = prm[G]
     r = prm[R]
@@ -509,6 +510,9 @@ def run(x, z, vx, vz, tl, lastc, cnt, side, chan, cell, head, nxt, prv, et, ek, 
                     check_disc(k, te, x, z, vx, vz, tl, side, chan, cell, prm, iprm,
                                clock, ist)
         n_ev += 1
+        if kind == EV_CROSS and (ist[N_LEFT] <= n_lo or ist[N_LEFT] >= n_hi):
+            status = 4
+            break
         if counts[EV_PAIR] >= pair_target:
             status = 1
             break

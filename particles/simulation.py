@@ -211,7 +211,7 @@ class Simulation:
                             a["prm"], a["iprm"], a["et"], a["ek"], a["ej"], a["ec"],
                             a["pt"], a["pk"], a["pj"], a["tree"])
 
-    def _kernel(self, t_end, pair_target, max_events):
+    def _kernel(self, t_end, pair_target, max_events, n_bounds=(-1, None)):
         a = self._a
         eps_t = np.empty(_EPS_BUFFER)
         eps_n = np.empty(_EPS_BUFFER, np.int64)
@@ -222,7 +222,8 @@ class Simulation:
             a["ec"], a["pt"], a["pk"], a["pj"], a["tree"], a["prm"], a["iprm"], a["clock"],
             a["ist"], a["counts"],
             eps_t, eps_n, a["prof"], a["occ_time"], a["cross_out"], float(t_end),
-            int(pair_target), int(max_events))
+            int(pair_target), int(max_events), int(n_bounds[0]),
+            int(self.N + 1 if n_bounds[1] is None else n_bounds[1]))
         f = a["ist"][L.EPS_FILL]
         if f:
             self._eps_chunks.append(np.stack([eps_t[:f], eps_n[:f].astype(float)]))
@@ -240,8 +241,8 @@ class Simulation:
         ist = self._a["ist"]
         return int(ist[L.LAST_KIND]), int(ist[L.LAST_I]), int(ist[L.LAST_J])
 
-    def run(self, t=None, collisions=None, *, until=None, progress=True, checkpoint=None,
-            checkpoint_every=600.0):
+    def run(self, t=None, collisions=None, *, until=None, n_left_range=None, progress=True,
+            checkpoint=None, checkpoint_every=600.0):
         """Advance the simulation.
 
         Parameters
@@ -254,6 +255,11 @@ class Simulation:
         until : float, optional
             Absolute simulated time to run to, instead of ``t``: a run resumed from a
             checkpoint with the same ``until`` ends where the uninterrupted one would.
+        n_left_range : (int, int), optional
+            ``(lo, hi)``: also stop right after the slit crossing that brings
+            :attr:`n_left` to ``<= lo`` or ``>= hi`` (two-compartment mode), so a first
+            passage ends on its event, not at the next look; returns at once if n_left
+            is already outside ``(lo, hi)``.
         progress : bool
             Show a tqdm progress bar.
         checkpoint : str or path, optional
@@ -274,6 +280,19 @@ class Simulation:
         target = (np.iinfo(np.int64).max if collisions is None
                   else self.counts["pair"] + _count("collisions", collisions))
         checkpoint_every = _positive("checkpoint_every", checkpoint_every)
+        bounds = (-1, None)
+        if n_left_range is not None:
+            if self.mode != "two-compartment":
+                raise ValueError("n_left_range needs mode='two-compartment'")
+            lo, hi = n_left_range
+            lo = _count("n_left_range[0]", lo, lo=-1)
+            hi = _count("n_left_range[1]", hi, lo=0)
+            if not lo < hi <= self.N + 1:
+                raise ValueError(f"n_left_range must satisfy -1 <= lo < hi <= N + 1 = "
+                                 f"{self.N + 1}, got ({lo}, {hi})")
+            if not lo < self.n_left < hi:
+                return self
+            bounds = (lo, hi)
         bar = None
         if progress:
             from tqdm.auto import tqdm
@@ -283,7 +302,7 @@ class Simulation:
         last_save = time.monotonic()
         try:
             while True:
-                status = self._kernel(t_end, target, _CHUNK_EVENTS)
+                status = self._kernel(t_end, target, _CHUNK_EVENTS, bounds)
                 if bar is not None:
                     bar.n = (self.t - t_start if t is not None
                              else self.counts["pair"] - c_start)
@@ -291,7 +310,7 @@ class Simulation:
                 if checkpoint is not None and time.monotonic() - last_save > checkpoint_every:
                     self.save(checkpoint)
                     last_save = time.monotonic()
-                if status in (0, 1):
+                if status in (0, 1, 4):
                     break
         finally:
             if bar is not None:

@@ -103,6 +103,14 @@ BASIN_PATHS = 10  # long basin trajectories per replica for dynamics with memory
 PARALLEL_WORK = 200_000  # expected events/steps in a batch above which lanes go parallel
 
 
+def count_bounds(N, lo, hi):
+    """The counts n_lo, n_hi of discs on the left with n/N - 1/2 <= lo exactly when
+    n <= n_lo and >= hi exactly when n >= n_hi (-1 and N + 1 for infinite bounds)."""
+    n_lo = -1 if lo == -math.inf else max(-1, math.floor(N * (0.5 + lo) + 1e-9))
+    n_hi = N + 1 if hi == math.inf else min(N + 1, math.ceil(N * (0.5 + hi) - 1e-9))
+    return n_lo, n_hi
+
+
 class _Driver:
     """Picks the serial or the parallel kernel from the expected work of a batch (the
     mean work per trial of the previous batch); both give the same numbers."""
@@ -227,8 +235,7 @@ class ChainDynamics(Dynamics):
 
     def run_until(self, states, lo, hi, streams):
         N = self.N
-        lo_n = -1 if lo == -math.inf else math.floor(N * (0.5 + lo) + 1e-9)
-        hi_n = N + 1 if hi == math.inf else math.ceil(N * (0.5 + hi) - 1e-9)
+        lo_n, hi_n = count_bounds(N, lo, hi)
         m = len(states)
         n_out = np.empty(m, dtype=np.int64)
         t_out = np.empty(m)

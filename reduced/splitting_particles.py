@@ -2,10 +2,11 @@
 forward flux sampling (``reduced.splitting``).
 
 States are ``Simulation`` objects; eps = N_l / N - 1/2 (``Simulation.n_left``). A trial
-advances a state in chunks of ``check_dt`` simulated time and looks at n_left after
-each, so a crossing is detected up to ``check_dt`` late, and the state stored at an
-interface is the state at the end of that chunk (it may have moved on by a crossing
-or two: keep ``check_dt`` well below the mean time between slit crossings, ~1/(2F)).
+runs until the slit crossing that takes n_left across an interface or back into A
+(``Simulation.run(n_left_range=...)`` stops on that event), so the state stored at an
+interface is the state right at its crossing. ``check_dt`` only sets how long each
+chunk of a trial may run, i.e. how often the running maximum of eps is looked at, and
+how often the source of start states in A is looked at (``initial``).
 
 Branching a deterministic dynamics
 ----------------------------------
@@ -46,7 +47,7 @@ import math
 import numpy as np
 
 from ._validate import positive
-from .splitting import Dynamics, Trials
+from .splitting import Dynamics, Trials, count_bounds
 
 
 def _count(name, v, lo):
@@ -65,7 +66,9 @@ class ParticleDynamics(Dynamics):
         copy of it that runs on (see :meth:`initial`); the template is not changed. Best built
         with ``sample_dt=0`` (no eps series or profiles recorded in the trials).
     check_dt : float
-        Simulated time between looks at n_left (> 0).
+        Longest stretch a trial runs between looks at its running maximum of eps, and
+        the interval at which the source of start states in A is looked at (> 0).
+        Interfaces and the return to A are caught on the crossing event itself.
     decorrelation : float
         Simulated time between successive start states taken from the running
         template (> 0; several relaxation times of eps are safe).
@@ -143,24 +146,24 @@ class ParticleDynamics(Dynamics):
         mx = np.empty(m)
         work = 0
         N = self.N
+        n_lo, n_hi = count_bounds(N, lo, hi)
         for i, s in enumerate(states):
             self.perturb(s, rng)
             t0, c0 = s.t, s.counts["pair"]
-            e = s.n_left / N - 0.5
-            top = e
+            top = s.n_left
             code[i] = -1
-            while True:
-                if e >= hi - 1e-12:
+            while s.t - t0 <= self.max_time:
+                if s.n_left >= n_hi:
                     code[i] = 1
                     break
-                if e <= lo + 1e-12:
+                if s.n_left <= n_lo:
                     code[i] = 0
                     break
-                if s.t - t0 > self.max_time:
-                    break
-                s.run(t=self.check_dt, progress=False)
-                e = s.n_left / N - 0.5
-                top = max(top, e)
+                # the engine stops on the crossing itself; check_dt only bounds how
+                # long a chunk runs, so that the running maximum of eps is kept
+                s.run(t=self.check_dt, n_left_range=(n_lo, n_hi), progress=False)
+                top = max(top, s.n_left)
+            top = top / N - 0.5
             elapsed[i] = s.t - t0
             mx[i] = top
             work += s.counts["pair"] - c0

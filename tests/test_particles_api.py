@@ -180,3 +180,28 @@ def test_copy_continues_identically_and_perturbation_keeps_the_energy():
     assert sim.energy() == pytest.approx(e0, rel=1e-12) and sim.n_left == n0
     with pytest.raises(ValueError, match="relative"):
         sim.perturb_velocities(np.random.default_rng(1), -1.0)
+
+
+def test_run_stops_on_the_crossing_that_leaves_the_n_left_range():
+    # oracle: single events until n_left leaves (lo, hi); the bounded run must end on
+    # that same event, at the same time and state
+    system = System(r=0.01, e=0.9, v_b=0.149, W=0.2, S=0.1)
+    sim = Simulation(system, 40, 0.3, rng=11, sample_dt=0.0)
+    sim.run(t=5.0, progress=False)
+    n0 = sim.n_left
+    lo, hi = n0 - 2, n0 + 2
+    ref = sim.copy()
+    while lo < ref.n_left < hi:
+        ref.step(1)
+    sim.run(t=1e6, n_left_range=(lo, hi), progress=False)
+    assert sim.n_left == ref.n_left and sim.n_left in (lo, hi)
+    assert sim.t == ref.t
+    pd.testing.assert_frame_equal(sim.snapshot(), ref.snapshot(), check_exact=True)
+    t = sim.t
+    sim.run(t=1.0, n_left_range=(lo, hi), progress=False)  # already outside: no-op
+    assert sim.t == t
+    with pytest.raises(ValueError, match="n_left_range"):
+        sim.run(t=1.0, n_left_range=(5, 5), progress=False)
+    column = Simulation(system, 10, 0.3, mode="column", rng=1)
+    with pytest.raises(ValueError, match="n_left_range"):
+        column.run(t=1.0, n_left_range=(0, 10), progress=False)

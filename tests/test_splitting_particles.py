@@ -60,7 +60,9 @@ def test_ffs_on_the_engine_agrees_with_direct_first_passages(template):
     dyn = ParticleDynamics(template, 0.1, decorrelation=2.0)
     direct = splitting.direct_mfpt(dyn, A, B, n_runs=300, rng=4)
     r = splitting.splitting_mfpt(dyn, A, B, n_trials=40, n_pilot=40, n_replicas=10, rng=5, progress=False)
-    assert r.interfaces.size >= 2 and np.all(r.p_cond < 0.5)
+    # the pilot places the inner interfaces at rare-ish steps; the last stage ends at
+    # B, which is given, so its probability can be anything
+    assert r.interfaces.size >= 2 and np.all(r.p_cond[:-1] < 0.5)
     diff = r.mfpt - direct.mfpt
     assert abs(diff) < 3.0 * math.hypot(r.mfpt_stderr, direct.mfpt_stderr)
     assert r.rel_stderr < 0.3 and direct.mfpt_stderr < 0.1 * direct.mfpt

@@ -292,7 +292,7 @@ def _ffs_disc_task(args):
             "replicas": r.n_replicas}
 
 
-@stage("rare_particles", reads=("system", "rare_particles"), version=3)
+@stage("rare_particles", reads=("system", "rare_particles"), version=4)  # 4: trials stop on the crossing event
 def _rare_particles(settings, deps, ctx):
     from reduced.switching import switching_times
 
