@@ -211,7 +211,7 @@ class Simulation:
                             a["prm"], a["iprm"], a["et"], a["ek"], a["ej"], a["ec"],
                             a["pt"], a["pk"], a["pj"], a["tree"])
 
-    def _kernel(self, t_end, pair_target, max_events, n_bounds=(-1, None)):
+    def _kernel(self, t_end, pair_target, max_events, n_bounds=None):
         a = self._a
         eps_t = np.empty(_EPS_BUFFER)
         eps_n = np.empty(_EPS_BUFFER, np.int64)
@@ -222,8 +222,7 @@ class Simulation:
             a["ec"], a["pt"], a["pk"], a["pj"], a["tree"], a["prm"], a["iprm"], a["clock"],
             a["ist"], a["counts"],
             eps_t, eps_n, a["prof"], a["occ_time"], a["cross_out"], float(t_end),
-            int(pair_target), int(max_events), int(n_bounds[0]),
-            int(self.N + 1 if n_bounds[1] is None else n_bounds[1]))
+            int(pair_target), int(max_events), *(n_bounds or (-1, self.N + 1)))
         f = a["ist"][L.EPS_FILL]
         if f:
             self._eps_chunks.append(np.stack([eps_t[:f], eps_n[:f].astype(float)]))
@@ -280,7 +279,7 @@ class Simulation:
         target = (np.iinfo(np.int64).max if collisions is None
                   else self.counts["pair"] + _count("collisions", collisions))
         checkpoint_every = _positive("checkpoint_every", checkpoint_every)
-        bounds = (-1, None)
+        bounds = None
         if n_left_range is not None:
             if self.mode != "two-compartment":
                 raise ValueError("n_left_range needs mode='two-compartment'")
