@@ -23,7 +23,7 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import brentq
 
-from ._validate import array, finite, positive
+from .validation import array, positive, real
 from .flux import flux_table, log_slit_flux
 from .hydro import solve_profile
 
@@ -49,7 +49,7 @@ def eps_leading_order(mu):
 def simplified_root(mu):
     """The asymmetric root ``eps* > 0`` of the bracket of eq. (dte) for ``mu > 4``
     (exact: ``2 eps*`` solves ``x = tanh(mu x / 4)``); 0 for ``mu <= 4``."""
-    mu = finite("mu", mu)
+    mu = real("mu", mu)
     if mu < 0:
         raise ValueError(f"mu must be >= 0, got {mu!r}")
     if mu <= 4.0:
@@ -156,7 +156,7 @@ def bifurcation_diagram(system, nbar, hs, *, theory="full", q_second_term=True, 
     """
     _check_theory(theory)
     nbar = positive("nbar", nbar)
-    hs = np.atleast_1d(array("hs", hs, lo=0.0, lo_open=False))
+    hs = np.atleast_1d(array("hs", hs, lo=0.0, ndim_max=1))
     if theory == "simplified":
         rows = _simplified_rows(system, nbar, hs)
     else:

@@ -35,7 +35,7 @@ from scipy.integrate import quad
 from scipy.optimize import brentq
 from scipy.special import logsumexp
 
-from ._validate import array, finite
+from .validation import array, real
 
 __all__ = [
     "log_stationary_distribution", "stationary_distribution", "StationaryMoments",
@@ -683,8 +683,8 @@ def leading_order_variance(N, mu):
     -N e^{-mu/4} (mu - 4) and b^2 = e^{-mu/4}/2), and ``1 / (2 N (4 - mu))`` for mu < 4
     (around eps = 0, where it is exact: a'(0) = -2N e^{-mu/4} (1 - mu/4)). Diverges at 4.
     """
-    N = finite("N", N)
-    mu = finite("mu", mu)
+    N = real("N", N)
+    mu = real("mu", mu)
     if N <= 0:
         raise ValueError(f"N must be > 0, got {N!r}")
     if mu == 4.0 or mu < 0:
@@ -694,7 +694,7 @@ def leading_order_variance(N, mu):
 
 def paper_std(N, mu):
     """The paper's std(eps) = [4 N (mu - 4)]^(-1/2) (valid for mu > 4 only)."""
-    mu = finite("mu", mu)
+    mu = real("mu", mu)
     if mu <= 4.0:
         raise ValueError(f"mu must be > 4 for the paper's formula, got {mu!r}")
     return math.sqrt(leading_order_variance(N, mu))

@@ -26,7 +26,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline, RectBivariateSpline
 
 from . import _cache
-from ._validate import array
+from .validation import array
 from .hydro import constant_temperature_profile, solve_profile
 from .models import FluxModel, SimplifiedFlux, TabulatedFlux, _check_N
 from .system import System
@@ -54,8 +54,8 @@ def _log_flux_of_profile(system, prof, h):
 def log_slit_flux(system, nbar_side, h, *, theory="full", q_second_term=True):
     """``ln F`` of :func:`slit_flux`; broadcasts ``nbar_side`` against ``h``."""
     _check_theory(theory)
-    nb = array("nbar_side", nbar_side, lo=0.0, ndim_max=8)
-    hh = array("h", h, lo=0.0, lo_open=False, ndim_max=8)
+    nb = array("nbar_side", nbar_side, lo=0.0, lo_open=True, ndim_max=8)
+    hh = array("h", h, lo=0.0, ndim_max=8)
     nb_b, h_b = np.broadcast_arrays(nb, hh)
     out = np.empty(nb_b.shape)
     for value in np.unique(nb_b):
@@ -126,7 +126,7 @@ class FluxTable:
                          self.theory, self.q_second_term, f"{self.key}/{j}", self.from_cache, 0.0)
 
     def _args(self, nbar_side, h):
-        nb = array("nbar_side", nbar_side, lo=0.0, ndim_max=8)
+        nb = array("nbar_side", nbar_side, lo=0.0, lo_open=True, ndim_max=8)
         lo, hi = self.nbar_side[0], self.nbar_side[-1]
         if np.any((nb < lo * (1 - 1e-12)) | (nb > hi * (1 + 1e-12))):
             raise ValueError(f"nbar_side must lie in the table's range [{lo!r}, {hi!r}]")
@@ -137,7 +137,7 @@ class FluxTable:
             return x, None
         if h is None:
             raise ValueError("h is required: the table spans several heights")
-        hh = array("h", h, lo=0.0, lo_open=False, ndim_max=8)
+        hh = array("h", h, lo=0.0, ndim_max=8)
         if np.any((hh < self.h[0]) | (hh > self.h[-1])):
             raise ValueError(f"h must lie in the table's range [{self.h[0]!r}, {self.h[-1]!r}]")
         return np.broadcast_arrays(x, hh)
@@ -191,8 +191,8 @@ def flux_table(system, nbar_side, h, *, theory="full", q_second_term=True, cache
     FluxTable
     """
     _check_theory(theory)
-    nb = array("nbar_side", nbar_side, lo=0.0)
-    hh = np.atleast_1d(array("h", h, lo=0.0, lo_open=False))
+    nb = array("nbar_side", nbar_side, lo=0.0, lo_open=True, ndim_max=1)
+    hh = np.atleast_1d(array("h", h, lo=0.0, ndim_max=1))
     if nb.ndim != 1 or nb.size < 4 or np.any(np.diff(nb) <= 0):
         raise ValueError("nbar_side must be a strictly increasing 1-D grid of at least 4 values")
     if hh.size > 1 and np.any(np.diff(hh) <= 0):
@@ -249,7 +249,7 @@ class HydroFlux(FluxModel):
         if N < 4:
             raise ValueError(f"N must be >= 4 for a hydrodynamic flux table, got {N}")
         object.__setattr__(self, "N", N)
-        h = array("h", self.h, lo=0.0, lo_open=False)
+        h = array("h", self.h, lo=0.0, ndim_max=1)
         object.__setattr__(self, "h", float(h))
         n_nodes = np.arange(1, N + 1, dtype=float) if N <= 1024 else np.linspace(1.0, N, 1024)
         tab = flux_table(self.system, n_nodes / self.system.W, self.h, theory=self.theory,

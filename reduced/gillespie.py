@@ -35,7 +35,7 @@ import numpy as np
 
 from . import _gillespie
 from ._seeding import SeedInfo, replica_states
-from ._validate import finite, positive
+from .validation import positive, real
 from .switching import (SwitchingEvents, _check_eps_in, _switch_capacity, hysteresis_threshold,
                         stable_asymmetry, threshold_states)
 
@@ -204,7 +204,7 @@ def simulate(model, t_end, dt_sample, *, n_replicas=1, n0=None, rng=None, method
     n_replicas = int(n_replicas)
     if method not in ("ssa", "tau-leap"):
         raise ValueError(f"method must be 'ssa' or 'tau-leap', got {method!r}")
-    tau_error = finite("tau_error", tau_error)
+    tau_error = real("tau_error", tau_error)
     if not 0.0 < tau_error <= 0.2:
         raise ValueError(f"tau_error must lie in (0, 0.2], got {tau_error!r}")
     max_switches = _switch_capacity(max_switches, n_replicas)

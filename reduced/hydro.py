@@ -38,7 +38,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicHermiteSpline
 
-from ._validate import array, positive
+from .validation import array, positive
 from .system import System
 
 SQRT_2_OVER_PI = math.sqrt(2.0 / math.pi)
@@ -123,7 +123,7 @@ class Profile:
 
     # -- representation --------------------------------------------------------------
     def _state(self, z):
-        z = array("z", z, lo=0.0, lo_open=False, ndim_max=8)
+        z = array("z", z, lo=0.0, ndim_max=8)
         z_top = self.z_range[1]
         if self.lid_mass > 0.0 and np.any(z > z_top):
             raise ValueError(
@@ -352,7 +352,7 @@ class ConstantTemperatureProfile:
     message = "closed form (paper eq. const)"
 
     def _z(self, z):
-        return array("z", z, lo=0.0, lo_open=False, ndim_max=8)
+        return array("z", z, lo=0.0, ndim_max=8)
 
     def log_n(self, z):
         return math.log(self.n0) - self.system.g * self._z(z) / self.T0

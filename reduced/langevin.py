@@ -42,7 +42,7 @@ import numpy as np
 
 from . import _langevin
 from ._seeding import replica_states
-from ._validate import positive
+from .validation import positive
 from .switching import (SwitchingEvents, _check_eps_in, _switch_capacity, hysteresis_threshold,
                         stable_asymmetry)
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.interpolate import PchipInterpolator
 
-from ._validate import array, finite
+from .validation import array, real
 
 
 def _check_N(N):
@@ -31,7 +31,7 @@ class FluxModel:
 
     def log_rate(self, n):
         """log F(n) for discs n on the emitting side; -inf at n = 0."""
-        n = array("n", n, lo=0.0, lo_open=False, ndim_max=8)
+        n = array("n", n, lo=0.0, ndim_max=8)
         if np.any(n > self.N):
             raise ValueError(f"n must lie in [0, N={self.N}], got max {n.max()!r}")
         out = np.full(n.shape, -np.inf)
@@ -61,7 +61,7 @@ class SimplifiedFlux(FluxModel):
 
     def __post_init__(self):
         object.__setattr__(self, "N", _check_N(self.N))
-        mu = finite("mu", self.mu)
+        mu = real("mu", self.mu)
         if mu < 0:
             raise ValueError(f"mu must be >= 0, got {self.mu!r}")
         object.__setattr__(self, "mu", mu)
@@ -88,8 +88,8 @@ class TabulatedFlux(FluxModel):
 
     def __post_init__(self):
         object.__setattr__(self, "N", _check_N(self.N))
-        n = array("n", self.n, lo=0.0)
-        F = array("F", self.F, lo=0.0)
+        n = array("n", self.n, lo=0.0, lo_open=True, ndim_max=1)
+        F = array("F", self.F, lo=0.0, lo_open=True, ndim_max=1)
         if n.shape != F.shape or n.ndim != 1 or n.size < 2:
             raise ValueError("n and F must be 1-D arrays of the same length >= 2")
         order = np.argsort(n)

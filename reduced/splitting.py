@@ -95,7 +95,7 @@ import numpy as np
 from . import _splitting
 from ._rng import seed_states
 from ._seeding import replica_states
-from ._validate import finite, positive
+from .validation import positive, real
 
 N_LANES = 64  # random streams per batch; fixed, so results do not depend on threads
 AUTO_LOG_VAR = 0.25  # target per-replica variance of ln P for n_trials="auto"
@@ -571,8 +571,8 @@ def _endpoints(dynamics, eps_start, eps_target):
         a, b = _default_states(dyn)
         eps_start = a if eps_start is None else eps_start
         eps_target = b if eps_target is None else eps_target
-    A = finite("eps_start", eps_start)
-    B = finite("eps_target", eps_target)
+    A = real("eps_start", eps_start)
+    B = real("eps_target", eps_target)
     if not -0.5 <= A < B <= 0.5:
         raise ValueError(f"eps_start, eps_target must satisfy -1/2 <= eps_start < eps_target <= 1/2, "
                          f"got {eps_start!r}, {eps_target!r}")
@@ -642,7 +642,7 @@ def splitting_mfpt(dynamics, eps_start=None, eps_target=None, *, n_trials="auto"
         raise ValueError(f"n_trials must be an integer >= 2 or 'auto', got {n_trials!r}")
     n_trials = 1000 if auto else _count("n_trials", n_trials, 2)
     auto = auto and interfaces is None
-    p_target = finite("p_target", p_target)
+    p_target = real("p_target", p_target)
     if not 0.0 < p_target < 1.0:
         raise ValueError(f"p_target must lie in (0, 1), got {p_target!r}")
     n_pilot = (1000 if auto else max(n_trials, 200)) if n_pilot is None else _count("n_pilot", n_pilot, 10)
@@ -653,7 +653,7 @@ def splitting_mfpt(dynamics, eps_start=None, eps_target=None, *, n_trials="auto"
     if max_trajectories is not None:
         max_trajectories = _count("max_trajectories", max_trajectories, 1)
     if rel_error is not None:
-        rel_error = finite("rel_error", rel_error)
+        rel_error = real("rel_error", rel_error)
         if not 0.0 < rel_error < 1.0:
             raise ValueError(f"rel_error must lie in (0, 1), got {rel_error!r}")
     if n_replicas is None:
@@ -676,7 +676,7 @@ def splitting_mfpt(dynamics, eps_start=None, eps_target=None, *, n_trials="auto"
         lams[-1] = B
     else:
         lam0 = (dyn.snap_up(A + (dyn.resolution if dyn.resolution > 0 else 0.05 * (B - A)))
-                if lambda0 is None else finite("lambda0", lambda0))
+                if lambda0 is None else real("lambda0", lambda0))
         if not A < lam0 < B:
             raise ValueError(f"lambda0 must lie in (eps_start, eps_target) = ({A}, {B}), got {lam0!r}")
         lams, p_est, work, runs = _pilot(dyn, A, B, lam0, p_target, n_pilot, pilot_seq, max_interfaces)

@@ -46,7 +46,7 @@ import math
 
 import numpy as np
 
-from ._validate import positive
+from .validation import positive
 from .splitting import Dynamics, Trials, count_bounds
 
 

@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from ._validate import finite
+from .validation import real
 
 
 @dataclass(frozen=True)
@@ -64,7 +64,7 @@ def stable_asymmetry(model):
 
 def hysteresis_threshold(model, fraction=0.5):
     """Default threshold ``eps_in = fraction * eps*`` (None below the bifurcation)."""
-    fraction = finite("fraction", fraction)
+    fraction = real("fraction", fraction)
     if not 0.0 < fraction < 1.0:
         raise ValueError(f"fraction must lie in (0, 1), got {fraction!r}")
     e = stable_asymmetry(model)
@@ -88,7 +88,7 @@ def _switch_capacity(max_switches, n_replicas):
 
 
 def _check_eps_in(eps_in):
-    eps_in = finite("eps_in", eps_in)
+    eps_in = real("eps_in", eps_in)
     if not 0.0 < eps_in < 0.5:
         raise ValueError(f"eps_in must lie in (0, 1/2), got {eps_in!r}")
     return eps_in

@@ -13,7 +13,7 @@ ONE compartment's width, summed over both sides, ``Nbar = Nbar_l + Nbar_r`` with
 from dataclasses import dataclass, field
 import math
 
-from ._validate import in_half_open, nonnegative, positive
+from .validation import nonnegative, positive, real
 
 SQRT_PI = math.sqrt(math.pi)
 
@@ -52,7 +52,7 @@ class System:
     def __post_init__(self):
         set_ = object.__setattr__
         set_(self, "r", positive("r", self.r))
-        set_(self, "e", in_half_open("e", self.e, 0.0, 1.0))
+        set_(self, "e", real("e", self.e, lo=0.0, hi=1.0, lo_open=True))
         set_(self, "v_b", positive("v_b", self.v_b))
         set_(self, "g", positive("g", self.g))
         set_(self, "W", positive("W", self.W))
@@ -115,9 +115,36 @@ class System:
         return self.v_b**2 / (math.pi * self.g * self.r**2 * (1.0 - self.e) ** 2 * nbar**2)
 
 
-def check_height(h):
-    """Validate a slit height (``h >= 0``; the top of the box is open)."""
-    return nonnegative("h", h)
+# -- counts and the asymmetry (eps = n_left / N - 1/2) ------------------------------------
+# An eps written in decimal (a threshold, an interface) sits a rounding error off the
+# grid n / N - 1/2; this tolerance keeps such a value on its grid point.
+_ON_GRID = 1e-9
 
 
-__all__ = ["System", "check_height"]
+def eps_of_count(n_left, N):
+    """``eps = n_left / N - 1/2``."""
+    return n_left / N - 0.5
+
+
+def nearest_count(N, eps):
+    """The count n_left nearest to ``eps`` (halves round to even)."""
+    return int(round(N * (0.5 + eps)))
+
+
+def count_at_least(N, eps):
+    """The smallest n_left with ``n_left / N - 1/2 >= eps`` (up to :data:`_ON_GRID`),
+    clipped to ``N + 1`` (no count reaches it) and ``0``; ``N + 1`` for ``eps = inf``."""
+    if eps == math.inf:
+        return N + 1
+    return min(N + 1, max(0, math.ceil(N * (0.5 + eps) - _ON_GRID)))
+
+
+def count_at_most(N, eps):
+    """The largest n_left with ``n_left / N - 1/2 <= eps`` (up to :data:`_ON_GRID`),
+    clipped to ``-1`` (no count reaches it) and ``N``; ``-1`` for ``eps = -inf``."""
+    if eps == -math.inf:
+        return -1
+    return max(-1, min(N, math.floor(N * (0.5 + eps) + _ON_GRID)))
+
+
+__all__ = ["System", "eps_of_count", "nearest_count", "count_at_least", "count_at_most"]
