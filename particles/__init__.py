@@ -1,4 +1,4 @@
-"""sanddemon.particles: the event-driven simulation of the vibrated disc gas.
+"""particles: the event-driven simulation of the vibrated disc gas.
 
 >>> from reduced import System
 >>> from particles import Simulation
@@ -6,17 +6,24 @@
 >>> sim.run(t=500, progress=False)                     # doctest: +SKIP
 >>> sim.eps, sim.profiles(), sim.crossings(), sim.counts, sim.ledger   # doctest: +SKIP
 
-``Simulation`` (``simulation.py``) holds the state and the observables; the numba
-kernels live in private modules: ``_events.py`` (exact event times), ``_engine.py``
-(event loop, cells, queue, collision rules), ``_state.py`` (allocation, initial state),
-``_layout.py`` (names of the array slots). ``paper_profile_case`` reproduces the
-paper's Fig. 2 column. The slit convention (a centre changes side exactly when
-|z - h| < S/2, so ``S_eff = system.S``) is spelled out in ``simulation.py``.
+``Simulation`` (``simulation.py``) holds the state and the observables, also of runs
+held in a window of n_left; ``ParticleDynamics`` (``splitting.py``) drives it for forward
+flux sampling. The numba kernels live in private modules: ``_events.py`` (exact event
+times), ``_engine.py`` (event loop, cells, queue, collision rules and event handlers),
+``_state.py`` (the named state the kernels share, its allocation and initial state),
+``_layout.py`` (slot names of the small parameter and counter arrays);
+``_checkpoint.py`` writes checkpoints and refuses any file that is not a valid one
+(:class:`CheckpointError`). ``paper_profile_case`` reproduces the paper's Fig. 2
+column. The slit convention (a centre changes side exactly when |z - h| < S/2, so
+``S_eff = system.S``) is spelled out in ``simulation.py``.
 
-It imports ``reduced.System`` and nothing else from ``reduced``.
+It imports ``reduced.system`` and ``reduced.validation`` and nothing else from
+``reduced``.
 """
 
+from ._checkpoint import CheckpointError
 from .profile_case import paper_profile_case
 from .simulation import MODES, Simulation
+from .splitting import ParticleDynamics
 
-__all__ = ["Simulation", "MODES", "paper_profile_case"]
+__all__ = ["Simulation", "MODES", "CheckpointError", "ParticleDynamics", "paper_profile_case"]

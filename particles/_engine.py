@@ -1,16 +1,16 @@
-"""The event loop (numba kernels on plain arrays, no validation).
+"""The event loop (numba kernels on one :class:`particles._state.State`, no validation).
 
-State of disc i: position (x, z), velocity (vx, vz) valid at its own local time tl[i]
-(discs are advanced only when they take part in an event); cnt[i] counts changes of its
-trajectory, so a scheduled pair event whose partner count moved on is stale (lazy
-invalidation); side[i] (0 left / column, 1 right) and chan[i] (1 inside the slit
-channel |x| < r) are kept as discrete flags, never re-derived from round-off positions.
+A disc's position and velocity are valid at its own clock ``t_disc`` (discs are advanced
+only when they take part in an event); ``version`` counts changes of its trajectory, so
+a scheduled pair event whose partner's version moved on is stale (lazy invalidation);
+``side`` (0 left / column, 1 right) and ``in_slit`` (inside the slit channel |x| < r)
+are kept as discrete flags, never re-derived from round-off positions.
 
-Each disc keeps only its earliest physical event (pt, pk, pj; ec = the partner's count
-then) and, combined with leaving its cell, its next event (et, ek, ej); a tournament
-tree over the discs gives the global next event. On entering a cell a disc scans only
-the three newly adjacent cells. Cells of width cw >= 2r and height ch >= 2r
-bound the pair search to 3 x 3 cells; the top row is open upwards.
+Each disc keeps only its earliest physical event (``event_*``) and, combined with
+leaving its cell, its next event (``next_*``); a tournament tree over the discs gives
+the global next event. On entering a cell a disc scans only the three newly adjacent
+cells. Cells of width >= 2r and height >= 2r bound the pair search to 3 x 3 cells; the
+top row is open upwards.
 
 Geometry of the divider (two-compartment mode) as the region barred to disc CENTRES:
 the rectangles |x| < r, z < h - S/2 and |x| < r, z > h + S/2. A centre meets their
@@ -18,12 +18,19 @@ vertical faces at x = +-r (bounce unless |z - h| < S/2, then it enters the chann
 inside the channel, their horizontal ends z = h -+ S/2 (the slit edges, a vz bounce).
 So a centre crosses x = 0 exactly when |z - h| < S/2: the effusion opening is S itself.
 
+Window: a crossing of x = 0 that would take n_left outside ``[WIN_LO, WIN_HI]`` is
+reflected instead: the disc's vx is reversed at x = 0 inside the channel, as if a
+mirror closed the slit for that one passage. Speeds are unchanged, so the kinetic
+energy is exact; the horizontal impulse -2 vx is booked in ``clock[SLIT_IMPULSE_X]``.
+With the full window [0, N] no crossing is ever reflected.
+
 Speed: the kernels allocate nothing, so they are compiled without numba's reference
 counting (``_nrt=False``; otherwise every array handed to a helper costs atomic
-incref/decref pairs, which made the loop ~1.7x slower) and the helpers are inlined.
-The two decisions that are coin flips to the branch predictor, which side wins a match
-in the event tree and whether a neighbour approaches, are taken without branching
-(cmov / select); mispredicted, they cost more than the arithmetic they skipped.
+incref/decref pairs, which made the loop ~1.7x slower) and the helpers, the event
+handlers included, are inlined into ``run``. The two decisions that are coin flips to
+the branch predictor, which side wins a match in the event tree and whether a neighbour
+approaches, are taken without branching (cmov / select); mispredicted, they cost more
+than the arithmetic they skipped.
 """
 
 import math
@@ -32,27 +39,63 @@ import numpy as np
 from numba import njit
 
 from ._events import INF, fall_time, line_time, pair_time, rise_time
-from ._layout import (C_CUT, C_ENTRY, C_GRAZE, C_STALE, C_TC, CH, CHECK, COLL_LOSS, CW,
-                      DTS, DZP, E, EDGE_IMPULSE, EPS_FILL, EV_CELL, EV_CROSS, EV_DIVIDER,
-                      EV_EDGE, EV_EXIT, EV_FLOOR, EV_PAIR, EV_WALL, FLOOR_ENERGY,
-                      FLOOR_IMPULSE, G,
-                      H, HALF_S, LAST_I, LAST_J, LAST_KIND, M, MAX_OVERLAP, MAX_SLIT_Z,
-                      MODE, MODE_COLUMN, N_LEFT, NPROF, NX, NZ, PROF_SAMPLES, R, SAMPLE_K,
-                      STATIC, T, T_OCC, TC, VB, VEL, VIOLATIONS, X0, XHI, XLO)
+from ._layout import (C_CUT, C_ENTRY, C_GRAZE, C_REFLECT, C_STALE, C_TC, CH, CHECK,
+                      COLL_LOSS, CW, DTS, DZP, E, EDGE_IMPULSE, EPS_FILL, EV_CELL, EV_CROSS,
+                      EV_DIVIDER, EV_EDGE, EV_EXIT, EV_FLOOR, EV_PAIR, EV_WALL,
+                      FLOOR_ENERGY, FLOOR_IMPULSE, G, LAST_I, LAST_J, LAST_KIND, M,
+                      MAX_OVERLAP, MAX_SLIT_Z, MODE, MODE_COLUMN, N_LEFT, NPROF, NX, NZ,
+                      PROF_SAMPLES, R, SAMPLE_K, SLIT_H, SLIT_HALF, SLIT_IMPULSE_X, STATIC,
+                      T, T_OCC, TC, VB, VEL, VIOLATIONS, WALL_IMPULSE_X, WIN_HI, WIN_LO,
+                      X0, XHI, XLO)
+
+_FAST = dict(cache=True, error_model="numpy", _nrt=False)
+_INLINE = dict(_FAST, inline="always")
 
 
-@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def advance(i, t, x, z, vx, vz, tl, g):
+# ------------------------------------------------------------------ discs and cells
+@njit(**_INLINE)
+def advance(s, i, t):
     """Move disc i along its parabola to time t (changes representation, not path)."""
-    dt = t - tl[i]
+    dt = t - s.t_disc[i]
     if dt != 0.0:
-        x[i] += vx[i] * dt
-        z[i] += (vz[i] - 0.5 * g * dt) * dt
-        vz[i] -= g * dt
-        tl[i] = t
+        g = s.prm[G]
+        s.x[i] += s.vx[i] * dt
+        s.z[i] += (s.vz[i] - 0.5 * g * dt) * dt
+        s.vz[i] -= g * dt
+        s.t_disc[i] = t
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(**_INLINE)
+def position(s, i, t):
+    """Position and vertical velocity of disc i at time t, without moving it."""
+    dt = t - s.t_disc[i]
+    g = s.prm[G]
+    return s.x[i] + s.vx[i] * dt, s.z[i] + (s.vz[i] - 0.5 * g * dt) * dt, s.vz[i] - g * dt
+
+
+@njit(**_INLINE)
+def cell_insert(s, i, c):
+    s.cell[i] = c
+    s.cell_prev[i] = -1
+    s.cell_next[i] = s.cell_head[c]
+    if s.cell_head[c] >= 0:
+        s.cell_prev[s.cell_head[c]] = i
+    s.cell_head[c] = i
+
+
+@njit(**_INLINE)
+def cell_remove(s, i):
+    c = s.cell[i]
+    if s.cell_prev[i] >= 0:
+        s.cell_next[s.cell_prev[i]] = s.cell_next[i]
+    else:
+        s.cell_head[c] = s.cell_next[i]
+    if s.cell_next[i] >= 0:
+        s.cell_prev[s.cell_next[i]] = s.cell_prev[i]
+
+
+# ----------------------------------------------------------------- tournament tree
+@njit(**_FAST)
 def tree_build(tree, et):
     """Tournament tree over the next-event times et (length m, a power of two; slots
     beyond the discs hold inf): tree[m + k] = k, and tree[k] is the earlier of its
@@ -66,7 +109,7 @@ def tree_build(tree, et):
         tree[k] = a if et[a] <= et[b] else b
 
 
-@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+@njit(**_INLINE)
 def tree_update(tree, et, i, m):
     """Disc i has a new time et[i]: replay the matches on its path to the root, as
     tree_build would. The winner rides along in registers and is chosen without a
@@ -76,53 +119,34 @@ def tree_update(tree, et, i, m):
     wi = i
     wt = et[i]
     while k > 1:
-        s = tree[k ^ 1]
-        st = et[s]
+        sib = tree[k ^ 1]
+        st = et[sib]
         # the sibling wins if earlier, or on a tie when it is the left child
         take = (st < wt) | ((st == wt) & ((k & 1) == 1))
-        wi = wi ^ ((wi ^ s) & -np.int64(take))
+        wi = wi ^ ((wi ^ sib) & -np.int64(take))
         wt = min(st, wt)
         k >>= 1
         tree[k] = wi
 
 
-@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def cell_insert(i, c, cell, head, nxt, prv):
-    cell[i] = c
-    prv[i] = -1
-    nxt[i] = head[c]
-    if head[c] >= 0:
-        prv[head[c]] = i
-    head[c] = i
-
-
-@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def cell_remove(i, cell, head, nxt, prv):
-    c = cell[i]
-    if prv[i] >= 0:
-        nxt[prv[i]] = nxt[i]
-    else:
-        head[c] = nxt[i]
-    if nxt[i] >= 0:
-        prv[nxt[i]] = prv[i]
-
-
-@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def scan_pairs(i, t, jx0, jx1, jz0, jz1, x, z, vx, vz, tl, head, nxt, prm, iprm):
+# --------------------------------------------------------------------- prediction
+@njit(**_INLINE)
+def scan_pairs(s, i, t, jx0, jx1, jz0, jz1):
     """Earliest collision of disc i (at time t) with the discs of cells
     jx0 <= jx < jx1, jz0 <= jz < jz1 (clipped to the grid): (dt, partner)."""
-    g = prm[G]
-    nx = iprm[NX]
-    sigma2 = 4.0 * prm[R] * prm[R]
+    x, z, vx, vz, tl, nxt = s.x, s.z, s.vx, s.vz, s.t_disc, s.cell_next
+    g = s.prm[G]
+    nx = s.iprm[NX]
+    sigma2 = 4.0 * s.prm[R] * s.prm[R]
     xi = x[i]
     zi = z[i]
     vxi = vx[i]
     vzi = vz[i]
     best = INF
     partner = -1
-    for jz in range(max(jz0, 0), min(jz1, iprm[NZ])):
+    for jz in range(max(jz0, 0), min(jz1, s.iprm[NZ])):
         for jx in range(max(jx0, 0), min(jx1, nx)):
-            k = head[jz * nx + jx]
+            k = s.cell_head[jz * nx + jx]
             while k >= 0:
                 if k != i:
                     dtk = t - tl[k]
@@ -135,76 +159,84 @@ def scan_pairs(i, t, jx0, jx1, jz0, jz1, x, z, vx, vz, tl, head, nxt, prm, iprm)
     return best, partner
 
 
-@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def cell_exit(i, x, z, vx, vz, cell, prm, iprm):
+@njit(**_INLINE)
+def cell_exit(s, i):
     """Time until disc i leaves its cell, and the direction (0 -x, 1 +x, 2 -z, 3 +z)."""
-    g = prm[G]
-    nx = iprm[NX]
-    ix = cell[i] % nx
-    iz = cell[i] // nx
-    cw = prm[CW]
-    ch = prm[CH]
+    g = s.prm[G]
+    nx = s.iprm[NX]
+    ix = s.cell[i] % nx
+    iz = s.cell[i] // nx
+    cw = s.prm[CW]
+    ch = s.prm[CH]
+    xi = s.x[i]
+    vxi = s.vx[i]
     best = INF
     d = -1
-    if vx[i] > 0.0 and ix < nx - 1:
-        best, d = line_time(prm[X0] + (ix + 1) * cw - x[i], vx[i]), 1
-    elif vx[i] < 0.0 and ix > 0:
-        best, d = line_time(x[i] - (prm[X0] + ix * cw), -vx[i]), 0
+    if vxi > 0.0 and ix < nx - 1:
+        best, d = line_time(s.prm[X0] + (ix + 1) * cw - xi, vxi), 1
+    elif vxi < 0.0 and ix > 0:
+        best, d = line_time(xi - (s.prm[X0] + ix * cw), -vxi), 0
     if iz > 0:
-        dt = fall_time(z[i] - iz * ch, vz[i], g)
+        dt = fall_time(s.z[i] - iz * ch, s.vz[i], g)
         if dt < best:
             best, d = dt, 2
-    if iz < iprm[NZ] - 1:  # the top row is open upwards
-        dt = rise_time((iz + 1) * ch - z[i], vz[i], g)
+    if iz < s.iprm[NZ] - 1:  # the top row is open upwards
+        dt = rise_time((iz + 1) * ch - s.z[i], s.vz[i], g)
         if dt < best:
             best, d = dt, 3
     return best, d
 
 
-@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _schedule(i, t, x, z, vx, vz, cell, prm, iprm, et, ek, ej, pt, pk, pj):
-    """Next event of i: its earliest physical event (pt, pk, pj) or leaving its cell."""
-    dt, d = cell_exit(i, x, z, vx, vz, cell, prm, iprm)
-    if t + dt < pt[i]:
-        et[i], ek[i], ej[i] = t + dt, EV_CELL, d
+@njit(**_INLINE)
+def schedule(s, i, t):
+    """Next event of i: its earliest physical event or leaving its cell."""
+    dt, d = cell_exit(s, i)
+    if t + dt < s.event_time[i]:
+        s.next_time[i], s.next_kind[i], s.next_arg[i] = t + dt, EV_CELL, d
     else:
-        et[i], ek[i], ej[i] = pt[i], pk[i], pj[i]
+        s.next_time[i], s.next_kind[i], s.next_arg[i] = (s.event_time[i], s.event_kind[i],
+                                                         s.event_arg[i])
 
 
-@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def predict(i, t, x, z, vx, vz, tl, cnt, side, chan, cell, head, nxt, prm, iprm,
-            et, ek, ej, ec, pt, pk, pj):
+@njit(**_INLINE)
+def predict(s, i, t):
     """Earliest event of disc i (already advanced to t) against walls, slit, the discs
     of the 3 x 3 neighbouring cells, and its cell boundary."""
+    prm = s.prm
     r = prm[R]
     g = prm[G]
-    xi = x[i]
-    zi = z[i]
-    vxi = vx[i]
-    best = fall_time(zi - r, vz[i], g)  # the floor always comes
+    xi = s.x[i]
+    zi = s.z[i]
+    vxi = s.vx[i]
+    vzi = s.vz[i]
+    side = s.side[i]
+    column = s.iprm[MODE] == MODE_COLUMN
+    best = fall_time(zi - r, vzi, g)  # the floor always comes
     kind = EV_FLOOR
     partner = -1
-    if iprm[MODE] == MODE_COLUMN or side[i] == 1:
+    if column or side == 1:
         if vxi > 0.0:
             dt = line_time(prm[XHI] - xi, vxi)
             if dt < best:
                 best, kind, partner = dt, EV_WALL, 1
-    if iprm[MODE] == MODE_COLUMN or side[i] == 0:
+    if column or side == 0:
         if vxi < 0.0:
             dt = line_time(xi - prm[XLO], -vxi)
             if dt < best:
                 best, kind, partner = dt, EV_WALL, 0
-    if iprm[MODE] != MODE_COLUMN:
-        toward = (side[i] == 1 and vxi < 0.0) or (side[i] == 0 and vxi > 0.0)
-        away = (side[i] == 1 and vxi > 0.0) or (side[i] == 0 and vxi < 0.0)
+    if not column:
+        toward = (side == 1 and vxi < 0.0) or (side == 0 and vxi > 0.0)
+        away = (side == 1 and vxi > 0.0) or (side == 0 and vxi < 0.0)
         # signed distance from x = 0 towards the own side: round-off on the wrong
         # side of a line means "now"
-        xs = xi if side[i] == 1 else -xi
-        if chan[i] == 1:
-            dt = fall_time(zi - (prm[H] - prm[HALF_S]), vz[i], g)
+        xs = xi if side == 1 else -xi
+        if s.in_slit[i] == 1:
+            h = s.slits[0, SLIT_H]
+            half = s.slits[0, SLIT_HALF]
+            dt = fall_time(zi - (h - half), vzi, g)
             if dt < best:
                 best, kind, partner = dt, EV_EDGE, 0
-            dt = rise_time(prm[H] + prm[HALF_S] - zi, vz[i], g)
+            dt = rise_time(h + half - zi, vzi, g)
             if dt < best:
                 best, kind, partner = dt, EV_EDGE, 1
             if toward:
@@ -219,50 +251,56 @@ def predict(i, t, x, z, vx, vz, tl, cnt, side, chan, cell, head, nxt, prm, iprm,
             dt = line_time(xs - r, abs(vxi))
             if dt < best:
                 best, kind, partner = dt, EV_DIVIDER, -1
-    nx = iprm[NX]
-    ix = cell[i] % nx
-    iz = cell[i] // nx
-    dt, k = scan_pairs(i, t, ix - 1, ix + 2, iz - 1, iz + 2, x, z, vx, vz, tl, head, nxt,
-                       prm, iprm)
+    nx = s.iprm[NX]
+    ix = s.cell[i] % nx
+    iz = s.cell[i] // nx
+    dt, k = scan_pairs(s, i, t, ix - 1, ix + 2, iz - 1, iz + 2)
     if dt < best:
         best, kind, partner = dt, EV_PAIR, k
-    pt[i], pk[i], pj[i] = t + best, kind, partner
-    ec[i] = cnt[partner] if kind == EV_PAIR else 0
-    _schedule(i, t, x, z, vx, vz, cell, prm, iprm, et, ek, ej, pt, pk, pj)
+    s.event_time[i], s.event_kind[i], s.event_arg[i] = t + best, kind, partner
+    s.partner_version[i] = s.version[partner] if kind == EV_PAIR else 0
+    schedule(s, i, t)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def predict_after_cell(i, t, d, x, z, vx, vz, tl, cnt, cell, head, nxt, prm, iprm,
-                       et, ek, ej, ec, pt, pk, pj):
+@njit(**_INLINE)
+def predict_after_cell(s, i, t, d):
     """Disc i just entered a new cell moving in direction d: its earlier predictions
     still stand (any disc that changed course since has re-predicted against it), so
     only the strip of three cells that became adjacent needs scanning."""
-    nx = iprm[NX]
-    ix = cell[i] % nx
-    iz = cell[i] // nx
+    nx = s.iprm[NX]
+    ix = s.cell[i] % nx
+    iz = s.cell[i] // nx
     if d == 0:
-        dt, k = scan_pairs(i, t, ix - 1, ix, iz - 1, iz + 2, x, z, vx, vz, tl, head, nxt,
-                           prm, iprm)
+        dt, k = scan_pairs(s, i, t, ix - 1, ix, iz - 1, iz + 2)
     elif d == 1:
-        dt, k = scan_pairs(i, t, ix + 1, ix + 2, iz - 1, iz + 2, x, z, vx, vz, tl, head,
-                           nxt, prm, iprm)
+        dt, k = scan_pairs(s, i, t, ix + 1, ix + 2, iz - 1, iz + 2)
     elif d == 2:
-        dt, k = scan_pairs(i, t, ix - 1, ix + 2, iz - 1, iz, x, z, vx, vz, tl, head, nxt,
-                           prm, iprm)
+        dt, k = scan_pairs(s, i, t, ix - 1, ix + 2, iz - 1, iz)
     else:
-        dt, k = scan_pairs(i, t, ix - 1, ix + 2, iz + 1, iz + 2, x, z, vx, vz, tl, head,
-                           nxt, prm, iprm)
-    if t + dt < pt[i]:
-        pt[i], pk[i], pj[i] = t + dt, EV_PAIR, k
-        ec[i] = cnt[k]
-    _schedule(i, t, x, z, vx, vz, cell, prm, iprm, et, ek, ej, pt, pk, pj)
+        dt, k = scan_pairs(s, i, t, ix - 1, ix + 2, iz + 1, iz + 2)
+    if t + dt < s.event_time[i]:
+        s.event_time[i], s.event_kind[i], s.event_arg[i] = t + dt, EV_PAIR, k
+        s.partner_version[i] = s.version[k]
+    schedule(s, i, t)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def collide(i, j, t, x, z, vx, vz, lastc, prm, clock, counts):
+@njit(**_FAST)
+def predict_all(s, t):
+    """Bring every disc to time t, predict its next event and build the tree."""
+    for i in range(s.x.shape[0]):
+        advance(s, i, t)
+    for i in range(s.x.shape[0]):
+        predict(s, i, t)
+    tree_build(s.tree, s.next_time)
+
+
+# ----------------------------------------------------------------- event handlers
+@njit(**_INLINE)
+def collide(s, i, j, t):
     """Smooth inelastic hard-disc collision of i and j (both at time t). Elastic instead
     if either collided less than tc ago (TC model) or the normal speed is below
     v_elastic (cut-off): both guard against inelastic collapse."""
+    x, z, vx, vz, lastc, prm = s.x, s.z, s.vx, s.vz, s.t_collided, s.prm
     dx = x[j] - x[i]
     dz = z[j] - z[i]
     inv = 1.0 / math.sqrt(dx * dx + dz * dz)
@@ -270,256 +308,305 @@ def collide(i, j, t, x, z, vx, vz, lastc, prm, clock, counts):
     nzz = dz * inv
     vn = (vx[j] - vx[i]) * nxx + (vz[j] - vz[i]) * nzz
     if vn >= 0.0:  # round-off grazing contact: nothing to do
-        counts[C_GRAZE] += 1
+        s.counts[C_GRAZE] += 1
         return
     e = prm[E]
     if e < 1.0:
         if t - lastc[i] < prm[TC] or t - lastc[j] < prm[TC]:
             e = 1.0
-            counts[C_TC] += 1
+            s.counts[C_TC] += 1
         elif -vn < prm[VEL]:
             e = 1.0
-            counts[C_CUT] += 1
+            s.counts[C_CUT] += 1
     p = 0.5 * (1.0 + e) * vn  # impulse on i along n (unit masses, reduced mass 1/2)
     vx[i] += p * nxx
     vz[i] += p * nzz
     vx[j] -= p * nxx
     vz[j] -= p * nzz
-    clock[COLL_LOSS] += 0.25 * (1.0 - e * e) * vn * vn
+    s.clock[COLL_LOSS] += 0.25 * (1.0 - e * e) * vn * vn
     lastc[i] = t
     lastc[j] = t
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
-def sample(ts, x, z, vx, vz, tl, side, prm, iprm, ist, eps_t, eps_n, prof):
-    """Record eps at ts and add a snapshot of every disc to the (side, z) histograms."""
-    if iprm[MODE] != MODE_COLUMN:
+@njit(**_INLINE)
+def on_pair(s, i, j, t):
+    """A pair event: stale if j changed course since it was predicted, else a collision
+    after which j is predicted afresh (i is, by the loop)."""
+    if s.version[j] != s.partner_version[i]:
+        s.counts[C_STALE] += 1
+        s.ist[LAST_KIND] = -1
+        return
+    advance(s, j, t)
+    collide(s, i, j, t)
+    s.counts[EV_PAIR] += 1
+    s.version[i] += 1
+    s.version[j] += 1
+    s.ist[LAST_J] = j
+    predict(s, j, t)
+    tree_update(s.tree, s.next_time, j, s.iprm[M])
+
+
+@njit(**_INLINE)
+def on_floor(s, i):
+    """The floor at z = r: sawtooth v_z' = 2 v_b - v_z, or elastic if static."""
+    s.z[i] = s.prm[R]
+    vold = s.vz[i]
+    s.vz[i] = -vold if s.iprm[STATIC] == 1 else 2.0 * s.prm[VB] - vold
+    s.clock[FLOOR_IMPULSE] += s.vz[i] - vold
+    s.clock[FLOOR_ENERGY] += 0.5 * (s.vz[i] * s.vz[i] - vold * vold)
+    s.version[i] += 1
+    s.counts[EV_FLOOR] += 1
+
+
+@njit(**_INLINE)
+def on_wall(s, i, j):
+    """Elastic side wall j (0 at x_lo, 1 at x_hi)."""
+    s.x[i] = s.prm[XHI] if j == 1 else s.prm[XLO]
+    s.clock[WALL_IMPULSE_X] -= 2.0 * s.vx[i]
+    s.vx[i] = -s.vx[i]
+    s.version[i] += 1
+    s.counts[EV_WALL] += 1
+
+
+@njit(**_INLINE)
+def on_divider(s, i):
+    """The divider's face x = -+r: into the slit channel through its mouth, else an
+    elastic bounce."""
+    r = s.prm[R]
+    s.x[i] = r if s.side[i] == 1 else -r
+    if abs(s.z[i] - s.slits[0, SLIT_H]) < s.slits[0, SLIT_HALF]:
+        s.in_slit[i] = 1  # through the slit mouth: path unchanged
+        s.counts[C_ENTRY] += 1
+    else:
+        s.clock[WALL_IMPULSE_X] -= 2.0 * s.vx[i]
+        s.vx[i] = -s.vx[i]
+        s.version[i] += 1
+        s.counts[EV_DIVIDER] += 1
+
+
+@njit(**_INLINE)
+def on_edge(s, i, j):
+    """Slit edge j (0 lower, 1 upper) inside the channel: a vz bounce."""
+    h = s.slits[0, SLIT_H]
+    half = s.slits[0, SLIT_HALF]
+    s.z[i] = h + half if j == 1 else h - half
+    s.clock[EDGE_IMPULSE] -= 2.0 * s.vz[i]  # the slit edges carry a little weight
+    s.vz[i] = -s.vz[i]
+    s.version[i] += 1
+    s.counts[EV_EDGE] += 1
+
+
+@njit(**_INLINE)
+def on_cross(s, i, t):
+    """The centre reaches x = 0 inside the channel: it changes side, unless that would
+    take n_left out of the window, in which case it is reflected (vx reversed) and
+    stays. Either is an attempt booked at the current n_left and emitting side."""
+    s.x[i] = 0.0
+    nl = s.ist[N_LEFT]
+    side = s.side[i]
+    to = nl - 1 if side == 0 else nl + 1
+    if to < s.iprm[WIN_LO] or to > s.iprm[WIN_HI]:
+        s.reflected[0, side, nl] += 1
+        s.clock[SLIT_IMPULSE_X] -= 2.0 * s.vx[i]
+        s.vx[i] = -s.vx[i]
+        s.version[i] += 1
+        s.counts[C_REFLECT] += 1
+        return
+    s.occ_time[nl] += t - s.clock[T_OCC]
+    s.clock[T_OCC] = t
+    s.crossed[0, side, nl] += 1
+    s.ist[N_LEFT] = to
+    s.side[i] = 1 - side
+    dzs = abs(s.z[i] - s.slits[0, SLIT_H])
+    if dzs > s.clock[MAX_SLIT_Z]:
+        s.clock[MAX_SLIT_Z] = dzs
+    s.counts[EV_CROSS] += 1
+
+
+@njit(**_INLINE)
+def on_exit(s, i):
+    """The centre leaves the channel at x = -+r on its own side: path unchanged."""
+    r = s.prm[R]
+    s.x[i] = r if s.side[i] == 1 else -r
+    s.in_slit[i] = 0
+    s.counts[EV_EXIT] += 1
+
+
+@njit(**_INLINE)
+def on_cell(s, i, d):
+    """Disc i moves into the neighbouring cell in direction d (0 -x, 1 +x, 2 -z, 3 +z)."""
+    c = s.cell[i]
+    cell_remove(s, i)
+    if d == 0:
+        c -= 1
+    elif d == 1:
+        c += 1
+    elif d == 2:
+        c -= s.iprm[NX]
+    else:
+        c += s.iprm[NX]
+    cell_insert(s, i, c)
+    s.counts[EV_CELL] += 1
+
+
+# ------------------------------------------------------------ samples and checks
+@njit(**_FAST)
+def sample(s, ts, eps_t, eps_n):
+    """Record n_left at ts and add a snapshot of every disc to the (side, z) histograms."""
+    ist = s.ist
+    if s.iprm[MODE] != MODE_COLUMN:
         f = ist[EPS_FILL]
         eps_t[f] = ts
         eps_n[f] = ist[N_LEFT]
         ist[EPS_FILL] = f + 1
-    nprof = iprm[NPROF]
+    nprof = s.iprm[NPROF]
     if nprof > 0:
-        g = prm[G]
-        dzp = prm[DZP]
-        for k in range(x.shape[0]):
-            dt = ts - tl[k]
-            zk = z[k] + (vz[k] - 0.5 * g * dt) * dt
+        g = s.prm[G]
+        dzp = s.prm[DZP]
+        for k in range(s.x.shape[0]):
+            dt = ts - s.t_disc[k]
+            zk = s.z[k] + (s.vz[k] - 0.5 * g * dt) * dt
             b = int(zk / dzp)
             if b < nprof:
-                vzk = vz[k] - g * dt
-                s = side[k]
-                prof[s, b, 0] += 1.0
-                prof[s, b, 1] += vx[k] * vx[k]
-                prof[s, b, 2] += vzk * vzk
+                vzk = s.vz[k] - g * dt
+                sd = s.side[k]
+                s.prof[sd, b, 0] += 1.0
+                s.prof[sd, b, 1] += s.vx[k] * s.vx[k]
+                s.prof[sd, b, 2] += vzk * vzk
         ist[PROF_SAMPLES] += 1
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
-def check_disc(i, t, x, z, vx, vz, tl, side, chan, cell, prm, iprm, clock, ist):
+@njit(**_INLINE)
+def sample_until(s, tcut, eps_t, eps_n):
+    """Take the samples due at or before tcut (disc states are valid up to it); False
+    if the eps buffer filled first."""
+    dts = s.prm[DTS]
+    while dts > 0.0 and s.ist[SAMPLE_K] * dts <= tcut:
+        if s.ist[EPS_FILL] >= eps_t.shape[0]:
+            return False
+        sample(s, s.ist[SAMPLE_K] * dts, eps_t, eps_n)
+        s.ist[SAMPLE_K] += 1
+    return True
+
+
+@njit(**_FAST)
+def check_disc(s, i, t):
     """Test-mode invariant for disc i at time t: no overlap with any other disc (exact,
     against all of them), inside the walls, consistent side / channel / cell flags."""
+    prm = s.prm
     r = prm[R]
-    g = prm[G]
     tol = 1e-9 * r
-    xi, zi, _ = position(i, t, x, z, vx, vz, tl, g)
+    xi, zi, _ = position(s, i, t)
     bad = 0
     sigma2 = 4.0 * r * r
-    for k in range(x.shape[0]):
+    for k in range(s.x.shape[0]):
         if k != i:
-            xk, zk, _ = position(k, t, x, z, vx, vz, tl, g)
+            xk, zk, _ = position(s, k, t)
             d2 = (xk - xi) ** 2 + (zk - zi) ** 2
             if d2 < sigma2:
                 ov = 2.0 * r - math.sqrt(d2)
-                if ov > clock[MAX_OVERLAP]:
-                    clock[MAX_OVERLAP] = ov
+                if ov > s.clock[MAX_OVERLAP]:
+                    s.clock[MAX_OVERLAP] = ov
                 if ov > tol:
                     bad += 1
     if zi < r - tol or xi < prm[XLO] - tol or xi > prm[XHI] + tol:
         bad += 1
-    if iprm[MODE] != MODE_COLUMN:
-        if side[i] == 1 and xi < -tol or side[i] == 0 and xi > tol:
+    if s.iprm[MODE] != MODE_COLUMN:
+        if s.side[i] == 1 and xi < -tol or s.side[i] == 0 and xi > tol:
             bad += 1
-        if chan[i] == 1:
-            if abs(xi) > r + tol or abs(zi - prm[H]) > prm[HALF_S] + tol:
+        if s.in_slit[i] == 1:
+            if abs(xi) > r + tol or abs(zi - s.slits[0, SLIT_H]) > s.slits[0, SLIT_HALF] + tol:
                 bad += 1
         elif abs(xi) < r - tol:
             bad += 1
-    nx = iprm[NX]
-    ix = cell[i] % nx
-    iz = cell[i] // nx
+    nx = s.iprm[NX]
+    ix = s.cell[i] % nx
+    iz = s.cell[i] // nx
     x0 = prm[X0] + ix * prm[CW]
     if xi < x0 - tol or xi > x0 + prm[CW] + tol or zi < iz * prm[CH] - tol:
         bad += 1
-    if iz < iprm[NZ] - 1 and zi > (iz + 1) * prm[CH] + tol:
+    if iz < s.iprm[NZ] - 1 and zi > (iz + 1) * prm[CH] + tol:
         bad += 1
-    ist[VIOLATIONS] += bad
+    s.ist[VIOLATIONS] += bad
 
 
-@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def position(i, t, x, z, vx, vz, tl, g):
-    dt = t - tl[i]
-    return x[i] + vx[i] * dt, z[i] + (vz[i] - 0.5 * g * dt) * dt, vz[i] - g * dt
+@njit(**_INLINE)
+def check_after(s, i, t):
+    """Test modes: the discs of the event (1) or all discs (2) against everything."""
+    if s.iprm[CHECK] == 1:
+        check_disc(s, i, t)
+        if s.ist[LAST_J] >= 0:
+            check_disc(s, s.ist[LAST_J], t)
+    else:
+        for k in range(s.x.shape[0]):
+            check_disc(s, k, t)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
-def predict_all(t, x, z, vx, vz, tl, cnt, side, chan, cell, head, nxt, prm, iprm,
-                et, ek, ej, ec, pt, pk, pj, tree):
-    for i in range(x.shape[0]):
-        advance(i, t, x, z, vx, vz, tl, prm[G])
-    for i in range(x.shape[0]):
-        predict(i, t, x, z, vx, vz, tl, cnt, side, chan, cell, head, nxt, prm, iprm,
-                et, ek, ej, ec, pt, pk, pj)
-    tree_build(tree, et)
-
-
-@njit(cache=True, error_model="numpy", _nrt=False)
-def run(x, z, vx, vz, tl, lastc, cnt, side, chan, cell, head, nxt, prv, et, ek, ej, ec,
-        pt, pk, pj, tree, prm, iprm, clock, ist, counts, eps_t, eps_n, prof, occ_time, cross_out,
-        t_end, pair_target, max_events, n_lo, n_hi):
+# ---------------------------------------------------------------------- the loop
+@njit(**_FAST)
+def run(s, eps_t, eps_n, t_end, pair_target, max_events, n_lo, n_hi):
     """Process events until time t_end, pair_target pair collisions in total,
-    max_events events, or a slit crossing that leaves N_left <= n_lo or >= n_hi
-    (0 = t_end reached, 1 = pair target, 2 = event budget, 3 = eps buffer full,
-    4 = N_left bound). ``cross_out[d, n]`` counts crossings out of side d (0 left,
-    1 right) while N_left = n; ``occ_time[n]`` is the time spent at N_left = n."""
-    g = prm[G]
-    r = prm[R]
-    m = iprm[M]
-    nx = iprm[NX]
-    dts = prm[DTS]
-    check = iprm[CHECK]
+    max_events events, or a slit crossing that leaves n_left <= n_lo or >= n_hi.
+    Returns 0 (t_end reached), 1 (pair target), 2 (event budget), 3 (eps buffer
+    ``eps_t``/``eps_n`` full: drain it and call again) or 4 (n_left bound)."""
+    ist = s.ist
+    clock = s.clock
+    m = s.iprm[M]
+    check = s.iprm[CHECK]
     n_ev = 0
     status = 0
     while True:
-        i = tree[1]
-        te = et[i]
+        i = s.tree[1]
+        te = s.next_time[i]
         stop = te > t_end
-        tcut = t_end if stop else te
-        # samples due before this event (disc states are valid up to it)
-        while dts > 0.0 and ist[SAMPLE_K] * dts <= tcut:
-            if ist[EPS_FILL] >= eps_t.shape[0]:
-                status = 3
-                break
-            sample(ist[SAMPLE_K] * dts, x, z, vx, vz, tl, side, prm, iprm, ist,
-                   eps_t, eps_n, prof)
-            ist[SAMPLE_K] += 1
-        if status == 3:
+        if not sample_until(s, t_end if stop else te, eps_t, eps_n):
+            status = 3
             break
         if stop:
             clock[T] = t_end
             status = 0
             break
         clock[T] = te
-        kind = ek[i]
-        j = ej[i]
+        kind = s.next_kind[i]
+        j = s.next_arg[i]
         ist[LAST_I] = i
         ist[LAST_J] = -1
         ist[LAST_KIND] = kind
-        advance(i, te, x, z, vx, vz, tl, g)
+        advance(s, i, te)
         if kind == EV_PAIR:
-            if cnt[j] != ec[i]:
-                counts[C_STALE] += 1
-                ist[LAST_KIND] = -1
-            else:
-                advance(j, te, x, z, vx, vz, tl, g)
-                collide(i, j, te, x, z, vx, vz, lastc, prm, clock, counts)
-                counts[EV_PAIR] += 1
-                cnt[i] += 1
-                cnt[j] += 1
-                ist[LAST_J] = j
-                predict(j, te, x, z, vx, vz, tl, cnt, side, chan, cell, head, nxt, prm,
-                        iprm, et, ek, ej, ec, pt, pk, pj)
-                tree_update(tree, et, j, m)
+            on_pair(s, i, j, te)
         elif kind == EV_FLOOR:
-            z[i] = r
-            vold = vz[i]
-            vz[i] = -vold if iprm[STATIC] == 1 else 2.0 * prm[VB] - vold
-            clock[FLOOR_IMPULSE] += vz[i] - vold
-            clock[FLOOR_ENERGY] += 0.5 * (vz[i] * vz[i] - vold * vold)
-            cnt[i] += 1
-            counts[EV_FLOOR] += 1
+            on_floor(s, i)
         elif kind == EV_WALL:
-            x[i] = prm[XHI] if j == 1 else prm[XLO]
-            vx[i] = -vx[i]
-            cnt[i] += 1
-            counts[EV_WALL] += 1
+            on_wall(s, i, j)
         elif kind == EV_DIVIDER:
-            x[i] = r if side[i] == 1 else -r
-            if abs(z[i] - prm[H]) < prm[HALF_S]:
-                chan[i] = 1  # through the slit mouth: path unchanged
-                counts[C_ENTRY] += 1
-            else:
-                vx[i] = -vx[i]
-                cnt[i] += 1
-                counts[EV_DIVIDER] += 1
+            on_divider(s, i)
         elif kind == EV_EDGE:
-            z[i] = prm[H] + prm[HALF_S] if j == 1 else prm[H] - prm[HALF_S]
-            clock[EDGE_IMPULSE] -= 2.0 * vz[i]  # the slit edges carry a little weight
-            vz[i] = -vz[i]
-            cnt[i] += 1
-            counts[EV_EDGE] += 1
+            on_edge(s, i, j)
         elif kind == EV_CROSS:
-            x[i] = 0.0
-            nl = ist[N_LEFT]
-            occ_time[nl] += te - clock[T_OCC]
-            clock[T_OCC] = te
-            cross_out[side[i], nl] += 1
-            if side[i] == 0:
-                ist[N_LEFT] = nl - 1
-                side[i] = 1
-            else:
-                ist[N_LEFT] = nl + 1
-                side[i] = 0
-            dzs = abs(z[i] - prm[H])
-            if dzs > clock[MAX_SLIT_Z]:
-                clock[MAX_SLIT_Z] = dzs
-            counts[EV_CROSS] += 1
+            on_cross(s, i, te)
         elif kind == EV_EXIT:
-            x[i] = r if side[i] == 1 else -r
-            chan[i] = 0
-            counts[EV_EXIT] += 1
-        else:  # cell crossing: j is the direction 0 -x, 1 +x, 2 -z, 3 +z
-            c = cell[i]
-            cell_remove(i, cell, head, nxt, prv)
-            if j == 0:
-                c -= 1
-            elif j == 1:
-                c += 1
-            elif j == 2:
-                c -= nx
-            else:
-                c += nx
-            cell_insert(i, c, cell, head, nxt, prv)
-            counts[EV_CELL] += 1
-        if kind == EV_CELL:
-            predict_after_cell(i, te, j, x, z, vx, vz, tl, cnt, cell, head, nxt, prm, iprm,
-                               et, ek, ej, ec, pt, pk, pj)
+            on_exit(s, i)
         else:
-            predict(i, te, x, z, vx, vz, tl, cnt, side, chan, cell, head, nxt, prm, iprm,
-                    et, ek, ej, ec, pt, pk, pj)
-        tree_update(tree, et, i, m)
+            on_cell(s, i, j)
+        if kind == EV_CELL:
+            predict_after_cell(s, i, te, j)
+        else:
+            predict(s, i, te)
+        tree_update(s.tree, s.next_time, i, m)
         if check > 0:
-            if check == 1:
-                check_disc(i, te, x, z, vx, vz, tl, side, chan, cell, prm, iprm, clock,
-                           ist)
-                if ist[LAST_J] >= 0:
-                    check_disc(ist[LAST_J], te, x, z, vx, vz, tl, side, chan, cell, prm,
-                               iprm, clock, ist)
-            else:
-                for k in range(x.shape[0]):
-                    check_disc(k, te, x, z, vx, vz, tl, side, chan, cell, prm, iprm,
-                               clock, ist)
+            check_after(s, i, te)
         n_ev += 1
         if kind == EV_CROSS and (ist[N_LEFT] <= n_lo or ist[N_LEFT] >= n_hi):
             status = 4
             break
-        if counts[EV_PAIR] >= pair_target:
+        if s.counts[EV_PAIR] >= pair_target:
             status = 1
             break
         if n_ev >= max_events:
             status = 2
             break
     nl = ist[N_LEFT]
-    occ_time[nl] += clock[T] - clock[T_OCC]
+    s.occ_time[nl] += clock[T] - clock[T_OCC]
     clock[T_OCC] = clock[T]
     return status

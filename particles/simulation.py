@@ -19,64 +19,181 @@ Geometry (x horizontal, z up, the floor at z = 0):
 * ``mode="column"``: one column 0 < x < W, no divider (the paper's profile case).
 
 The floor is a sawtooth (v_z' = 2 v_b - v_z at z = r for the centre) or, with
-``static_floor=True``, an elastic static floor (v_z' = -v_z).
+``static_floor=True``, an elastic static floor (v_z' = -v_z). See docs/physics.md,
+'The disc simulation'.
 
-``eps = N_l / N - 1/2`` (so the abstract's (Nbar_side - Nbar)/Nbar is 2 eps).
+``eps = n_left / N - 1/2`` (so the abstract's (Nbar_side - Nbar)/Nbar is 2 eps).
+
+Windowed runs
+-------------
+With ``window=(lo, hi)`` the run is held in lo <= n_left <= hi: a disc whose crossing
+of x = 0 would take n_left outside is reflected at x = 0 inside the slit channel (its
+vx reversed; speed, energy and vertical motion unchanged) and stays on its side, as if
+a mirror closed the slit for that one passage. Every arrival at x = 0 is an *attempt*
+booked to the emitting side and the current n_left, crossed or reflected, so
+:meth:`Simulation.crossings` gives the emission rates F_l(n_left), F_r(n_left) also at
+the window's edges, where a free run rarely is. What the reflection does to the
+dynamics: a reflected disc keeps its energy on its side, while in the free run it
+would have carried it across; at an edge of the window the emitting side therefore
+keeps a little more energy (and the other side receives less) near the slit than it
+would. Between the edges nothing changes. The rate at an edge is the attempt rate in
+that slightly modified gas; tests compare it with the free run where both have data.
 """
 
-import json
 import math
+import os
 import time
 
 import numpy as np
 import pandas as pd
 
-from reduced import System
+from reduced.system import System
+from reduced.validation import (check_memory, check_work, choice, flag, instance, integer,
+                                nonnegative, positive, real)
 
-from . import _engine
+from . import _checkpoint, _engine
 from . import _layout as L
-from ._state import ARRAY_NAMES, allocate
+from ._checkpoint import CheckpointError
+from ._state import allocate, bytes_needed, grid_cells, parameters
 
 MODES = ("two-compartment", "column")
-_EPS_BUFFER = 1 << 16
-_CHUNK_EVENTS = 1 << 20
-
-
-def _real(name, v, lo, strict):
-    try:
-        x = float(v)
-    except (TypeError, ValueError):
-        x = math.nan
-    if not (math.isfinite(x) and (x > lo if strict else x >= lo)):
-        raise ValueError(f"{name} must be a finite number {'>' if strict else '>='} {lo}, "
-                         f"got {v!r}")
-    return x
-
-
-def _positive(name, v):
-    return _real(name, v, 0.0, True)
-
-
-def _nonnegative(name, v):
-    return _real(name, v, 0.0, False)
-
-
-def _count(name, v, lo=1):
-    ok = isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_))
-    if not ok and isinstance(v, (float, np.floating)) and math.isfinite(v) and v == int(v):
-        ok = True
-    if not ok or v < lo:
-        raise ValueError(f"{name} must be an integer >= {lo}, got {v!r}")
-    return int(v)
+_EPS_BUFFER = 1 << 12  # eps samples the kernel records before it returns to be drained
+_CHUNK_EVENTS = 1 << 20  # events per kernel call: Ctrl-C is seen between calls
+_NO_TARGET = np.iinfo(np.int64).max
+_TV_ELASTIC = 1e-4  # default v_elastic in units of v_b
+_T_CAP = 100.0  # cap of the grid's temperature scale, in units of v_b^2
+_GRID_GAS = 8.0  # default grid height in gas heights T_est / g
+_GRID_SLIT = 32.0  # ... raised to cover the slit (2h + S) up to this many gas heights
+_CELL_SPACING = 1.4  # default cell side in mean floor spacings
 
 
 def _generator(rng):
     """A numpy Generator and a JSON-able record of how it was seeded."""
     if isinstance(rng, np.random.Generator):
         return rng, {"generator_state": rng.bit_generator.state}
-    ss = rng if isinstance(rng, np.random.SeedSequence) else np.random.SeedSequence(rng)
-    return np.random.default_rng(ss), {"entropy": ss.entropy,
-                                        "spawn_key": list(ss.spawn_key)}
+    if isinstance(rng, np.random.SeedSequence):
+        ss = rng
+    elif rng is None:
+        ss = np.random.SeedSequence()
+    else:
+        ss = np.random.SeedSequence(integer("rng", rng, lo=0))
+    return np.random.default_rng(ss), {"entropy": ss.entropy, "spawn_key": list(ss.spawn_key)}
+
+
+def _window(value, N, n_left, two):
+    """The window (lo, hi) of n_left as a pair of ints; None is the full range."""
+    if value is None:
+        return [0, N] if two else [N, N]
+    if not two:
+        raise ValueError("window needs mode='two-compartment'")
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 2:
+        raise ValueError(f"window must be a pair (lo, hi) of counts, got {value!r}")
+    lo = integer("window[0]", value[0], lo=0, hi=N)
+    hi = integer("window[1]", value[1], lo=0, hi=N)
+    if not lo <= n_left <= hi:
+        raise ValueError(f"window must satisfy 0 <= lo <= n_left = {n_left} <= hi <= N = {N}, "
+                         f"got ({lo}, {hi})")
+    return [lo, hi]
+
+
+def _settings(system, N, h, *, mode, tc, v_elastic, n_left, T0, static_floor, sample_dt,
+              profile_dz, profile_height, grid_height, cell_size, check, window):
+    """Validated and resolved settings (defaults filled in) as a JSON-able dict; refuses
+    settings whose arrays would not fit in memory before anything is allocated."""
+    instance("system", system, System, "a reduced.System")
+    mode = choice("mode", mode, MODES)
+    N = integer("N", N, lo=1)
+    h = nonnegative("h", h)
+    r, W, S = system.r, system.W, system.S
+    two = mode == "two-compartment"
+    if W < 8.0 * r:
+        raise ValueError(f"system.W must be >= 8 r = {8 * r}, got {W}")
+    if two and not h > S / 2 + r:
+        raise ValueError(f"h must be > S/2 + r = {S / 2 + r} (slit above the floor), got {h}")
+    tc = nonnegative("tc", tc)
+    v_elastic = (_TV_ELASTIC * system.v_b if v_elastic is None
+                 else nonnegative("v_elastic", v_elastic))
+    if n_left is None:
+        n_left = N - N // 2 if two else N
+    n_left = integer("n_left", n_left, lo=0, hi=N)
+    if not two and n_left != N:
+        raise ValueError(f"n_left must be N in column mode, got {n_left}")
+    T0 = system.v_b ** 2 if T0 is None else positive("T0", T0)
+    if not math.isfinite(8.0 * N * T0):
+        raise ValueError(f"T0 = {T0} makes the kinetic energy of N = {N} discs overflow")
+    sample_dt = nonnegative("sample_dt", sample_dt)
+    static_floor = flag("static_floor", static_floor)
+    check = integer("check", check, lo=0, hi=2)
+    # a rough temperature scale for the default grid (results do not depend on it)
+    nbar_col = N / W / (2.0 if two else 1.0)
+    T_est = (min(system.T_inf(nbar_col), _T_CAP * system.v_b ** 2) if system.e < 1.0 else T0)
+    if grid_height is None:
+        gas = T_est / system.g
+        grid_height = max(_GRID_GAS * gas, min(2.0 * h + S, _GRID_SLIT * gas))
+    else:
+        grid_height = positive("grid_height", grid_height)
+    profile_dz = r if profile_dz is None else positive("profile_dz", profile_dz)
+    profile_height = (grid_height if profile_height is None
+                      else positive("profile_height", profile_height))
+    if cell_size is None:
+        cell_size = max(2.0 * r, _CELL_SPACING * math.sqrt(T_est / (system.g * nbar_col)))
+    cell_size = positive("cell_size", cell_size)
+    if cell_size < 2.0 * r:
+        raise ValueError(f"cell_size must be >= 2 r = {2 * r}, got {cell_size}")
+    cells = grid_cells(W, two, grid_height, cell_size)
+    check_memory(8.0 * cells, "the cell grid (system.W / cell_size by grid_height / "
+                 f"cell_size = {cells:.3g} cells)", "raise cell_size or lower grid_height")
+    bins = profile_height / profile_dz
+    check_memory(48.0 * bins, f"the profiles (profile_height / profile_dz = {bins:.3g} bins)",
+                 "raise profile_dz or lower profile_height")
+    check_memory(bytes_needed(N, cells, max(1, round(bins)), 1), "N discs and the grid")
+    window = _window(window, N, n_left, two)
+    return dict(system=system.params(), N=N, h=h, mode=mode, tc=tc, v_elastic=v_elastic,
+                T0=T0, n_left=n_left, static_floor=static_floor, sample_dt=sample_dt,
+                profile_dz=profile_dz, profile_height=profile_height,
+                grid_height=grid_height, cell_size=cell_size, check=check, window=window)
+
+
+def _parameters(meta):
+    """(prm, iprm, slits) of resolved settings."""
+    s = System(**meta["system"])
+    return parameters(r=s.r, e=s.e, g=s.g, v_b=s.v_b, W=s.W, S=s.S, h=meta["h"],
+                      two=meta["mode"] == "two-compartment", tc=meta["tc"],
+                      v_elastic=meta["v_elastic"], static_floor=meta["static_floor"],
+                      check=meta["check"], sample_dt=meta["sample_dt"],
+                      profile_dz=meta["profile_dz"],
+                      profile_bins=max(1, int(round(meta["profile_height"] / meta["profile_dz"]))),
+                      grid_height=meta["grid_height"], cell_size=meta["cell_size"],
+                      N=meta["N"], window=meta["window"])
+
+
+def _meta_of_file(meta):
+    """The settings of a checkpoint, re-validated by the constructor's rules: the file
+    must hold them already resolved, exactly as :func:`_settings` returns them."""
+    keys = ("system", "N", "h", "mode", "tc", "v_elastic", "T0", "n_left", "static_floor",
+            "sample_dt", "profile_dz", "profile_height", "grid_height", "cell_size", "check",
+            "window", "seed")
+    missing = [k for k in keys if k not in meta]
+    if missing or set(meta) - set(keys):
+        raise ValueError(f"meta must hold exactly the keys {keys}; missing {missing}, "
+                         f"unknown {sorted(set(meta) - set(keys))}")
+    if not isinstance(meta["system"], dict) or not isinstance(meta["seed"], dict):
+        raise ValueError("meta.system and meta.seed must be dicts")
+    system = System(**meta["system"])
+    # the window is checked against the current n_left with the state; here its form
+    args = {k: meta[k] for k in keys if k not in ("system", "N", "h", "seed", "window")}
+    clean = _settings(system, meta["N"], meta["h"], window=None, **args)
+    win = meta["window"]
+    if not isinstance(win, list) or len(win) != 2:
+        raise ValueError(f"meta.window must be a pair, got {win!r}")
+    clean["window"] = [integer("window[0]", win[0], lo=0, hi=clean["N"]),
+                       integer("window[1]", win[1], lo=0, hi=clean["N"])]
+    for k in clean:
+        if clean[k] != meta[k]:
+            raise ValueError(f"meta.{k} = {meta[k]!r} is not a resolved setting "
+                             f"(expected {clean[k]!r})")
+    clean["seed"] = meta["seed"]
+    return clean
 
 
 class Simulation:
@@ -101,7 +218,7 @@ class Simulation:
         TC model: a collision is elastic if either partner collided less than ``tc``
         ago (>= 0; 0 switches it off). Default 1e-5 (about 1e-3 of the time a disc at
         the paper's bottom temperature needs to cross its own radius).
-    v_elastic : float
+    v_elastic : float, optional
         Collisions with normal relative speed below ``v_elastic`` are elastic (>= 0).
         Default ``1e-4 * v_b``.
     n_left : int, optional
@@ -116,9 +233,11 @@ class Simulation:
     profile_dz, profile_height : float, optional
         Bin width (default ``r``) and extent (default ``grid_height``) of the profiles.
     grid_height : float, optional
-        Height of the cell grid; its top row is open upwards. Default
-        ``max(2 h + S, 8 T_est / g)``, with ``T_est`` the constant-temperature estimate
-        ``system.T_inf(Nbar_column)`` (capped at ``100 v_b^2``) if e < 1, else ``T0``.
+        Height of the cell grid; its top row is open upwards, so the grid is
+        bookkeeping only. Default ``max(8 T_est / g, min(2 h + S, 32 T_est / g))``:
+        eight heights of the gas, and the slit while it is within 16 of them; ``T_est``
+        is the constant-temperature estimate ``system.T_inf(Nbar_column)`` (capped at
+        ``100 v_b^2``) if e < 1, else ``T0``.
     cell_size : float, optional
         Smallest cell side, >= 2r. Larger cells mean fewer cell-crossing events but
         more pair predictions per event. Default: 1.4 times the mean spacing at the
@@ -127,118 +246,96 @@ class Simulation:
     check : {0, 1, 2}
         Test mode: after every event verify exactly the involved discs (1) or all discs
         (2) against all others and the walls; see :attr:`violations`.
+    window : (int, int), optional
+        Hold the run in ``lo <= n_left <= hi`` by reflecting the crossings that would
+        leave it (two-compartment mode; see the module docstring). Default: no window,
+        ``(0, N)``. Can be changed between runs through :attr:`window`.
+
+    Raises
+    ------
+    ValueError
+        For any invalid argument (the message names it), and for settings whose arrays
+        would exceed the memory limit of ``reduced.validation.check_memory``.
     """
 
     def __init__(self, system, N, h, *, mode="two-compartment", rng=None, tc=1e-5,
                  v_elastic=None, n_left=None, T0=None, static_floor=False, sample_dt=0.1,
                  profile_dz=None, profile_height=None, grid_height=None, cell_size=None,
-                 check=0):
-        if not isinstance(system, System):
-            raise ValueError(f"system must be a reduced.System, got {type(system).__name__}")
-        if mode not in MODES:
-            raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
-        N = _count("N", N)
-        h = _nonnegative("h", h)
-        r, W, S = system.r, system.W, system.S
-        two = mode == "two-compartment"
-        if W < 8.0 * r:
-            raise ValueError(f"system.W must be >= 8 r = {8 * r}, got {W}")
-        if two and not h > S / 2 + r:
-            raise ValueError(f"h must be > S/2 + r = {S / 2 + r} (slit above the floor), "
-                             f"got {h}")
-        tc = _nonnegative("tc", tc)
-        v_elastic = 1e-4 * system.v_b if v_elastic is None else _nonnegative("v_elastic",
-                                                                               v_elastic)
-        if n_left is None:
-            n_left = N - N // 2 if two else N
-        n_left = _count("n_left", n_left, lo=0)
-        if n_left > N or (not two and n_left != N):
-            raise ValueError(f"n_left must lie in [0, N] (and be N in column mode), "
-                             f"got {n_left}")
-        T0 = system.v_b ** 2 if T0 is None else _positive("T0", T0)
-        sample_dt = _nonnegative("sample_dt", sample_dt)
-        # a rough temperature scale for the default grid (results do not depend on it)
-        nbar_col = N / W / (2.0 if two else 1.0)
-        T_est = (min(system.T_inf(nbar_col), 100.0 * system.v_b ** 2) if system.e < 1.0
-                 else T0)
-        grid_height = (max(2.0 * h + S, 8.0 * T_est / system.g) if grid_height is None
-                       else _positive("grid_height", grid_height))
-        profile_dz = r if profile_dz is None else _positive("profile_dz", profile_dz)
-        profile_height = grid_height if profile_height is None else _positive(
-            "profile_height", profile_height)
-        if cell_size is None:
-            cell_size = max(2.0 * r, 1.4 * math.sqrt(T_est / (system.g * nbar_col)))
-        cell_size = _positive("cell_size", cell_size)
-        if cell_size < 2.0 * r:
-            raise ValueError(f"cell_size must be >= 2 r = {2 * r}, got {cell_size}")
-        check = _count("check", check, lo=0)
-        if check > 2:
-            raise ValueError(f"check must be 0, 1 or 2, got {check}")
-
-        gen, seed = _generator(rng)
-        x0, lx = (-W, 2.0 * W) if two else (0.0, W)
-        nx = max(1, int(lx / cell_size))
-        nz = max(2, int(grid_height / cell_size))
-        grid = (x0, nx, lx / nx, nz, grid_height / nz)
-        prm = np.zeros(L.N_PRM)
-        prm[[L.R, L.E, L.G, L.VB, L.H, L.HALF_S, L.TC, L.VEL]] = (
-            r, system.e, system.g, system.v_b, h, S / 2, tc, v_elastic)
-        prm[L.XLO], prm[L.XHI] = x0 + r, x0 + lx - r
-        prm[L.X0], prm[L.CW], prm[L.CH] = x0, grid[2], grid[4]
-        prm[L.DZP], prm[L.DTS] = profile_dz, sample_dt
-        iprm = np.zeros(L.N_IPRM, np.int64)
-        iprm[[L.NX, L.NZ, L.MODE, L.STATIC, L.CHECK, L.NPROF]] = (
-            nx, nz, L.MODE_TWO if two else L.MODE_COLUMN, int(bool(static_floor)), check,
-            max(1, int(round(profile_height / profile_dz))))
-
-        self.system, self.N, self.h, self.mode = system, N, h, mode
-        self._meta = dict(system=system.params(), N=N, h=h, mode=mode, tc=tc,
-                          v_elastic=v_elastic, T0=T0, n_left=n_left,
-                          static_floor=bool(static_floor), sample_dt=sample_dt,
-                          profile_dz=profile_dz, profile_height=profile_height,
-                          grid_height=grid_height, cell_size=cell_size, check=check,
-                          seed=seed)
-        self._a = allocate(N, n_left, prm, iprm, grid, gen, T0)
-        self._eps_chunks = []
+                 check=0, window=None):
+        meta = _settings(system, N, h, mode=mode, tc=tc, v_elastic=v_elastic, n_left=n_left,
+                         T0=T0, static_floor=static_floor, sample_dt=sample_dt,
+                         profile_dz=profile_dz, profile_height=profile_height,
+                         grid_height=grid_height, cell_size=cell_size, check=check,
+                         window=window)
+        gen, meta["seed"] = _generator(rng)
+        prm, iprm, slits = _parameters(meta)
+        self._setup(system, meta, allocate(meta["N"], meta["n_left"], prm, iprm, slits, gen,
+                                           meta["T0"]), np.empty((2, 0)))
         self._predict_all()
-        self._a["clock"][L.E_AVG0] = self.energy()
+        self._s.clock[L.E_AVG0] = self.energy()
+
+    def _setup(self, system, meta, state, eps):
+        self.system, self.N, self.h, self.mode = system, meta["N"], meta["h"], meta["mode"]
+        self._meta = meta
+        self._s = state
+        self._eps_chunks = [eps] if eps.shape[1] else []
+        n = _EPS_BUFFER if meta["mode"] == "two-compartment" and meta["sample_dt"] > 0 else 1
+        self._eps_t, self._eps_n = np.empty(n), np.empty(n, np.int64)
 
     # ----------------------------------------------------------------- engine
     def _predict_all(self):
-        a = self._a
-        _engine.predict_all(a["clock"][L.T], a["x"], a["z"], a["vx"], a["vz"], a["tl"],
-                            a["cnt"], a["side"], a["chan"], a["cell"], a["head"], a["nxt"],
-                            a["prm"], a["iprm"], a["et"], a["ek"], a["ej"], a["ec"],
-                            a["pt"], a["pk"], a["pj"], a["tree"])
+        _engine.predict_all(self._s, self._s.clock[L.T])
+
+    def _drain(self):
+        """Move the kernel's eps buffer to the recorded series (a Ctrl-C between the
+        two statements leaves a duplicate that :attr:`eps` drops)."""
+        f = int(self._s.ist[L.EPS_FILL])
+        if f:
+            self._eps_chunks.append(np.stack([self._eps_t[:f].copy(),
+                                              self._eps_n[:f].astype(float)]))
+            self._s.ist[L.EPS_FILL] = 0
 
     def _kernel(self, t_end, pair_target, max_events, n_bounds=None):
-        a = self._a
-        eps_t = np.empty(_EPS_BUFFER)
-        eps_n = np.empty(_EPS_BUFFER, np.int64)
-        a["ist"][L.EPS_FILL] = 0
-        status = _engine.run(
-            a["x"], a["z"], a["vx"], a["vz"], a["tl"], a["lastc"], a["cnt"], a["side"],
-            a["chan"], a["cell"], a["head"], a["nxt"], a["prv"], a["et"], a["ek"], a["ej"],
-            a["ec"], a["pt"], a["pk"], a["pj"], a["tree"], a["prm"], a["iprm"], a["clock"],
-            a["ist"], a["counts"],
-            eps_t, eps_n, a["prof"], a["occ_time"], a["cross_out"], float(t_end),
-            int(pair_target), int(max_events), *(n_bounds or (-1, self.N + 1)))
-        f = a["ist"][L.EPS_FILL]
-        if f:
-            self._eps_chunks.append(np.stack([eps_t[:f], eps_n[:f].astype(float)]))
-        return status
+        if self._s.ist[L.EPS_FILL] >= self._eps_t.shape[0]:
+            self._drain()
+        lo, hi = n_bounds or (-1, self.N + 1)
+        return _engine.run(self._s, self._eps_t, self._eps_n, float(t_end), int(pair_target),
+                           int(max_events), lo, hi)
 
     def _events_done(self):
-        return int(self._a["counts"][:L.C_TC].sum())  # all kinds, stale included
+        c = self._s.counts  # all kinds, stale and reflections included
+        return int(c[:L.C_TC].sum() + c[L.C_REFLECT])
+
+    def _check_cost(self, events, what):
+        """Refuse work beyond ``reduced.validation.check_work``; test modes cost O(N)
+        (check=1) or O(N^2) (check=2) per event."""
+        per = {0: 1.0, 1: float(self.N), 2: float(self.N) ** 2}[self._meta["check"]]
+        check_work(events * per, what)
 
     def step(self, events=1):
-        """Process ``events`` events exactly (including stale and cell events); returns
-        the kind of the last one (see ``particles._layout``), for tests and debugging."""
-        target = self._events_done() + _count("events", events)
+        """Process exactly ``events`` events (stale predictions and cell crossings
+        included), for tests and debugging.
+
+        Returns
+        -------
+        (kind, i, j) : tuple of int
+            The last event's kind (``particles._layout.EV_*``; -1 for a stale prediction,
+            a reflection at a window's edge is ``EV_CROSS``), its disc and its partner
+            (-1 unless a pair collided).
+        """
+        events = integer("events", events, lo=1)
+        self._check_cost(events, "step(events)")
+        target = self._events_done() + events
         while self._events_done() < target:  # the kernel pauses when its eps buffer fills
-            self._kernel(np.inf, np.iinfo(np.int64).max, target - self._events_done())
-        ist = self._a["ist"]
+            self._kernel(np.inf, _NO_TARGET, target - self._events_done())
+        ist = self._s.ist
         return int(ist[L.LAST_KIND]), int(ist[L.LAST_I]), int(ist[L.LAST_J])
+
+    def _event_rate_floor(self):
+        """A lower bound on events per unit time: every disc comes back to the floor
+        within twice its rise time at the speed of the mean energy per disc."""
+        e = max(self.energy() / self.N - self.system.g * self.system.r, 0.0)
+        return self.N * self.system.g / (2.0 * math.sqrt(2.0 * e) + 1e-300)
 
     def run(self, t=None, collisions=None, *, until=None, n_left_range=None, progress=True,
             checkpoint=None, checkpoint_every=600.0):
@@ -249,8 +346,8 @@ class Simulation:
         t : float, optional
             Simulated time to run for (> 0).
         collisions : int, optional
-            Number of further pair collisions to run for (>= 1). With both, the run
-            stops at whichever comes first; at least one is required.
+            Number of further pair collisions to run for (>= 1; needs N >= 2). With
+            both, the run stops at whichever comes first; at least one is required.
         until : float, optional
             Absolute simulated time to run to, instead of ``t``: a run resumed from a
             checkpoint with the same ``until`` ends where the uninterrupted one would.
@@ -262,36 +359,57 @@ class Simulation:
         progress : bool
             Show a tqdm progress bar.
         checkpoint : str or path, optional
-            Save a checkpoint there every ``checkpoint_every`` seconds of wall time and
-            at the end, so that an interrupted long run resumes from :meth:`load`.
+            Save a checkpoint there every ``checkpoint_every`` seconds of wall time, at
+            the end and on KeyboardInterrupt (the state between two kernel calls is
+            always complete), so that an interrupted long run resumes from :meth:`load`.
+        checkpoint_every : float
+            Wall-clock seconds between checkpoints (> 0).
+
+        Returns
+        -------
+        Simulation
+            ``self``.
+
+        Raises
+        ------
+        ValueError
+            For invalid arguments, a run that cannot end (collisions with one disc) or
+            one beyond ``reduced.validation.check_work``.
+        RuntimeError
+            If simulated time stops advancing (an inelastic collapse: with a static
+            floor and e < 1 the gas can freeze into infinitely many collisions).
         """
         if until is not None:
             if t is not None:
                 raise ValueError("give t or until, not both")
-            until = _nonnegative("until", until)
+            until = nonnegative("until", until)
+        elif t is not None:
+            t = positive("t", t)
+        if t is None and until is None and collisions is None:
+            raise ValueError("give t (simulated time) or collisions (pair collisions)")
+        if collisions is not None:
+            collisions = integer("collisions", collisions, lo=1)
+            if self.N < 2:
+                raise ValueError("collisions needs N >= 2: a single disc never collides")
+            self._check_cost(float(collisions), "collisions")
+        progress = flag("progress", progress)
+        checkpoint_every = positive("checkpoint_every", checkpoint_every)
+        if checkpoint is not None and not isinstance(checkpoint, (str, os.PathLike)):
+            raise ValueError(f"checkpoint must be a path, got {checkpoint!r}")
+        bounds = self._bounds(n_left_range)
+        if until is not None:
             if until <= self.t:
                 return self
             t = until - self.t
-        if t is None and collisions is None:
-            raise ValueError("give t (simulated time) or collisions (pair collisions)")
-        t_end = np.inf if t is None else (until if until is not None
-                                          else self.t + _positive("t", t))
-        target = (np.iinfo(np.int64).max if collisions is None
-                  else self.counts["pair"] + _count("collisions", collisions))
-        checkpoint_every = _positive("checkpoint_every", checkpoint_every)
-        bounds = None
-        if n_left_range is not None:
-            if self.mode != "two-compartment":
-                raise ValueError("n_left_range needs mode='two-compartment'")
-            lo, hi = n_left_range
-            lo = _count("n_left_range[0]", lo, lo=-1)
-            hi = _count("n_left_range[1]", hi, lo=0)
-            if not lo < hi <= self.N + 1:
-                raise ValueError(f"n_left_range must satisfy -1 <= lo < hi <= N + 1 = "
-                                 f"{self.N + 1}, got ({lo}, {hi})")
-            if not lo < self.n_left < hi:
-                return self
-            bounds = (lo, hi)
+        t_end = np.inf if t is None else (until if until is not None else self.t + t)
+        if not math.isfinite(t_end):
+            if t is not None:
+                raise ValueError(f"t = {t} takes the simulated time beyond the float range")
+        elif collisions is None:
+            self._check_cost(t * self._event_rate_floor(), "t (or until)")
+        if bounds is False:
+            return self
+        target = _NO_TARGET if collisions is None else self.counts["pair"] + collisions
         bar = None
         if progress:
             from tqdm.auto import tqdm
@@ -301,7 +419,12 @@ class Simulation:
         last_save = time.monotonic()
         try:
             while True:
+                t_before = self.t
                 status = self._kernel(t_end, target, _CHUNK_EVENTS, bounds)
+                if status == 2 and self.t == t_before:
+                    raise RuntimeError(f"simulated time stopped advancing at t = {self.t}: "
+                                       f"{_CHUNK_EVENTS} events without progress (an "
+                                       f"inelastic collapse)")
                 if bar is not None:
                     bar.n = (self.t - t_start if t is not None
                              else self.counts["pair"] - c_start)
@@ -311,6 +434,10 @@ class Simulation:
                     last_save = time.monotonic()
                 if status in (0, 1, 4):
                     break
+        except KeyboardInterrupt:
+            if checkpoint is not None:
+                self.save(checkpoint)
+            raise
         finally:
             if bar is not None:
                 bar.close()
@@ -318,68 +445,110 @@ class Simulation:
             self.save(checkpoint)
         return self
 
+    def _bounds(self, n_left_range):
+        """Engine bounds of ``n_left_range``: None (none), False (already outside)."""
+        if n_left_range is None:
+            return None
+        if self.mode != "two-compartment":
+            raise ValueError("n_left_range needs mode='two-compartment'")
+        if isinstance(n_left_range, (str, bytes)) or not hasattr(n_left_range, "__len__") \
+                or len(n_left_range) != 2:
+            raise ValueError(f"n_left_range must be a pair (lo, hi), got {n_left_range!r}")
+        lo = integer("n_left_range[0]", n_left_range[0], lo=-1)
+        hi = integer("n_left_range[1]", n_left_range[1], lo=0)
+        if not lo < hi <= self.N + 1:
+            raise ValueError(f"n_left_range must satisfy -1 <= lo < hi <= N + 1 = "
+                             f"{self.N + 1}, got ({lo}, {hi})")
+        return (lo, hi) if lo < self.n_left < hi else False
+
     # ------------------------------------------------------------ observables
     @property
     def t(self):
         """Current simulated time."""
-        return float(self._a["clock"][L.T])
+        return float(self._s.clock[L.T])
 
     @property
     def counts(self):
         """Events by type (dict), including stale predictions and the collapse guards
-        (``tc_elastic``, ``cutoff_elastic``: collisions made elastic by each)."""
-        return {k: int(v) for k, v in zip(L.COUNT_NAMES, self._a["counts"])}
+        (``tc_elastic``, ``cutoff_elastic``: collisions made elastic by each). Crossings
+        a window reflected are in :attr:`reflections`."""
+        return {k: int(v) for k, v in zip(L.COUNT_NAMES, self._s.counts)}
+
+    @property
+    def reflections(self):
+        """Crossings of x = 0 that the window reflected (all of the run)."""
+        return int(self._s.counts[L.C_REFLECT])
 
     @property
     def n_left(self):
-        return int(self._a["ist"][L.N_LEFT])
+        """Discs in the left compartment now."""
+        return int(self._s.ist[L.N_LEFT])
+
+    @property
+    def window(self):
+        """``(lo, hi)``: the run is held in lo <= n_left <= hi (``(0, N)``: free). Set it
+        between runs (two-compartment mode; n_left must lie inside); part of the
+        checkpoint."""
+        return tuple(int(v) for v in self._s.iprm[[L.WIN_LO, L.WIN_HI]])
+
+    @window.setter
+    def window(self, value):
+        lo, hi = _window(value, self.N, self.n_left, self.mode == "two-compartment")
+        self._s.iprm[L.WIN_LO], self._s.iprm[L.WIN_HI] = lo, hi
+        self._meta["window"] = [lo, hi]
 
     @property
     def violations(self):
         """Invariant violations found in check mode (overlap beyond 1e-9 r, a centre in a
         wall, a side/channel/cell flag inconsistent with the position)."""
-        return int(self._a["ist"][L.VIOLATIONS])
+        return int(self._s.ist[L.VIOLATIONS])
 
     @property
     def max_overlap(self):
         """Largest disc-disc overlap seen in check mode (absolute length)."""
-        return float(self._a["clock"][L.MAX_OVERLAP])
+        return float(self._s.clock[L.MAX_OVERLAP])
 
     @property
     def max_slit_offset(self):
         """Largest |z - h| of a centre at a crossing of x = 0 (must be < S/2)."""
-        return float(self._a["clock"][L.MAX_SLIT_Z])
+        return float(self._s.clock[L.MAX_SLIT_Z])
+
+    def _eps_array(self):
+        f = int(self._s.ist[L.EPS_FILL])
+        parts = self._eps_chunks + [np.stack([self._eps_t[:f], self._eps_n[:f].astype(float)])]
+        d = np.concatenate(parts, axis=1) if parts else np.empty((2, 0))
+        if d.shape[1] > 1:  # samples are strictly increasing in time: drop a duplicate
+            keep = np.concatenate([[True], d[0, 1:] > np.maximum.accumulate(d[0])[:-1]])
+            d = d[:, keep]
+        return d
 
     @property
     def eps(self):
         """DataFrame of t, N_left and eps = N_left / N - 1/2 at the sampling times."""
-        if self._eps_chunks:
-            d = np.concatenate(self._eps_chunks, axis=1)
-        else:
-            d = np.empty((2, 0))
+        d = self._eps_array()
         return pd.DataFrame({"t": d[0], "N_left": d[1].astype(np.int64),
                              "eps": d[1] / self.N - 0.5})
 
     @property
     def info(self):
-        """Parameters of the run (system, N, h, mode, tc, v_elastic, seed, ...) and the
-        number of collisions each collapse guard made elastic."""
+        """Parameters of the run (system, N, h, mode, tc, v_elastic, window, seed, ...),
+        the number of collisions each collapse guard made elastic and of reflections."""
         d = dict(self._meta)
         c = self.counts
         d.update(t=self.t, tc_elastic=c["tc_elastic"], cutoff_elastic=c["cutoff_elastic"],
-                 pair_collisions=c["pair"])
+                 pair_collisions=c["pair"], reflections=self.reflections)
         return d
 
     def snapshot(self):
         """Positions and velocities of all discs at the current time (DataFrame x, z,
         vx, vz, side, chan)."""
-        a = self._a
-        dt = self.t - a["tl"]
+        s = self._s
+        dt = self.t - s.t_disc
         g = self.system.g
-        return pd.DataFrame({"x": a["x"] + a["vx"] * dt,
-                             "z": a["z"] + (a["vz"] - 0.5 * g * dt) * dt,
-                             "vx": a["vx"].copy(), "vz": a["vz"] - g * dt,
-                             "side": a["side"].copy(), "chan": a["chan"].copy()})
+        return pd.DataFrame({"x": s.x + s.vx * dt,
+                             "z": s.z + (s.vz - 0.5 * g * dt) * dt,
+                             "vx": s.vx.copy(), "vz": s.vz - g * dt,
+                             "side": s.side.copy(), "chan": s.in_slit.copy()})
 
     def energy(self):
         """Kinetic plus potential energy now (m = 1)."""
@@ -391,59 +560,81 @@ class Simulation:
         the recorded eps series unless ``history``: a copy continues exactly as the
         original would (the dynamics is deterministic given the state)."""
         import copy as _copy
+        history = flag("history", history)
         chunks = self._eps_chunks
         if not history:
             self._eps_chunks = []
         try:
-            return _copy.deepcopy(self)
+            twin = _copy.deepcopy(self)
         finally:
             self._eps_chunks = chunks
+        if not history:
+            twin._s.ist[L.EPS_FILL] = 0
+        return twin
 
     def perturb_velocities(self, rng, relative):
         """Kick every velocity by independent Gaussians of ``relative`` times the rms
         speed, then rescale all by one factor so that the kinetic energy is unchanged;
         positions, sides and the total energy stay exact. Used to branch trajectories
-        of this deterministic dynamics (rare-event sampling)."""
-        relative = _nonnegative("relative", relative)
+        of this deterministic dynamics (rare-event sampling).
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator
+            Source of the kicks.
+        relative : float
+            Size of the kicks relative to the rms speed (>= 0; 0 leaves the state alone).
+        """
+        instance("rng", rng, np.random.Generator, "a numpy.random.Generator")
+        relative = nonnegative("relative", relative)
         if relative == 0.0:
             return
-        a = self._a
+        s = self._s
         t, g = self.t, self.system.g
-        dt = t - a["tl"]  # bring every disc to the current time first
-        a["x"] += a["vx"] * dt
-        a["z"] += (a["vz"] - 0.5 * g * dt) * dt
-        a["vz"] -= g * dt
-        a["tl"][:] = t
-        ke = float(np.sum(a["vx"] ** 2 + a["vz"] ** 2))
+        dt = t - s.t_disc  # bring every disc to the current time first
+        s.x[:] += s.vx * dt
+        s.z[:] += (s.vz - 0.5 * g * dt) * dt
+        s.vz[:] -= g * dt
+        s.t_disc[:] = t
+        ke = float(np.sum(s.vx ** 2 + s.vz ** 2))
         scale = relative * math.sqrt(ke / self.N)
-        a["vx"] += scale * rng.standard_normal(self.N)
-        a["vz"] += scale * rng.standard_normal(self.N)
-        f = math.sqrt(ke / float(np.sum(a["vx"] ** 2 + a["vz"] ** 2)))
-        a["vx"] *= f
-        a["vz"] *= f
+        s.vx[:] += scale * rng.standard_normal(self.N)
+        s.vz[:] += scale * rng.standard_normal(self.N)
+        k1 = float(np.sum(s.vx ** 2 + s.vz ** 2))
+        if not (math.isfinite(k1) and k1 > 0.0):
+            raise ValueError(f"relative = {relative} kicks the velocities out of the float range")
+        f = math.sqrt(ke / k1)
+        s.vx[:] *= f
+        s.vz[:] *= f
         self._predict_all()
 
     def reset_averages(self):
         """Start the time averages (profiles, crossings, occupation times, ledger) afresh
         from now, e.g. after a warm-up."""
-        a = self._a
-        a["prof"][:] = 0.0
-        a["ist"][L.PROF_SAMPLES] = 0
-        a["occ_time"][:] = 0.0
-        a["cross_out"][:] = 0
-        a["clock"][[L.FLOOR_IMPULSE, L.FLOOR_ENERGY, L.COLL_LOSS, L.EDGE_IMPULSE]] = 0.0
-        a["clock"][L.T_AVG0] = self.t
-        a["clock"][L.T_OCC] = self.t
-        a["clock"][L.E_AVG0] = self.energy()
+        s = self._s
+        s.prof[:] = 0.0
+        s.ist[L.PROF_SAMPLES] = 0
+        s.occ_time[:] = 0.0
+        s.crossed[:] = 0
+        s.reflected[:] = 0
+        s.clock[[L.FLOOR_IMPULSE, L.FLOOR_ENERGY, L.COLL_LOSS, L.EDGE_IMPULSE,
+                 L.WALL_IMPULSE_X, L.SLIT_IMPULSE_X]] = 0.0
+        s.clock[L.T_AVG0] = self.t
+        s.clock[L.T_OCC] = self.t
+        s.clock[L.E_AVG0] = self.energy()
 
     @property
     def ledger(self):
         """Energy and momentum ledger since the last :meth:`reset_averages` (or the
         start): floor energy input, collisional loss, energy change (which must equal
-        input minus loss), floor impulse and its rate against N m g, and the vertical
-        impulse taken by the slit edges (floor + edges balance the weight exactly:
-        their impulse minus N m g t is the change of total vertical momentum)."""
-        c = self._a["clock"]
+        input minus loss: walls, slit edges and window reflections conserve kinetic
+        energy), floor impulse and its rate against N m g, the vertical impulse taken by
+        the slit edges (floor + edges balance the weight exactly: their impulse minus
+        N m g t is the change of total vertical momentum), and the horizontal impulse
+        taken by the side walls and divider faces (``wall_impulse_x``) and by window
+        reflections at x = 0 (``slit_impulse_x``): their sum is the change of total
+        horizontal momentum."""
+        c = self._s.clock
         span = self.t - c[L.T_AVG0]
         return {"time": span, "floor_energy_in": float(c[L.FLOOR_ENERGY]),
                 "collisional_loss": float(c[L.COLL_LOSS]),
@@ -451,21 +642,23 @@ class Simulation:
                 "floor_impulse": float(c[L.FLOOR_IMPULSE]),
                 "floor_impulse_rate": float(c[L.FLOOR_IMPULSE]) / span if span > 0 else np.nan,
                 "edge_impulse": float(c[L.EDGE_IMPULSE]),
+                "wall_impulse_x": float(c[L.WALL_IMPULSE_X]),
+                "slit_impulse_x": float(c[L.SLIT_IMPULSE_X]),
                 "N_m_g": self.N * self.system.g}
 
     def profiles(self):
         """Time-averaged profiles per side since the last reset: DataFrame side, z (bin
         centre), n (discs per unit area: its integral over z is <N_side> / W), T
         ((<vx^2> + <vz^2>) / 2 in the bin), Tx, Tz, samples (disc-snapshots in the bin)."""
-        a = self._a
-        ns = int(a["ist"][L.PROF_SAMPLES])
-        dz = a["prm"][L.DZP]
-        nb = a["prof"].shape[1]
+        s = self._s
+        ns = int(s.ist[L.PROF_SAMPLES])
+        dz = s.prm[L.DZP]
+        nb = s.prof.shape[1]
         z = (np.arange(nb) + 0.5) * dz
         names = ("column",) if self.mode == "column" else ("left", "right")
         rows = []
-        for s, name in enumerate(names):
-            cnt, sx, sz = a["prof"][s].T
+        for k, name in enumerate(names):
+            cnt, sx, sz = s.prof[k].T
             with np.errstate(invalid="ignore", divide="ignore"):
                 tx, tz = sx / cnt, sz / cnt
             rows.append(pd.DataFrame({
@@ -477,66 +670,84 @@ class Simulation:
     def crossings(self):
         """Measured slit flux F(N_side) since the last reset.
 
-        Each crossing of x = 0 is booked to the emitting side and that side's occupation
-        N_side just before it; F = crossings / (time spent at that occupation). Rows for
-        side "left", "right" and "both" (the two pooled at equal N_side: both sides emit
-        at every instant, so its times add up to twice the elapsed time). ``F_err`` is the
-        Poisson error sqrt(crossings) / time: it treats crossings as independent (quick
-        back-and-forth recrossings make the true error somewhat larger).
+        Every arrival of a centre at x = 0 inside the slit is an attempt, booked to the
+        emitting side and that side's occupation N_side just before it: a crossing, or
+        in a windowed run a reflection. ``F = attempts / (time spent at that
+        occupation)`` is the emission rate (in a free run attempts = crossings). Rows
+        for side "left", "right" and "both" (the two pooled at equal N_side: both sides
+        emit at every instant, so its times add up to twice the elapsed time).
+        ``F_err`` is the Poisson error sqrt(attempts) / time: it treats attempts as
+        independent (quick back-and-forth recrossings make the true error somewhat
+        larger). Empty in column mode.
+
+        Returns
+        -------
+        pandas.DataFrame
+            Columns side, N_side, Nbar_side (N_side / W), crossings, reflections,
+            attempts, time, F, F_err; rows with time > 0 only.
         """
-        a = self._a
+        s = self._s
         N = self.N
         n = np.arange(N + 1)
-        occ = a["occ_time"]
-        out = a["cross_out"]
-        left = pd.DataFrame({"side": "left", "N_side": n, "crossings": out[0], "time": occ})
+        occ = s.occ_time
+        if s.crossed.shape[0] == 0:
+            out = ref = np.zeros((2, N + 1), np.int64)
+            occ = np.zeros(N + 1)
+        else:
+            out, ref = s.crossed[0], s.reflected[0]
+        left = pd.DataFrame({"side": "left", "N_side": n, "crossings": out[0],
+                             "reflections": ref[0], "time": occ})
         right = pd.DataFrame({"side": "right", "N_side": N - n, "crossings": out[1],
-                              "time": occ})
+                              "reflections": ref[1], "time": occ})
         right = right.iloc[::-1].reset_index(drop=True)
         both = pd.DataFrame({"side": "both", "N_side": n,
                              "crossings": left.crossings.values + right.crossings.values,
+                             "reflections": left.reflections.values + right.reflections.values,
                              "time": left.time.values + right.time.values})
         df = pd.concat([left, right, both], ignore_index=True)
         df = df[df.time > 0].reset_index(drop=True)
+        df["attempts"] = df.crossings + df.reflections
         df["Nbar_side"] = df.N_side / self.system.W
-        df["F"] = df.crossings / df.time
-        df["F_err"] = np.sqrt(df.crossings) / df.time
-        return df[["side", "N_side", "Nbar_side", "crossings", "time", "F", "F_err"]]
+        df["F"] = df.attempts / df.time
+        df["F_err"] = np.sqrt(df.attempts) / df.time
+        return df[["side", "N_side", "Nbar_side", "crossings", "reflections", "attempts",
+                   "time", "F", "F_err"]]
 
     # ------------------------------------------------------------ checkpoints
     def save(self, path):
-        """Write the complete state (event queue included) to ``path`` (.npz); a
+        """Write the complete state (event queue, window and recorded eps series
+        included) to ``path`` (.npz, written to a temporary file and renamed); a
         :meth:`load`-ed copy continues exactly as this one would."""
-        eps = (np.concatenate(self._eps_chunks, axis=1) if self._eps_chunks
-               else np.empty((2, 0)))
-        tmp = str(path) + ".tmp.npz"
-        np.savez_compressed(tmp, meta=np.array(json.dumps(self._meta)), eps=eps,
-                            **{k: self._a[k] for k in ARRAY_NAMES})
-        import os
-        os.replace(tmp, path)
+        if not isinstance(path, (str, os.PathLike)):
+            raise ValueError(f"path must be a str or os.PathLike, got {path!r}")
+        state = self._s._replace(ist=self._s.ist.copy())
+        state.ist[L.EPS_FILL] = 0  # the buffer's samples go into eps
+        _checkpoint.write(path, self._meta, state, self._eps_array())
 
     @classmethod
     def load(cls, path):
-        """Restore a simulation written by :meth:`save`."""
-        with np.load(path, allow_pickle=False) as f:
-            meta = json.loads(str(f["meta"]))
-            arrays = {k: f[k].copy() for k in ARRAY_NAMES}
-            eps = f["eps"].copy()
+        """Restore a simulation written by :meth:`save`, after checking everything in it.
+
+        Raises
+        ------
+        particles.CheckpointError
+            (a ValueError) if ``path`` is not a sanddemon checkpoint (random bytes,
+            text, empty, truncated, a foreign archive) or holds an inconsistent state;
+            the message says what is wrong.
+        OSError
+            If the file cannot be opened.
+        """
+        if not isinstance(path, (str, os.PathLike)):
+            raise ValueError(f"path must be a str or os.PathLike, got {path!r}")
+        meta, state, eps = _checkpoint.read(path, _meta_of_file, _parameters)
         self = cls.__new__(cls)
-        self.system = System(**meta["system"])
-        self.N, self.h, self.mode = meta["N"], meta["h"], meta["mode"]
-        self._meta = meta
-        m = int(arrays["iprm"][L.M])
-        if arrays["et"].shape[0] < m:  # written before et was padded to the tree's width
-            arrays["et"] = np.concatenate([arrays["et"], np.full(m - self.N, np.inf)])
-            _engine.tree_build(arrays["tree"], arrays["et"])
-        self._a = arrays
-        self._eps_chunks = [eps] if eps.shape[1] else []
+        self._setup(System(**meta["system"]), meta, state, eps)
         return self
 
     def memory_bytes(self):
-        """Bytes held by the engine's arrays."""
-        return int(sum(v.nbytes for v in self._a.values()))
+        """Bytes held by the engine's state (per-disc arrays, cells, queue, histograms;
+        not the recorded eps series)."""
+        return int(sum(v.nbytes for v in self._s))
 
 
-__all__ = ["Simulation", "MODES"]
+__all__ = ["Simulation", "MODES", "CheckpointError"]

@@ -27,9 +27,9 @@ def test_maxwell_boltzmann_and_barometric(seed):
     sim = Simulation(system, N, 0.5, mode="column", rng=seed, static_floor=True, T0=0.4,
                      sample_dt=0.0, cell_size=0.1, grid_height=1.0)
     # start far from Maxwell-Boltzmann: every disc at the same speed
-    a = sim._a
+    state = sim._s
     phi = np.random.default_rng(seed).uniform(0, 2 * np.pi, N)
-    a["vx"][:], a["vz"][:] = np.sqrt(0.8) * np.cos(phi), np.sqrt(0.8) * np.sin(phi)
+    state.vx[:], state.vz[:] = np.sqrt(0.8) * np.cos(phi), np.sqrt(0.8) * np.sin(phi)
     sim._predict_all()
     E = sim.energy()
     T = (E / N - system.g * system.r) / 2
@@ -75,7 +75,7 @@ def test_effusion_rate_through_slit():
     p = sim.profiles()
     in_slit = p[(p.z > h - system.S / 2) & (p.z < h + system.S / 2)]
     assert len(in_slit) == 4  # two bins per side exactly tile the slit
-    out = sim._a["cross_out"].sum(axis=1)
+    out = sim._s.crossed[0].sum(axis=1)
     span = sim.ledger["time"]
     predicted = []
     for k, side in enumerate(("left", "right")):

@@ -45,7 +45,7 @@ def test_no_overlap_exact_check_every_event():
     assert sim.max_slit_offset < system.S / 2  # ... and only within |z - h| < S/2
     assert len(set(n_left)) > 1
     # crossings are the only way to change side: the books balance
-    out = sim._a["cross_out"].sum(axis=1)
+    out = sim._s.crossed[0].sum(axis=1)
     assert sim.n_left == 20 - out[0] + out[1]
 
 

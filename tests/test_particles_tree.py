@@ -1,10 +1,8 @@
-"""The tournament tree of next events against a plain argmin, and checkpoints written
-before et was padded to the tree's width."""
+"""The tournament tree of next events against a plain argmin and a fresh build."""
 
 import numpy as np
 
-from particles import Simulation, _engine
-from reduced import System
+from particles import _engine
 
 
 def _check(tree, et, m):
@@ -36,20 +34,3 @@ def test_tree_update_keeps_the_tournament():
         et[i] = float(rng.integers(0, 20)) if rng.random() < 0.9 else np.inf
         update(tree, et, i, m)
         _check(tree, et, m)
-
-
-def test_load_pads_an_unpadded_checkpoint(tmp_path):
-    sim = Simulation(System(), 37, 0.9, rng=3)
-    sim.run(collisions=200, progress=False)
-    path = tmp_path / "new.npz"
-    sim.save(path)
-    with np.load(path) as f:
-        arrays = {k: f[k] for k in f.files}
-    arrays["et"] = arrays["et"][:37]  # the layout of earlier checkpoints
-    old = tmp_path / "old.npz"
-    np.savez(old, **arrays)
-    a, b = Simulation.load(path), Simulation.load(old)
-    a.run(collisions=300, progress=False)
-    b.run(collisions=300, progress=False)
-    assert a.t == b.t
-    np.testing.assert_array_equal(a.snapshot().to_numpy(), b.snapshot().to_numpy())

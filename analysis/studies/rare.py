@@ -277,7 +277,7 @@ def _direct_disc_task(args):
 
 def _ffs_disc_task(args):
     from particles import Simulation
-    from reduced.splitting_particles import ParticleDynamics
+    from particles.splitting import ParticleDynamics
 
     system, ps, nA, nB, seed = args
     N = ps["N"]
@@ -379,5 +379,5 @@ def _write_rare_particles(values, out, settings):
             f"disc system is not (its occupation histogram here has a central hump besides the two states, "
             f"and quick back-and-forth recrossings of the slit inflate the measured F), so their distance "
             f"from the simulation is the reduced model's error. Branching perturbs velocities by a relative "
-            f"1e-9 at constant energy; siblings decorrelate within ~2 time units (reduced/splitting_particles.py).")
+            f"1e-9 at constant energy; siblings decorrelate within ~2 time units (particles/splitting.py).")
     return files, text

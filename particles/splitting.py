@@ -1,5 +1,5 @@
-"""The event-driven disc simulation (``particles.Simulation``) as a dynamics for
-forward flux sampling (``reduced.splitting``).
+"""The event-driven disc simulation (:class:`particles.Simulation`) as a dynamics for
+forward flux sampling (``reduced.splitting.splitting_mfpt``, ``direct_mfpt``).
 
 States are ``Simulation`` objects; eps = N_l / N - 1/2 (``Simulation.n_left``). A trial
 runs until the slit crossing that takes n_left across an interface or back into A
@@ -38,26 +38,41 @@ direct first passages of the same engine; an earlier variant that took the entra
 states after one burn-in cycle came out 1.5-3 times high. On a short monostable
 passage the two agree as well (tests).
 
-It uses only the simulation's public interface (``copy``, ``perturb_velocities``,
-``run``, ``n_left``, ``t``, ``counts``) and imports nothing from ``particles``.
+Contract
+--------
+The splitting estimator duck-types its dynamics (any object with ``run_until``), so
+this adapter does not derive from ``reduced.splitting.Dynamics`` and imports nothing
+from ``reduced`` but ``system`` and ``validation``: ``resolution``, ``markov_in_order``,
+``snap_up``, ``initial``, ``order``, ``take``, ``streams``, ``run_until`` (returning
+:class:`Trials`, a named tuple ``(states, elapsed, code, max_order, work)``). It uses
+only the simulation's public interface (``copy``, ``perturb_velocities``, ``run``,
+``n_left``, ``t``, ``counts``).
 """
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
-from .validation import positive
-from .splitting import Dynamics, Trials, count_bounds
+from reduced.system import count_at_least, count_at_most, eps_of_count
+from reduced.validation import instance, nonnegative, positive
+
+from .simulation import Simulation
 
 
-def _count(name, v, lo):
-    if isinstance(v, bool) or int(v) != v or v < lo:
-        raise ValueError(f"{name} must be an integer >= {lo}, got {v!r}")
-    return int(v)
+class Trials(NamedTuple):
+    """A batch of trials, one entry per trial: end states, durations, codes (1 reached
+    ``hi``, 0 fell to ``lo``, -1 capped), the largest eps visited, pair collisions."""
+
+    states: list
+    elapsed: np.ndarray
+    code: np.ndarray
+    max_order: np.ndarray
+    work: int
 
 
-class ParticleDynamics(Dynamics):
-    """Disc simulation adapter for :func:`reduced.splitting.splitting_mfpt`.
+class ParticleDynamics:
+    """Disc simulation adapter for ``reduced.splitting.splitting_mfpt``.
 
     Parameters
     ----------
@@ -82,22 +97,22 @@ class ParticleDynamics(Dynamics):
     markov_in_order = False  # the state is not n_left alone
 
     def __init__(self, simulation, check_dt, *, decorrelation=10.0, perturbation=1e-9, max_time=1e7):
-        if getattr(simulation, "mode", None) != "two-compartment":
-            raise ValueError("simulation must be a particles.Simulation in two-compartment mode")
+        instance("simulation", simulation, Simulation, "a particles.Simulation")
+        if simulation.mode != "two-compartment" or simulation.window != (0, simulation.N):
+            raise ValueError("simulation must be a particles.Simulation in two-compartment "
+                             "mode without a window")
         self.template = simulation
         self.N = int(simulation.N)
         self.resolution = 1.0 / self.N
         self.check_dt = positive("check_dt", check_dt)
-        p = float(perturbation)
-        if not (math.isfinite(p) and p >= 0.0):
-            raise ValueError(f"perturbation must be a finite number >= 0, got {perturbation!r}")
-        self.perturbation = p
+        self.perturbation = nonnegative("perturbation", perturbation)
         self.max_time = positive("max_time", max_time)
         self.decorrelation = positive("decorrelation", decorrelation)
         self._start = {}
 
     def snap_up(self, eps):
-        return math.ceil(self.N * (0.5 + eps) - 1e-9) / self.N - 0.5
+        """The smallest eps on the grid of counts that is >= eps."""
+        return eps_of_count(count_at_least(self.N, eps), self.N)
 
     def _copy(self, sim):
         return sim.copy()
@@ -116,7 +131,7 @@ class ParticleDynamics(Dynamics):
         t0 = src[0].t
         while len(out) < size:
             s = src[0]
-            if s.n_left / self.N - 0.5 <= eps + 1e-12 and s.t - src[1] >= self.decorrelation:
+            if s.n_left <= count_at_most(self.N, eps) and s.t - src[1] >= self.decorrelation:
                 out.append(self._copy(s))
                 src[1] = s.t
                 t0 = s.t
@@ -146,7 +161,7 @@ class ParticleDynamics(Dynamics):
         mx = np.empty(m)
         work = 0
         N = self.N
-        n_lo, n_hi = count_bounds(N, lo, hi)
+        n_lo, n_hi = count_at_most(N, lo), count_at_least(N, hi)
         for i, s in enumerate(states):
             self.perturb(s, rng)
             t0, c0 = s.t, s.counts["pair"]
@@ -168,3 +183,6 @@ class ParticleDynamics(Dynamics):
             mx[i] = top
             work += s.counts["pair"] - c0
         return Trials(list(states), elapsed, code, mx, int(work))
+
+
+__all__ = ["ParticleDynamics", "Trials"]
