@@ -80,6 +80,19 @@ def _generator(rng):
     return np.random.default_rng(ss), {"entropy": ss.entropy, "spawn_key": list(ss.spawn_key)}
 
 
+def _path(name, value, write=False):
+    """A file path: a non-empty str or os.PathLike without NUL; to write, its folder
+    must exist."""
+    if not isinstance(value, (str, os.PathLike)):
+        raise ValueError(f"{name} must be a str or os.PathLike, got {value!r}")
+    p = os.fspath(value)
+    if not isinstance(p, str) or not p or "\0" in p:
+        raise ValueError(f"{name} must be a non-empty file name, got {value!r}")
+    if write and (os.path.isdir(p) or not os.path.isdir(os.path.dirname(p) or ".")):
+        raise ValueError(f"{name} must name a file in an existing folder, got {value!r}")
+    return p
+
+
 def _window(value, N, n_left, two):
     """The window (lo, hi) of n_left as a pair of ints; None is the full range."""
     if value is None:
@@ -140,13 +153,15 @@ def _settings(system, N, h, *, mode, tc, v_elastic, n_left, T0, static_floor, sa
     cell_size = positive("cell_size", cell_size)
     if cell_size < 2.0 * r:
         raise ValueError(f"cell_size must be >= 2 r = {2 * r}, got {cell_size}")
+    check_memory(bytes_needed(N, 0, 0, 1), f"N = {N} discs")
     cells = grid_cells(W, two, grid_height, cell_size)
     check_memory(8.0 * cells, "the cell grid (system.W / cell_size by grid_height / "
                  f"cell_size = {cells:.3g} cells)", "raise cell_size or lower grid_height")
     bins = profile_height / profile_dz
     check_memory(48.0 * bins, f"the profiles (profile_height / profile_dz = {bins:.3g} bins)",
                  "raise profile_dz or lower profile_height")
-    check_memory(bytes_needed(N, cells, max(1, round(bins)), 1), "N discs and the grid")
+    check_memory(bytes_needed(N, cells, max(1, round(bins)), 1),
+                 f"N = {N} discs, the cell grid and the profiles together")
     window = _window(window, N, n_left, two)
     return dict(system=system.params(), N=N, h=h, mode=mode, tc=tc, v_elastic=v_elastic,
                 T0=T0, n_left=n_left, static_floor=static_floor, sample_dt=sample_dt,
@@ -331,11 +346,26 @@ class Simulation:
         ist = self._s.ist
         return int(ist[L.LAST_KIND]), int(ist[L.LAST_I]), int(ist[L.LAST_J])
 
-    def _event_rate_floor(self):
-        """A lower bound on events per unit time: every disc comes back to the floor
-        within twice its rise time at the speed of the mean energy per disc."""
-        e = max(self.energy() / self.N - self.system.g * self.system.r, 0.0)
-        return self.N * self.system.g / (2.0 * math.sqrt(2.0 * e) + 1e-300)
+    def _events_per_time(self):
+        """An estimate of events per unit time, to refuse absurd runs before they start:
+        the rate measured so far, or, before any, the cell crossings, floor and wall
+        hits of discs at the rms speed of the mean energy per disc (cell crossings
+        dominate: about four per pair collision)."""
+        if self.t > 0.0 and self._events_done() > 0:
+            return self._events_done() / self.t
+        g, r = self.system.g, self.system.r
+        # no slower than a bounce of its own radius: a gas at rest is left to the stall
+        # check of run (its events all come at one instant)
+        v = max(math.sqrt(2.0 * max(self.energy() / self.N - g * r, 0.0)), math.sqrt(g * r))
+        prm = self._s.prm
+        cell = min(prm[L.CW], prm[L.CH])
+        return self.N * (v / cell + g / (2.0 * v) + v / (prm[L.XHI] - prm[L.XLO]))
+
+    def _events_per_pair(self):
+        """Events per pair collision: measured, or 8 (cell crossings, stale predictions,
+        floor and wall hits) before there is a measurement."""
+        pairs = int(self._s.counts[L.EV_PAIR])
+        return self._events_done() / pairs if pairs >= 1000 else 8.0
 
     def run(self, t=None, collisions=None, *, until=None, n_left_range=None, progress=True,
             checkpoint=None, checkpoint_every=600.0):
@@ -391,11 +421,11 @@ class Simulation:
             collisions = integer("collisions", collisions, lo=1)
             if self.N < 2:
                 raise ValueError("collisions needs N >= 2: a single disc never collides")
-            self._check_cost(float(collisions), "collisions")
+            self._check_cost(collisions * self._events_per_pair(), "collisions")
         progress = flag("progress", progress)
         checkpoint_every = positive("checkpoint_every", checkpoint_every)
-        if checkpoint is not None and not isinstance(checkpoint, (str, os.PathLike)):
-            raise ValueError(f"checkpoint must be a path, got {checkpoint!r}")
+        if checkpoint is not None:
+            _path("checkpoint", checkpoint, write=True)
         bounds = self._bounds(n_left_range)
         if until is not None:
             if until <= self.t:
@@ -406,7 +436,7 @@ class Simulation:
             if t is not None:
                 raise ValueError(f"t = {t} takes the simulated time beyond the float range")
         elif collisions is None:
-            self._check_cost(t * self._event_rate_floor(), "t (or until)")
+            self._check_cost(t * self._events_per_time(), "t (or until)")
         if bounds is False:
             return self
         target = _NO_TARGET if collisions is None else self.counts["pair"] + collisions
@@ -718,8 +748,7 @@ class Simulation:
         """Write the complete state (event queue, window and recorded eps series
         included) to ``path`` (.npz, written to a temporary file and renamed); a
         :meth:`load`-ed copy continues exactly as this one would."""
-        if not isinstance(path, (str, os.PathLike)):
-            raise ValueError(f"path must be a str or os.PathLike, got {path!r}")
+        _path("path", path, write=True)
         state = self._s._replace(ist=self._s.ist.copy())
         state.ist[L.EPS_FILL] = 0  # the buffer's samples go into eps
         _checkpoint.write(path, self._meta, state, self._eps_array())
@@ -737,8 +766,7 @@ class Simulation:
         OSError
             If the file cannot be opened.
         """
-        if not isinstance(path, (str, os.PathLike)):
-            raise ValueError(f"path must be a str or os.PathLike, got {path!r}")
+        _path("path", path)
         meta, state, eps = _checkpoint.read(path, _meta_of_file, _parameters)
         self = cls.__new__(cls)
         self._setup(System(**meta["system"]), meta, state, eps)

@@ -1,0 +1,80 @@
+"""Runs that cannot end and allocations sized from user input are refused up front with
+a ValueError naming the parameters; a run whose time stops advancing raises instead of
+hanging; the default cell grid does not grow with a slit far above the gas."""
+
+import numpy as np
+import pytest
+
+from particles import Simulation
+from reduced import System
+from tests.hostile import small_limits
+
+SYSTEM = System(r=0.01, e=0.9, v_b=0.149, W=0.2, S=0.1)
+
+
+def test_collisions_with_a_single_disc_are_refused():
+    for mode in ("two-compartment", "column"):
+        sim = Simulation(SYSTEM, 1, 0.3, mode=mode, n_left=1, rng=1)
+        with pytest.raises(ValueError, match="collisions needs N >= 2"):
+            sim.run(collisions=1, progress=False)
+        sim.run(t=1.0, progress=False)  # time alone still ends
+        assert sim.t == 1.0 and sim.counts["pair"] == 0
+
+
+def test_time_that_stops_advancing_raises():
+    """A disc at rest on a static floor has its next floor event now, forever (the end
+    state of an inelastic collapse): the run raises instead of spinning."""
+    sim = Simulation(System(r=0.01, e=0.5, W=0.2), 1, 0.3, mode="column", rng=1,
+                     static_floor=True, sample_dt=0.0)
+    s = sim._s
+    s.z[0], s.vx[0], s.vz[0] = SYSTEM.r, 0.0, 0.0
+    sim._predict_all()
+    with pytest.raises(RuntimeError, match="stopped advancing"):
+        sim.run(t=1.0, progress=False)
+
+
+def test_absurd_work_is_refused(monkeypatch):
+    small_limits(monkeypatch)
+    sim = Simulation(SYSTEM, 40, 0.3, rng=1)
+    for kwargs, name in ((dict(t=1e300), "t"), (dict(until=1e12), "until"),
+                         (dict(collisions=10**9), "collisions")):
+        with pytest.raises(ValueError, match=name):
+            sim.run(progress=False, **kwargs)
+    with pytest.raises(ValueError, match="events"):
+        sim.step(10**9)
+    checked = Simulation(SYSTEM, 400, 0.3, rng=1, check=2)  # O(N^2) per event
+    with pytest.raises(ValueError, match="collisions"):
+        checked.run(collisions=1000, progress=False)
+    assert sim.t == 0.0
+
+
+def test_default_grid_does_not_follow_a_high_slit():
+    low = Simulation(System(), 360, 0.9, rng=1)
+    high = Simulation(System(), 360, 1e6, rng=1)  # 14.8 GB of cells before
+    assert high.memory_bytes() < 2 * low.memory_bytes() < 10**6
+    assert high.info["grid_height"] == pytest.approx(32 * 0.5583642692872156, rel=1e-9)
+    high.run(collisions=2000, progress=False)  # the open top row covers the rest
+    assert high.counts["slit_crossing"] == 0 and high.counts["pair"] == 2000
+
+
+@pytest.mark.parametrize("kwargs,names", [
+    (dict(grid_height=1e9), ("grid_height", "cell_size")),
+    (dict(cell_size=0.021, grid_height=1e7), ("grid_height", "cell_size")),
+    (dict(profile_dz=1e-12), ("profile_height", "profile_dz")),
+    (dict(profile_height=1e12), ("profile_height", "profile_dz")),
+])
+def test_absurd_memory_is_refused_naming_the_parameters(monkeypatch, kwargs, names):
+    small_limits(monkeypatch)
+    with pytest.raises(ValueError, match="memory") as err:
+        Simulation(SYSTEM, 40, 0.3, rng=1, **kwargs)
+    for name in names:
+        assert name in str(err.value)
+
+
+def test_absurd_N_is_refused(monkeypatch):
+    small_limits(monkeypatch)
+    with pytest.raises(ValueError, match="N = 1000000000 discs"):
+        Simulation(System(W=1e7), 10**9, 0.9, rng=1)
+    with pytest.raises(ValueError, match="T0"):
+        Simulation(SYSTEM, 40, 0.3, T0=1e307)
+    assert np.isfinite(Simulation(SYSTEM, 40, 0.3, T0=1e200).energy())
