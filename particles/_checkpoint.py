@@ -179,6 +179,9 @@ def _from_v1(a, meta):
     for k, extra in (("clock", 2), ("counts", 1)):
         v = out[k]
         out[k] = np.concatenate([v, np.zeros(extra, v.dtype)]) if v.ndim == 1 else v
+    if out["ist"].shape == (L.N_IST,):  # version 1 kept the last call's buffer fill
+        out["ist"] = out["ist"].copy()
+        out["ist"][L.EPS_FILL] = 0
     cross = out.pop("cross_out")
     out["crossed"] = cross[None] if two else np.zeros((0,) + cross.shape, cross.dtype)
     out["reflected"] = np.zeros_like(out["crossed"])

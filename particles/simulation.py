@@ -64,6 +64,7 @@ _TV_ELASTIC = 1e-4  # default v_elastic in units of v_b
 _T_CAP = 100.0  # cap of the grid's temperature scale, in units of v_b^2
 _GRID_GAS = 8.0  # default grid height in gas heights T_est / g
 _GRID_SLIT = 32.0  # ... raised to cover the slit (2h + S) up to this many gas heights
+_GRID_SLIT_ROWS = 64  # ... or this many rows of cells, whichever is more
 _CELL_SPACING = 1.4  # default cell side in mean floor spacings
 
 
@@ -116,6 +117,7 @@ def _settings(system, N, h, *, mode, tc, v_elastic, n_left, T0, static_floor, sa
     instance("system", system, System, "a reduced.System")
     mode = choice("mode", mode, MODES)
     N = integer("N", N, lo=1)
+    check_memory(bytes_needed(N, 0, 0, 1), f"N = {N} discs")
     h = nonnegative("h", h)
     r, W, S = system.r, system.W, system.S
     two = mode == "two-compartment"
@@ -135,33 +137,41 @@ def _settings(system, N, h, *, mode, tc, v_elastic, n_left, T0, static_floor, sa
     if not math.isfinite(8.0 * N * T0):
         raise ValueError(f"T0 = {T0} makes the kinetic energy of N = {N} discs overflow")
     sample_dt = nonnegative("sample_dt", sample_dt)
+    if sample_dt > 0.0:  # each sample visits every disc
+        check_work(N / sample_dt, f"sample_dt = {sample_dt} with N = {N} (N / sample_dt disc "
+                   "samples per unit of simulated time)")
     static_floor = flag("static_floor", static_floor)
     check = integer("check", check, lo=0, hi=2)
     # a rough temperature scale for the default grid (results do not depend on it)
     nbar_col = N / W / (2.0 if two else 1.0)
     T_est = (min(system.T_inf(nbar_col), _T_CAP * system.v_b ** 2) if system.e < 1.0 else T0)
-    if grid_height is None:
-        gas = T_est / system.g
-        grid_height = max(_GRID_GAS * gas, min(2.0 * h + S, _GRID_SLIT * gas))
-    else:
-        grid_height = positive("grid_height", grid_height)
-    profile_dz = r if profile_dz is None else positive("profile_dz", profile_dz)
-    profile_height = (grid_height if profile_height is None
-                      else positive("profile_height", profile_height))
     if cell_size is None:
         cell_size = max(2.0 * r, _CELL_SPACING * math.sqrt(T_est / (system.g * nbar_col)))
     cell_size = positive("cell_size", cell_size)
     if cell_size < 2.0 * r:
         raise ValueError(f"cell_size must be >= 2 r = {2 * r}, got {cell_size}")
-    check_memory(bytes_needed(N, 0, 0, 1), f"N = {N} discs")
+    if grid_height is None:
+        gas = T_est / system.g
+        slit = min(2.0 * h + S, max(_GRID_SLIT * gas, _GRID_SLIT_ROWS * cell_size))
+        grid_height = max(_GRID_GAS * gas, slit, 4.0 * r)
+    else:
+        grid_height = positive("grid_height", grid_height)
+    if grid_height < 4.0 * r:  # two rows of cells at least 2r high bound the pair search
+        raise ValueError(f"grid_height must be >= 4 r = {4 * r}, got {grid_height}")
+    profile_dz = r if profile_dz is None else positive("profile_dz", profile_dz)
+    default_height = profile_height is None
+    profile_height = (grid_height if default_height
+                      else positive("profile_height", profile_height))
     cells = grid_cells(W, two, grid_height, cell_size)
     check_memory(8.0 * cells, "the cell grid (system.W / cell_size by grid_height / "
                  f"cell_size = {cells:.3g} cells)", "raise cell_size or lower grid_height")
     bins = profile_height / profile_dz
-    check_memory(48.0 * bins, f"the profiles (profile_height / profile_dz = {bins:.3g} bins)",
+    check_memory(48.0 * bins, f"the profiles (profile_height / profile_dz = {bins:.3g} bins"
+                 + ("; profile_height defaults to grid_height)" if default_height else ")"),
                  "raise profile_dz or lower profile_height")
     check_memory(bytes_needed(N, cells, max(1, round(bins)), 1),
-                 f"N = {N} discs, the cell grid and the profiles together")
+                 f"N = {N} discs, the cell grid (grid_height, cell_size) and the profiles "
+                 "(profile_height, profile_dz) together")
     window = _window(window, N, n_left, two)
     return dict(system=system.params(), N=N, h=h, mode=mode, tc=tc, v_elastic=v_elastic,
                 T0=T0, n_left=n_left, static_floor=static_floor, sample_dt=sample_dt,
@@ -248,11 +258,11 @@ class Simulation:
     profile_dz, profile_height : float, optional
         Bin width (default ``r``) and extent (default ``grid_height``) of the profiles.
     grid_height : float, optional
-        Height of the cell grid; its top row is open upwards, so the grid is
-        bookkeeping only. Default ``max(8 T_est / g, min(2 h + S, 32 T_est / g))``:
-        eight heights of the gas, and the slit while it is within 16 of them; ``T_est``
-        is the constant-temperature estimate ``system.T_inf(Nbar_column)`` (capped at
-        ``100 v_b^2``) if e < 1, else ``T0``.
+        Height of the cell grid (>= 4 r); its top row is open upwards, so the grid is
+        bookkeeping only. Default ``max(8 T_est / g, min(2 h + S, max(32 T_est / g,
+        64 cell_size)), 4 r)``: eight heights of the gas, and the slit while it is within
+        16 of them or 64 rows of cells; ``T_est`` is the constant-temperature estimate
+        ``system.T_inf(Nbar_column)`` (capped at ``100 v_b^2``) if e < 1, else ``T0``.
     cell_size : float, optional
         Smallest cell side, >= 2r. Larger cells mean fewer cell-crossing events but
         more pair predictions per event. Default: 1.4 times the mean spacing at the
@@ -362,10 +372,10 @@ class Simulation:
         return self.N * (v / cell + g / (2.0 * v) + v / (prm[L.XHI] - prm[L.XLO]))
 
     def _events_per_pair(self):
-        """Events per pair collision: measured, or 8 (cell crossings, stale predictions,
+        """Events per pair collision: measured (after 100), or 8 (cell crossings, stale predictions,
         floor and wall hits) before there is a measurement."""
         pairs = int(self._s.counts[L.EV_PAIR])
-        return self._events_done() / pairs if pairs >= 1000 else 8.0
+        return self._events_done() / pairs if pairs >= 100 else 8.0
 
     def run(self, t=None, collisions=None, *, until=None, n_left_range=None, progress=True,
             checkpoint=None, checkpoint_every=600.0):
@@ -670,7 +680,7 @@ class Simulation:
                 "collisional_loss": float(c[L.COLL_LOSS]),
                 "energy_change": self.energy() - float(c[L.E_AVG0]),
                 "floor_impulse": float(c[L.FLOOR_IMPULSE]),
-                "floor_impulse_rate": float(c[L.FLOOR_IMPULSE]) / span if span > 0 else np.nan,
+                "floor_impulse_rate": float(c[L.FLOOR_IMPULSE]) / span if span > 0 else None,
                 "edge_impulse": float(c[L.EDGE_IMPULSE]),
                 "wall_impulse_x": float(c[L.WALL_IMPULSE_X]),
                 "slit_impulse_x": float(c[L.SLIT_IMPULSE_X]),

@@ -55,7 +55,7 @@ from typing import NamedTuple
 import numpy as np
 
 from reduced.system import count_at_least, count_at_most, eps_of_count
-from reduced.validation import instance, nonnegative, positive
+from reduced.validation import check_work, instance, nonnegative, positive
 
 from .simulation import Simulation
 
@@ -107,6 +107,8 @@ class ParticleDynamics:
         self.check_dt = positive("check_dt", check_dt)
         self.perturbation = nonnegative("perturbation", perturbation)
         self.max_time = positive("max_time", max_time)
+        check_work(self.max_time / self.check_dt, "max_time / check_dt (chunks of one trial)")
+        check_work(self.check_dt * simulation._events_per_time(), "check_dt (events of one chunk)")
         self.decorrelation = positive("decorrelation", decorrelation)
         self._start = {}
 
@@ -138,8 +140,17 @@ class ParticleDynamics:
                 continue
             if s.t - t0 > self.max_time:
                 raise RuntimeError(f"the template did not return to eps <= {eps} within max_time")
-            s.run(t=self.check_dt, progress=False)
+            self._advance(s)
         return out
+
+    def _advance(self, sim, n_left_range=None):
+        """One chunk of at most check_dt; refuses a check_dt that the simulated time can
+        no longer resolve (t + check_dt == t would loop forever)."""
+        t = sim.t
+        if t + self.check_dt == t:
+            raise ValueError(f"check_dt = {self.check_dt} is below the resolution of the "
+                             f"simulated time t = {t}")
+        sim.run(t=self.check_dt, n_left_range=n_left_range, progress=False)
 
     def order(self, states):
         return np.array([s.n_left / self.N - 0.5 for s in states])
@@ -176,7 +187,7 @@ class ParticleDynamics:
                     break
                 # the engine stops on the crossing itself; check_dt only bounds how
                 # long a chunk runs, so that the running maximum of eps is kept
-                s.run(t=self.check_dt, n_left_range=(n_lo, n_hi), progress=False)
+                self._advance(s, (n_lo, n_hi))
                 top = max(top, s.n_left)
             top = top / N - 0.5
             elapsed[i] = s.t - t0

@@ -158,6 +158,7 @@ def test_version_1_files_load_and_continue_exactly(saved, tmp_path):
     v1 = {k: a[v] for k, v in old.items()}
     for k in ("x", "z", "vx", "vz", "side", "cell", "tree", "ist", "prof", "occ_time", "eps"):
         v1[k] = a[k]
+    v1["ist"][1] = 17  # version 1 stored the fill of the last kernel call's eps buffer
     prm = a["prm"]
     v1["prm"] = np.concatenate([prm[:4], a["slits"][0], prm[4:]])
     v1["iprm"] = a["iprm"][:7]

@@ -1,0 +1,130 @@
+"""Hostile input for every public entry point of ``particles`` (the contract of
+``tests/hostile.py``): each parameter in turn gets any float, int, string, bool, None or
+array while the others stay valid; the call returns a NaN-free result or raises a
+ValueError/TypeError naming that parameter, within the time limit. Tiny N and short
+runs keep it to a few seconds; the memory and work limits are lowered so that a value
+implying an absurd run is refused at once."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from particles import CheckpointError, ParticleDynamics, Simulation
+from reduced import System
+from tests.hostile import HOSTILE, hostile_values, meets_contract, small_limits
+
+SYSTEM = System(r=0.01, e=0.9, v_b=0.149, W=0.2, S=0.1)
+FEW = settings(HOSTILE, max_examples=25)
+
+
+def _build(**changes):
+    args = dict(system=SYSTEM, N=12, h=0.3, rng=1, sample_dt=0.05)
+    args.update(changes)
+    return Simulation(args.pop("system"), args.pop("N"), args.pop("h"), **args)
+
+
+def _observed(sim):
+    """What a user reads after a short stretch of events (must be NaN-free)."""
+    sim.step(300)
+    return dict(t=sim.t, energy=sim.energy(), snapshot=sim.snapshot(), eps=sim.eps,
+                counts=sim.counts, crossings=sim.crossings(), ledger=sim.ledger)
+
+
+@pytest.fixture(scope="module")
+def warm():
+    sim = _build()
+    sim.run(t=1.0, progress=False)
+    return sim
+
+
+@pytest.mark.parametrize("name", ["system", "N", "h", "mode", "rng", "tc", "v_elastic",
+                                  "n_left", "T0", "static_floor", "sample_dt", "profile_dz",
+                                  "profile_height", "grid_height", "cell_size", "check",
+                                  "window"])
+@FEW
+@given(value=hostile_values())
+def test_constructor(monkeypatch, name, value):
+    small_limits(monkeypatch, work=2e6)
+    meets_contract(lambda: _observed(_build(**{name: value})), name)
+
+
+@pytest.mark.parametrize("name", ["t", "collisions", "until", "n_left_range", "progress",
+                                  "checkpoint", "checkpoint_every"])
+@FEW
+@given(value=hostile_values())
+def test_run(monkeypatch, tmp_path, warm, name, value):
+    small_limits(monkeypatch, work=2e6)
+    monkeypatch.chdir(tmp_path)  # a string that is a valid file name is written here
+    sim = warm.copy()
+    args = {} if name in ("t", "collisions", "until") else dict(t=0.05)
+    args[name] = value
+    if name != "progress":
+        args.setdefault("progress", False)
+
+    def call():
+        sim.run(**args)
+        return dict(t=sim.t, energy=sim.energy(), eps=sim.eps, ledger=sim.ledger)
+    meets_contract(call, name)
+
+
+@FEW
+@given(value=hostile_values())
+def test_step_window_copy(monkeypatch, warm, value):
+    small_limits(monkeypatch, work=2e6)
+    sim = warm.copy()
+    meets_contract(lambda: (sim.step(value), sim.energy()), "events")
+
+    def set_window():
+        sim.window = value
+        return sim.window
+    meets_contract(set_window, "window")
+    meets_contract(lambda: sim.copy(history=value).t, "history")
+
+
+@FEW
+@given(value=hostile_values())
+def test_perturb_velocities(monkeypatch, warm, value):
+    small_limits(monkeypatch, work=2e6)
+    sim = warm.copy()
+    meets_contract(lambda: (sim.perturb_velocities(value, 1e-6), sim.energy()), "rng")
+    gen = np.random.default_rng(0)
+    meets_contract(lambda: (sim.perturb_velocities(gen, value), sim.energy(), _observed(sim)),
+                   "relative")
+
+
+@FEW
+@given(value=hostile_values())
+def test_save_and_load_paths(monkeypatch, tmp_path, warm, value):
+    monkeypatch.chdir(tmp_path)
+    meets_contract(lambda: warm.save(value), "path")
+    if isinstance(value, str) and value and (tmp_path / value).is_file():
+        assert Simulation.load(value).t == warm.t
+    elif not isinstance(value, str):
+        meets_contract(lambda: Simulation.load(value), "path")
+
+
+@settings(HOSTILE, max_examples=40)
+@given(content=st.binary(max_size=600))
+def test_load_refuses_any_bytes(tmp_path_factory, content):
+    p = tmp_path_factory.mktemp("junk") / "junk.npz"
+    p.write_bytes(content)
+    with pytest.raises(CheckpointError):
+        Simulation.load(p)
+
+
+@pytest.mark.parametrize("name", ["simulation", "check_dt", "decorrelation", "perturbation",
+                                  "max_time"])
+@FEW
+@given(value=hostile_values())
+def test_particle_dynamics(monkeypatch, warm, name, value):
+    small_limits(monkeypatch, work=2e6)
+    args = dict(simulation=warm, check_dt=0.1, decorrelation=1.0, perturbation=1e-9,
+                max_time=10.0)
+    args[name] = value
+
+    def call():
+        dyn = ParticleDynamics(args.pop("simulation"), args.pop("check_dt"), **args)
+        trials = dyn.run_until(dyn.take([warm], [0]), -0.2, 0.2, np.random.default_rng(0))
+        return trials.elapsed, trials.max_order
+    meets_contract(call, name)
