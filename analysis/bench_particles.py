@@ -10,6 +10,12 @@ slower events of that state are the ones to time), then is timed over a fixed nu
 of pair collisions in five equal chunks. The rates printed are the median chunk with
 the slowest and fastest in brackets: on a shared virtual machine a single timing of the
 same deterministic work varies by 10-20%.
+
+Deterministic counts: ``--save-warm DIR`` writes the two warmed-up cases as checkpoints,
+``--replay CHECKPOINT --collisions K`` only loads one and runs K pair collisions, so that
+``valgrind --tool=cachegrind --branch-sim=yes`` of two replays (K1 < K2) gives the
+instructions and branch mispredictions per pair collision as the difference over
+K2 - K1 (run one replay under valgrind first: numba compiles again for valgrind's CPU).
 """
 
 import argparse
@@ -63,6 +69,22 @@ def compile_time():
     return time.perf_counter() - t0
 
 
+def warm_case(N, W, *, h=0.9, warmup=1_000_000, seed=1):
+    """The warmed-up simulation that :func:`bench_case` times."""
+    system = System(r=0.01, e=0.95, v_b=0.149, g=1.0, W=W, S=0.1)
+    sim = Simulation(system, N, h, rng=seed, T0=system.T_inf(N / W / 2), sample_dt=0.1)
+    sim.run(collisions=warmup, progress=False)
+    return sim
+
+
+def replay(path, collisions):
+    """Load a checkpoint and run ``collisions`` pair collisions (for instruction counts)."""
+    sim = Simulation.load(path)
+    sim.run(collisions=collisions, progress=False)
+    print(f"replayed {collisions} pair collisions of N = {sim.N} to t = {sim.t!r}")
+    return sim
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(prog="sanddemon bench particles", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -71,7 +93,19 @@ def main(argv=None):
     p.add_argument("--warmup", type=int, default=1_000_000,
                    help="pair collisions before timing (default 1e6)")
     p.add_argument("--large-N", type=int, default=10_000, help="N of the wide case")
+    p.add_argument("--save-warm", metavar="DIR", help="write the warmed-up cases to DIR/warm<N>.npz")
+    p.add_argument("--replay", metavar="CHECKPOINT", help="load CHECKPOINT, run --collisions, print")
     args = p.parse_args(argv)
+    if args.replay:
+        replay(args.replay, args.collisions)
+        return []
+    if args.save_warm:
+        from pathlib import Path
+        for N in (360, args.large_N):
+            path = Path(args.save_warm) / f"warm{N}.npz"
+            warm_case(N, 1.6 if N == 360 else N / 225.0, warmup=args.warmup).save(path)
+            print(f"wrote {path}")
+        return []
     print(f"first call (numba compile or cache load): {compile_time():.2f} s")
     results = []
     for N in (360, args.large_N):

@@ -49,6 +49,7 @@ from ._layout import (C_CUT, C_ENTRY, C_GRAZE, C_REFLECT, C_STALE, C_TC, CH, CHE
                       X0, XHI, XLO)
 
 _FAST = dict(cache=True, error_model="numpy", _nrt=False)
+CHECK_TOL = 1e-9  # test modes: overlaps and wall offsets beyond this many r are violations
 _INLINE = dict(_FAST, inline="always")
 
 
@@ -495,7 +496,7 @@ def check_disc(s, i, t):
     against all of them), inside the walls, consistent side / channel / cell flags."""
     prm = s.prm
     r = prm[R]
-    tol = 1e-9 * r
+    tol = CHECK_TOL * r
     xi, zi, _ = position(s, i, t)
     bad = 0
     sigma2 = 4.0 * r * r

@@ -18,3 +18,12 @@ def test_bench_particles_small(capsys):
         assert r["sim_time"] > 0 and r["cells_per_pair"] > 0
         assert abs(r["W"] - (1.6 if r["N"] == 360 else r["N"] / 225)) < 1e-12
     assert "pair collisions/s/core" in out and "B/particle" in out
+
+
+def test_bench_particles_replay_continues_the_warm_case(tmp_path, capsys):
+    bench_particles.main(["--save-warm", str(tmp_path), "--warmup", "3000", "--large-N", "900"])
+    bench_particles.main(["--replay", str(tmp_path / "warm360.npz"), "--collisions", "2000"])
+    out = capsys.readouterr().out
+    twin = bench_particles.warm_case(360, 1.6, warmup=3000)
+    twin.run(collisions=2000, progress=False)
+    assert f"to t = {twin.t!r}" in out  # the replay is the same trajectory
