@@ -32,12 +32,20 @@ vx reversed; speed, energy and vertical motion unchanged) and stays on its side,
 a mirror closed the slit for that one passage. Every arrival at x = 0 is an *attempt*
 booked to the emitting side and the current n_left, crossed or reflected, so
 :meth:`Simulation.crossings` gives the emission rates F_l(n_left), F_r(n_left) also at
-the window's edges, where a free run rarely is. What the reflection does to the
-dynamics: a reflected disc keeps its energy on its side, while in the free run it
-would have carried it across; at an edge of the window the emitting side therefore
-keeps a little more energy (and the other side receives less) near the slit than it
-would. Between the edges nothing changes. The rate at an edge is the attempt rate in
-that slightly modified gas; tests compare it with the free run where both have data.
+the window's edges, where a free run rarely is.
+
+What the reflection does to the dynamics: a reflected disc keeps its energy on its
+side, where in the free run it would have carried it across, and the other side does
+not receive it. At an edge of the window one direction of the exchange of cold discs of
+the dense side for hot discs of the dilute side is blocked, so the dilute side near the
+slit stays hotter and thinner. Measured at N = 180, W = 0.8, h = 0.9 at n_left = 142..144
+against a free run at the same occupation: held in the window [142, 144] (every state
+an edge) the dilute side at |z - h| < 0.3 was 12-17 % thinner and 23-27 % hotter
+(10-14 SE), the dense side 1-7 % thinner and 3-4 % cooler; held in [136, 150] the same
+occupations agreed with the free run within 2 SE (<= 3 %). The perturbation stays at
+the edges: use windows a few states wider than the occupations whose rates are wanted
+(overlapping windows), and read the edge rates as the attempt rates of that slightly
+modified gas.
 """
 
 import math
@@ -689,7 +697,8 @@ class Simulation:
     def profiles(self):
         """Time-averaged profiles per side since the last reset: DataFrame side, z (bin
         centre), n (discs per unit area: its integral over z is <N_side> / W), T
-        ((<vx^2> + <vz^2>) / 2 in the bin), Tx, Tz, samples (disc-snapshots in the bin)."""
+        ((<vx^2> + <vz^2>) / 2 in the bin), Tx, Tz, samples (disc-snapshots in the bin).
+        T, Tx and Tz are NaN in bins without samples (no disc, no temperature)."""
         s = self._s
         ns = int(s.ist[L.PROF_SAMPLES])
         dz = s.prm[L.DZP]
