@@ -11,7 +11,8 @@ held in a window of n_left; ``ParticleDynamics`` (``splitting.py``) drives it fo
 flux sampling. The numba kernels live in private modules: ``_events.py`` (exact event
 times), ``_engine.py`` (event loop, cells, queue, collision rules and event handlers),
 ``_state.py`` (the named state the kernels share, its allocation and initial state),
-``_layout.py`` (slot names of the small parameter and counter arrays);
+``_layout.py`` (slot names of the small parameter and counter arrays), ``_settings.py``
+(validation and defaults of the arguments);
 ``_checkpoint.py`` writes checkpoints and refuses any file that is not a valid one
 (:class:`CheckpointError`). ``paper_profile_case`` reproduces the paper's Fig. 2
 column. The slit convention (a centre changes side exactly when |z - h| < S/2, so

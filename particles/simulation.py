@@ -49,184 +49,24 @@ modified gas.
 """
 
 import math
-import os
 import time
 
 import numpy as np
 import pandas as pd
 
 from reduced.system import System
-from reduced.validation import (check_memory, check_work, choice, flag, instance, integer,
-                                nonnegative, positive, real)
+from reduced.validation import check_work, flag, instance, integer, nonnegative, positive
 
 from . import _checkpoint, _engine
 from . import _layout as L
 from ._checkpoint import CheckpointError
-from ._state import allocate, bytes_needed, grid_cells, parameters
+from ._settings import (MODES, generator, parameters_of, path_arg, settings,
+                        settings_of_file, window_of)
+from ._state import allocate
 
-MODES = ("two-compartment", "column")
 _EPS_BUFFER = 1 << 12  # eps samples the kernel records before it returns to be drained
 _CHUNK_EVENTS = 1 << 20  # events per kernel call: Ctrl-C is seen between calls
 _NO_TARGET = np.iinfo(np.int64).max
-_TV_ELASTIC = 1e-4  # default v_elastic in units of v_b
-_T_CAP = 100.0  # cap of the grid's temperature scale, in units of v_b^2
-_GRID_GAS = 8.0  # default grid height in gas heights T_est / g
-_GRID_SLIT = 32.0  # ... raised to cover the slit (2h + S) up to this many gas heights
-_GRID_SLIT_ROWS = 64  # ... or this many rows of cells, whichever is more
-_CELL_SPACING = 1.4  # default cell side in mean floor spacings
-
-
-def _generator(rng):
-    """A numpy Generator and a JSON-able record of how it was seeded."""
-    if isinstance(rng, np.random.Generator):
-        return rng, {"generator_state": rng.bit_generator.state}
-    if isinstance(rng, np.random.SeedSequence):
-        ss = rng
-    elif rng is None:
-        ss = np.random.SeedSequence()
-    else:
-        ss = np.random.SeedSequence(integer("rng", rng, lo=0))
-    return np.random.default_rng(ss), {"entropy": ss.entropy, "spawn_key": list(ss.spawn_key)}
-
-
-def _path(name, value, write=False):
-    """A file path: a non-empty str or os.PathLike without NUL; to write, its folder
-    must exist."""
-    if not isinstance(value, (str, os.PathLike)):
-        raise ValueError(f"{name} must be a str or os.PathLike, got {value!r}")
-    p = os.fspath(value)
-    if not isinstance(p, str) or not p or "\0" in p:
-        raise ValueError(f"{name} must be a non-empty file name, got {value!r}")
-    if write and (os.path.isdir(p) or not os.path.isdir(os.path.dirname(p) or ".")):
-        raise ValueError(f"{name} must name a file in an existing folder, got {value!r}")
-    return p
-
-
-def _window(value, N, n_left, two):
-    """The window (lo, hi) of n_left as a pair of ints; None is the full range."""
-    if value is None:
-        return [0, N] if two else [N, N]
-    if not two:
-        raise ValueError("window needs mode='two-compartment'")
-    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 2:
-        raise ValueError(f"window must be a pair (lo, hi) of counts, got {value!r}")
-    lo = integer("window[0]", value[0], lo=0, hi=N)
-    hi = integer("window[1]", value[1], lo=0, hi=N)
-    if not lo <= n_left <= hi:
-        raise ValueError(f"window must satisfy 0 <= lo <= n_left = {n_left} <= hi <= N = {N}, "
-                         f"got ({lo}, {hi})")
-    return [lo, hi]
-
-
-def _settings(system, N, h, *, mode, tc, v_elastic, n_left, T0, static_floor, sample_dt,
-              profile_dz, profile_height, grid_height, cell_size, check, window):
-    """Validated and resolved settings (defaults filled in) as a JSON-able dict; refuses
-    settings whose arrays would not fit in memory before anything is allocated."""
-    instance("system", system, System, "a reduced.System")
-    mode = choice("mode", mode, MODES)
-    N = integer("N", N, lo=1)
-    check_memory(bytes_needed(N, 0, 0, 1), f"N = {N} discs")
-    h = nonnegative("h", h)
-    r, W, S = system.r, system.W, system.S
-    two = mode == "two-compartment"
-    if W < 8.0 * r:
-        raise ValueError(f"system.W must be >= 8 r = {8 * r}, got {W}")
-    if two and not h > S / 2 + r:
-        raise ValueError(f"h must be > S/2 + r = {S / 2 + r} (slit above the floor), got {h}")
-    tc = nonnegative("tc", tc)
-    v_elastic = (_TV_ELASTIC * system.v_b if v_elastic is None
-                 else nonnegative("v_elastic", v_elastic))
-    if n_left is None:
-        n_left = N - N // 2 if two else N
-    n_left = integer("n_left", n_left, lo=0, hi=N)
-    if not two and n_left != N:
-        raise ValueError(f"n_left must be N in column mode, got {n_left}")
-    T0 = system.v_b ** 2 if T0 is None else positive("T0", T0)
-    if not math.isfinite(8.0 * N * T0):
-        raise ValueError(f"T0 = {T0} makes the kinetic energy of N = {N} discs overflow")
-    sample_dt = nonnegative("sample_dt", sample_dt)
-    if sample_dt > 0.0:  # each sample visits every disc
-        check_work(N / sample_dt, f"sample_dt = {sample_dt} with N = {N} (N / sample_dt disc "
-                   "samples per unit of simulated time)")
-    static_floor = flag("static_floor", static_floor)
-    check = integer("check", check, lo=0, hi=2)
-    # a rough temperature scale for the default grid (results do not depend on it)
-    nbar_col = N / W / (2.0 if two else 1.0)
-    T_est = (min(system.T_inf(nbar_col), _T_CAP * system.v_b ** 2) if system.e < 1.0 else T0)
-    if cell_size is None:
-        cell_size = max(2.0 * r, _CELL_SPACING * math.sqrt(T_est / (system.g * nbar_col)))
-    cell_size = positive("cell_size", cell_size)
-    if cell_size < 2.0 * r:
-        raise ValueError(f"cell_size must be >= 2 r = {2 * r}, got {cell_size}")
-    if grid_height is None:
-        gas = T_est / system.g
-        slit = min(2.0 * h + S, max(_GRID_SLIT * gas, _GRID_SLIT_ROWS * cell_size))
-        grid_height = max(_GRID_GAS * gas, slit, 4.0 * r)
-    else:
-        grid_height = positive("grid_height", grid_height)
-    if grid_height < 4.0 * r:  # two rows of cells at least 2r high bound the pair search
-        raise ValueError(f"grid_height must be >= 4 r = {4 * r}, got {grid_height}")
-    profile_dz = r if profile_dz is None else positive("profile_dz", profile_dz)
-    default_height = profile_height is None
-    profile_height = (grid_height if default_height
-                      else positive("profile_height", profile_height))
-    cells = grid_cells(W, two, grid_height, cell_size)
-    check_memory(8.0 * cells, "the cell grid (system.W / cell_size by grid_height / "
-                 f"cell_size = {cells:.3g} cells)", "raise cell_size or lower grid_height")
-    bins = profile_height / profile_dz
-    check_memory(48.0 * bins, f"the profiles (profile_height / profile_dz = {bins:.3g} bins"
-                 + ("; profile_height defaults to grid_height)" if default_height else ")"),
-                 "raise profile_dz or lower profile_height")
-    check_memory(bytes_needed(N, cells, max(1, round(bins)), 1),
-                 f"N = {N} discs, the cell grid (grid_height, cell_size) and the profiles "
-                 "(profile_height, profile_dz) together")
-    window = _window(window, N, n_left, two)
-    return dict(system=system.params(), N=N, h=h, mode=mode, tc=tc, v_elastic=v_elastic,
-                T0=T0, n_left=n_left, static_floor=static_floor, sample_dt=sample_dt,
-                profile_dz=profile_dz, profile_height=profile_height,
-                grid_height=grid_height, cell_size=cell_size, check=check, window=window)
-
-
-def _parameters(meta):
-    """(prm, iprm, slits) of resolved settings."""
-    s = System(**meta["system"])
-    return parameters(r=s.r, e=s.e, g=s.g, v_b=s.v_b, W=s.W, S=s.S, h=meta["h"],
-                      two=meta["mode"] == "two-compartment", tc=meta["tc"],
-                      v_elastic=meta["v_elastic"], static_floor=meta["static_floor"],
-                      check=meta["check"], sample_dt=meta["sample_dt"],
-                      profile_dz=meta["profile_dz"],
-                      profile_bins=max(1, int(round(meta["profile_height"] / meta["profile_dz"]))),
-                      grid_height=meta["grid_height"], cell_size=meta["cell_size"],
-                      N=meta["N"], window=meta["window"])
-
-
-def _meta_of_file(meta):
-    """The settings of a checkpoint, re-validated by the constructor's rules: the file
-    must hold them already resolved, exactly as :func:`_settings` returns them."""
-    keys = ("system", "N", "h", "mode", "tc", "v_elastic", "T0", "n_left", "static_floor",
-            "sample_dt", "profile_dz", "profile_height", "grid_height", "cell_size", "check",
-            "window", "seed")
-    missing = [k for k in keys if k not in meta]
-    if missing or set(meta) - set(keys):
-        raise ValueError(f"meta must hold exactly the keys {keys}; missing {missing}, "
-                         f"unknown {sorted(set(meta) - set(keys))}")
-    if not isinstance(meta["system"], dict) or not isinstance(meta["seed"], dict):
-        raise ValueError("meta.system and meta.seed must be dicts")
-    system = System(**meta["system"])
-    # the window is checked against the current n_left with the state; here its form
-    args = {k: meta[k] for k in keys if k not in ("system", "N", "h", "seed", "window")}
-    clean = _settings(system, meta["N"], meta["h"], window=None, **args)
-    win = meta["window"]
-    if not isinstance(win, list) or len(win) != 2:
-        raise ValueError(f"meta.window must be a pair, got {win!r}")
-    clean["window"] = [integer("window[0]", win[0], lo=0, hi=clean["N"]),
-                       integer("window[1]", win[1], lo=0, hi=clean["N"])]
-    for k in clean:
-        if clean[k] != meta[k]:
-            raise ValueError(f"meta.{k} = {meta[k]!r} is not a resolved setting "
-                             f"(expected {clean[k]!r})")
-    clean["seed"] = meta["seed"]
-    return clean
 
 
 class Simulation:
@@ -295,13 +135,13 @@ class Simulation:
                  v_elastic=None, n_left=None, T0=None, static_floor=False, sample_dt=0.1,
                  profile_dz=None, profile_height=None, grid_height=None, cell_size=None,
                  check=0, window=None):
-        meta = _settings(system, N, h, mode=mode, tc=tc, v_elastic=v_elastic, n_left=n_left,
+        meta = settings(system, N, h, mode=mode, tc=tc, v_elastic=v_elastic, n_left=n_left,
                          T0=T0, static_floor=static_floor, sample_dt=sample_dt,
                          profile_dz=profile_dz, profile_height=profile_height,
                          grid_height=grid_height, cell_size=cell_size, check=check,
                          window=window)
-        gen, meta["seed"] = _generator(rng)
-        prm, iprm, slits = _parameters(meta)
+        gen, meta["seed"] = generator(rng)
+        prm, iprm, slits = parameters_of(meta)
         self._setup(system, meta, allocate(meta["N"], meta["n_left"], prm, iprm, slits, gen,
                                            meta["T0"]), np.empty((2, 0)))
         self._predict_all()
@@ -443,7 +283,7 @@ class Simulation:
         progress = flag("progress", progress)
         checkpoint_every = positive("checkpoint_every", checkpoint_every)
         if checkpoint is not None:
-            _path("checkpoint", checkpoint, write=True)
+            path_arg("checkpoint", checkpoint, write=True)
         bounds = self._bounds(n_left_range)
         if until is not None:
             if until <= self.t:
@@ -541,7 +381,7 @@ class Simulation:
 
     @window.setter
     def window(self, value):
-        lo, hi = _window(value, self.N, self.n_left, self.mode == "two-compartment")
+        lo, hi = window_of(value, self.N, self.n_left, self.mode == "two-compartment")
         self._s.iprm[L.WIN_LO], self._s.iprm[L.WIN_HI] = lo, hi
         self._meta["window"] = [lo, hi]
 
@@ -767,7 +607,7 @@ class Simulation:
         """Write the complete state (event queue, window and recorded eps series
         included) to ``path`` (.npz, written to a temporary file and renamed); a
         :meth:`load`-ed copy continues exactly as this one would."""
-        _path("path", path, write=True)
+        path_arg("path", path, write=True)
         state = self._s._replace(ist=self._s.ist.copy())
         state.ist[L.EPS_FILL] = 0  # the buffer's samples go into eps
         _checkpoint.write(path, self._meta, state, self._eps_array())
@@ -785,8 +625,8 @@ class Simulation:
         OSError
             If the file cannot be opened.
         """
-        _path("path", path)
-        meta, state, eps = _checkpoint.read(path, _meta_of_file, _parameters)
+        path_arg("path", path)
+        meta, state, eps = _checkpoint.read(path, settings_of_file, parameters_of)
         self = cls.__new__(cls)
         self._setup(System(**meta["system"]), meta, state, eps)
         return self

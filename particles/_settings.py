@@ -1,0 +1,184 @@
+"""The settings of a :class:`particles.Simulation`: every argument validated (with
+``reduced.validation``) and every default resolved, before anything is allocated.
+
+The resolved settings are a JSON-able dict (``Simulation.info``, the checkpoint's
+``meta``); :func:`parameters_of` turns them into the engine's fixed arrays, and
+:func:`settings_of_file` re-validates those of a checkpoint by the same rules. The
+defaults of the cell grid only set how the engine books its neighbours (the top row is
+open upwards; results do not depend on the grid), so they follow a rough temperature
+scale of the gas, not the slit alone: a slit far above the gas does not make the grid
+grow. Settings whose arrays would exceed ``reduced.validation.check_memory`` are refused
+with the parameters named.
+"""
+
+import math
+import os
+
+import numpy as np
+
+from reduced.system import System
+from reduced.validation import (check_memory, check_work, choice, flag, instance, integer,
+                                nonnegative, positive)
+
+from ._state import bytes_needed, grid_cells, parameters
+
+MODES = ("two-compartment", "column")
+_TV_ELASTIC = 1e-4  # default v_elastic in units of v_b
+_T_CAP = 100.0  # cap of the grid's temperature scale, in units of v_b^2
+_GRID_GAS = 8.0  # default grid height in gas heights T_est / g
+_GRID_SLIT = 32.0  # ... raised to cover the slit (2h + S) up to this many gas heights
+_GRID_SLIT_ROWS = 64  # ... or this many rows of cells, whichever is more
+_CELL_SPACING = 1.4  # default cell side in mean floor spacings
+
+
+def generator(rng):
+    """A numpy Generator and a JSON-able record of how it was seeded."""
+    if isinstance(rng, np.random.Generator):
+        return rng, {"generator_state": rng.bit_generator.state}
+    if isinstance(rng, np.random.SeedSequence):
+        ss = rng
+    elif rng is None:
+        ss = np.random.SeedSequence()
+    else:
+        ss = np.random.SeedSequence(integer("rng", rng, lo=0))
+    return np.random.default_rng(ss), {"entropy": ss.entropy, "spawn_key": list(ss.spawn_key)}
+
+
+def path_arg(name, value, write=False):
+    """A file path: a non-empty str or os.PathLike without NUL; to write, its folder
+    must exist."""
+    if not isinstance(value, (str, os.PathLike)):
+        raise ValueError(f"{name} must be a str or os.PathLike, got {value!r}")
+    p = os.fspath(value)
+    if not isinstance(p, str) or not p or "\0" in p:
+        raise ValueError(f"{name} must be a non-empty file name, got {value!r}")
+    if write and (os.path.isdir(p) or not os.path.isdir(os.path.dirname(p) or ".")):
+        raise ValueError(f"{name} must name a file in an existing folder, got {value!r}")
+    return p
+
+
+def window_of(value, N, n_left, two):
+    """The window (lo, hi) of n_left as a pair of ints; None is the full range."""
+    if value is None:
+        return [0, N] if two else [N, N]
+    if not two:
+        raise ValueError("window needs mode='two-compartment'")
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 2:
+        raise ValueError(f"window must be a pair (lo, hi) of counts, got {value!r}")
+    lo = integer("window[0]", value[0], lo=0, hi=N)
+    hi = integer("window[1]", value[1], lo=0, hi=N)
+    if not lo <= n_left <= hi:
+        raise ValueError(f"window must satisfy 0 <= lo <= n_left = {n_left} <= hi <= N = {N}, "
+                         f"got ({lo}, {hi})")
+    return [lo, hi]
+
+
+def settings(system, N, h, *, mode, tc, v_elastic, n_left, T0, static_floor, sample_dt,
+              profile_dz, profile_height, grid_height, cell_size, check, window):
+    """Validated and resolved settings (defaults filled in) as a JSON-able dict; refuses
+    settings whose arrays would not fit in memory before anything is allocated."""
+    instance("system", system, System, "a reduced.System")
+    mode = choice("mode", mode, MODES)
+    N = integer("N", N, lo=1)
+    check_memory(bytes_needed(N, 0, 0, 1), f"N = {N} discs")
+    h = nonnegative("h", h)
+    r, W, S = system.r, system.W, system.S
+    two = mode == "two-compartment"
+    if W < 8.0 * r:
+        raise ValueError(f"system.W must be >= 8 r = {8 * r}, got {W}")
+    if two and not h > S / 2 + r:
+        raise ValueError(f"h must be > S/2 + r = {S / 2 + r} (slit above the floor), got {h}")
+    tc = nonnegative("tc", tc)
+    v_elastic = (_TV_ELASTIC * system.v_b if v_elastic is None
+                 else nonnegative("v_elastic", v_elastic))
+    if n_left is None:
+        n_left = N - N // 2 if two else N
+    n_left = integer("n_left", n_left, lo=0, hi=N)
+    if not two and n_left != N:
+        raise ValueError(f"n_left must be N in column mode, got {n_left}")
+    T0 = system.v_b ** 2 if T0 is None else positive("T0", T0)
+    if not math.isfinite(8.0 * N * T0):
+        raise ValueError(f"T0 = {T0} makes the kinetic energy of N = {N} discs overflow")
+    sample_dt = nonnegative("sample_dt", sample_dt)
+    if sample_dt > 0.0:  # each sample visits every disc
+        check_work(N / sample_dt, f"sample_dt = {sample_dt} with N = {N} (N / sample_dt disc "
+                   "samples per unit of simulated time)")
+    static_floor = flag("static_floor", static_floor)
+    check = integer("check", check, lo=0, hi=2)
+    # a rough temperature scale for the default grid (results do not depend on it)
+    nbar_col = N / W / (2.0 if two else 1.0)
+    T_est = (min(system.T_inf(nbar_col), _T_CAP * system.v_b ** 2) if system.e < 1.0 else T0)
+    if cell_size is None:
+        cell_size = max(2.0 * r, _CELL_SPACING * math.sqrt(T_est / (system.g * nbar_col)))
+    cell_size = positive("cell_size", cell_size)
+    if cell_size < 2.0 * r:
+        raise ValueError(f"cell_size must be >= 2 r = {2 * r}, got {cell_size}")
+    if grid_height is None:
+        gas = T_est / system.g
+        slit = min(2.0 * h + S, max(_GRID_SLIT * gas, _GRID_SLIT_ROWS * cell_size))
+        grid_height = max(_GRID_GAS * gas, slit, 4.0 * r)
+    else:
+        grid_height = positive("grid_height", grid_height)
+    if grid_height < 4.0 * r:  # two rows of cells at least 2r high bound the pair search
+        raise ValueError(f"grid_height must be >= 4 r = {4 * r}, got {grid_height}")
+    profile_dz = r if profile_dz is None else positive("profile_dz", profile_dz)
+    default_height = profile_height is None
+    profile_height = (grid_height if default_height
+                      else positive("profile_height", profile_height))
+    cells = grid_cells(W, two, grid_height, cell_size)
+    check_memory(8.0 * cells, "the cell grid (system.W / cell_size by grid_height / "
+                 f"cell_size = {cells:.3g} cells)", "raise cell_size or lower grid_height")
+    bins = profile_height / profile_dz
+    check_memory(48.0 * bins, f"the profiles (profile_height / profile_dz = {bins:.3g} bins"
+                 + ("; profile_height defaults to grid_height)" if default_height else ")"),
+                 "raise profile_dz or lower profile_height")
+    check_memory(bytes_needed(N, cells, max(1, round(bins)), 1),
+                 f"N = {N} discs, the cell grid (grid_height, cell_size) and the profiles "
+                 "(profile_height, profile_dz) together")
+    window = window_of(window, N, n_left, two)
+    return dict(system=system.params(), N=N, h=h, mode=mode, tc=tc, v_elastic=v_elastic,
+                T0=T0, n_left=n_left, static_floor=static_floor, sample_dt=sample_dt,
+                profile_dz=profile_dz, profile_height=profile_height,
+                grid_height=grid_height, cell_size=cell_size, check=check, window=window)
+
+
+def parameters_of(meta):
+    """(prm, iprm, slits) of resolved settings."""
+    s = System(**meta["system"])
+    return parameters(r=s.r, e=s.e, g=s.g, v_b=s.v_b, W=s.W, S=s.S, h=meta["h"],
+                      two=meta["mode"] == "two-compartment", tc=meta["tc"],
+                      v_elastic=meta["v_elastic"], static_floor=meta["static_floor"],
+                      check=meta["check"], sample_dt=meta["sample_dt"],
+                      profile_dz=meta["profile_dz"],
+                      profile_bins=max(1, int(round(meta["profile_height"] / meta["profile_dz"]))),
+                      grid_height=meta["grid_height"], cell_size=meta["cell_size"],
+                      N=meta["N"], window=meta["window"])
+
+
+def settings_of_file(meta):
+    """The settings of a checkpoint, re-validated by the constructor's rules: the file
+    must hold them already resolved, exactly as :func:`_settings` returns them."""
+    keys = ("system", "N", "h", "mode", "tc", "v_elastic", "T0", "n_left", "static_floor",
+            "sample_dt", "profile_dz", "profile_height", "grid_height", "cell_size", "check",
+            "window", "seed")
+    missing = [k for k in keys if k not in meta]
+    if missing or set(meta) - set(keys):
+        raise ValueError(f"meta must hold exactly the keys {keys}; missing {missing}, "
+                         f"unknown {sorted(set(meta) - set(keys))}")
+    if not isinstance(meta["system"], dict) or not isinstance(meta["seed"], dict):
+        raise ValueError("meta.system and meta.seed must be dicts")
+    system = System(**meta["system"])
+    # the window is checked against the current n_left with the state; here its form
+    args = {k: meta[k] for k in keys if k not in ("system", "N", "h", "seed", "window")}
+    clean = settings(system, meta["N"], meta["h"], window=None, **args)
+    win = meta["window"]
+    if not isinstance(win, list) or len(win) != 2:
+        raise ValueError(f"meta.window must be a pair, got {win!r}")
+    clean["window"] = [integer("window[0]", win[0], lo=0, hi=clean["N"]),
+                       integer("window[1]", win[1], lo=0, hi=clean["N"])]
+    for k in clean:
+        if clean[k] != meta[k]:
+            raise ValueError(f"meta.{k} = {meta[k]!r} is not a resolved setting "
+                             f"(expected {clean[k]!r})")
+    clean["seed"] = meta["seed"]
+    return clean
