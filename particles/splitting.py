@@ -45,8 +45,9 @@ this adapter does not derive from ``reduced.splitting.Dynamics`` and imports not
 from ``reduced`` but ``system`` and ``validation``: ``resolution``, ``markov_in_order``,
 ``snap_up``, ``initial``, ``order``, ``take``, ``streams``, ``run_until`` (returning
 :class:`Trials`, a named tuple ``(states, elapsed, code, max_order, work)``). It uses
-only the simulation's public interface (``copy``, ``perturb_velocities``, ``run``,
-``n_left``, ``t``, ``counts``).
+the simulation's public interface (``copy``, ``perturb_velocities``, ``run``,
+``n_left``, ``t``, ``counts``, ``window``) and, to refuse a ``check_dt`` that implies
+absurd work, its estimate of events per unit time.
 """
 
 import math
