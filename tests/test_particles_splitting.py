@@ -75,3 +75,19 @@ def test_adapter_validation(template):
         ParticleDynamics(template, 0.1, perturbation=-1.0)
     with pytest.raises(ValueError, match="eps_start"):
         splitting.splitting_mfpt(ParticleDynamics(template, 0.1), progress=False)
+
+
+def test_run_until_returns_the_plain_tuple_of_the_contract(template):
+    """The splitting contract (duck-typed): run_until returns (states, elapsed, code,
+    max_order, work); each state ends on the crossing that decides its code."""
+    dyn = ParticleDynamics(template, 0.5)
+    assert not isinstance(dyn, splitting.Dynamics)
+    n0 = template.n_left
+    lo, hi = (n0 - 2) / N - 0.5, (n0 + 2) / N - 0.5
+    states, elapsed, code, max_order, work = dyn.run_until(dyn.take([template], [0, 0, 0]), lo, hi,
+                                                           np.random.default_rng(2))
+    assert len(states) == 3 and work > 0 and np.all(elapsed > 0)
+    for s, c, m in zip(states, code, max_order):
+        assert c in (0, 1)
+        assert s.n_left == (n0 + 2 if c == 1 else n0 - 2)
+        assert m >= s.n_left / N - 0.5 and m <= hi
