@@ -13,6 +13,8 @@ SYSTEM = System(r=0.01, e=0.9, v_b=0.149, W=0.2, S=0.1)
 
 
 def test_collisions_with_a_single_disc_are_refused():
+    with pytest.raises(ValueError, match="collisions"):  # hung for ever before
+        Simulation(System(), 1, 0.9).run(collisions=1)
     for mode in ("two-compartment", "column"):
         sim = Simulation(SYSTEM, 1, 0.3, mode=mode, n_left=1, rng=1)
         with pytest.raises(ValueError, match="collisions needs N >= 2"):
@@ -51,6 +53,7 @@ def test_absurd_work_is_refused(monkeypatch):
 def test_default_grid_does_not_follow_a_high_slit():
     low = Simulation(System(), 360, 0.9, rng=1)
     high = Simulation(System(), 360, 1e6, rng=1)  # 14.8 GB of cells before
+    assert Simulation(System(), 360, 1e8, rng=1).memory_bytes() == high.memory_bytes()
     assert high.memory_bytes() < 2 * low.memory_bytes() < 10**6
     assert high.info["grid_height"] == pytest.approx(32 * 0.5583642692872156, rel=1e-9)
     high.run(collisions=2000, progress=False)  # the open top row covers the rest
