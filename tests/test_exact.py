@@ -360,12 +360,13 @@ def test_fp_quadrature_is_converged_at_large_N(N, mu, x0, y):
     # error control: finer panels and a wider relevance cutoff change nothing; without
     # the panel refinement the first case is off by 0.05 in log T (by 8 at N = 1e6)
     m = SimplifiedFlux(N, mu)
-    d = ex._Diffusion(m)
+    from reduced.exact import _quadrature as quad
+    d = quad._Diffusion(m)
     if y < x0:
         x0, y = -x0, -y
-    fine = ex._log_fp_mfpt_up(d, x0, y, max_dphi=2.0, cutoff=150.0)
+    fine = quad._log_fp_mfpt_up(d, x0, y, max_dphi=2.0, cutoff=150.0)
     assert ex.log_fp_mfpt(m, x0, y) == pytest.approx(fine, abs=1e-7)
-    assert ex._log_normalization(d) == pytest.approx(ex._log_normalization(d, 1.0, 200.0), abs=1e-9)
+    assert quad._log_normalization(d) == pytest.approx(quad._log_normalization(d, 1.0, 200.0), abs=1e-9)
 
 
 def test_integrated_autocorrelation_time_against_the_generator():
