@@ -18,7 +18,7 @@ import pickle
 import tempfile
 import time
 
-from reduced._cache import cache_dir, make_key
+from reduced.cache import cache_dir, make_key
 
 
 @dataclass(frozen=True)

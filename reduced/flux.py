@@ -25,7 +25,7 @@ import time
 import numpy as np
 from scipy.interpolate import CubicSpline, RectBivariateSpline
 
-from . import _cache
+from . import cache as _disk
 from .validation import array
 from .hydro import constant_temperature_profile, solve_profile
 from .models import FluxModel, SimplifiedFlux, TabulatedFlux, _check_N
@@ -199,11 +199,15 @@ def flux_table(system, nbar_side, h, *, theory="full", q_second_term=True, cache
         raise ValueError("h must be one height or a strictly increasing grid")
     desc = {"version": _TABLE_VERSION, "system": system.params(), "nbar_side": nb, "h": hh,
             "theory": theory, "q_second_term": bool(q_second_term)}
-    key = _cache.make_key(desc)
+    key = _disk.make_key(desc)
     if cache is not False:
-        hit = _cache.load("flux", key, cache)
+        hit = _disk.load("flux", key, cache)
         if hit is not None:
             return FluxTable(system, nb, hh, hit["log_flux"], theory, bool(q_second_term), key, True, 0.0)
+        writable, reason = _disk.usable("flux", cache)
+        if not writable:  # say so now, before the work, and keep the result uncached
+            _disk.warn_unusable(reason)
+            cache = False
     t0 = time.perf_counter()
     out = np.empty((nb.size, hh.size))
     it = nb
@@ -215,7 +219,7 @@ def flux_table(system, nbar_side, h, *, theory="full", q_second_term=True, cache
         out[i] = _log_flux_of_profile(system, prof, hh)
     elapsed = time.perf_counter() - t0
     if cache is not False:
-        _cache.save("flux", key, {"log_flux": out}, cache)
+        _disk.save("flux", key, {"log_flux": out}, cache)
     return FluxTable(system, nb, hh, out, theory, bool(q_second_term), key, False, elapsed)
 
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from reduced import System
-from reduced import _cache
+from reduced import cache as disk_cache
 from reduced.flux import HydroFlux, flux_table, log_slit_flux, slit_flux
 from reduced.hydro import solve_profile
 
@@ -76,7 +76,7 @@ def test_table_is_cached_and_a_corrupt_entry_is_recomputed(tmp_path):
     third = flux_table(s, nb, 0.5, cache=tmp_path)
     assert not third.from_cache
     np.testing.assert_array_equal(third.log_flux, first.log_flux)
-    assert _cache.load("flux", first.key, tmp_path) is not None
+    assert disk_cache.load("flux", first.key, tmp_path) is not None
 
 
 def test_hydro_flux_model_rates():
