@@ -54,8 +54,13 @@ class SwitchingEvents:
 
 def stable_asymmetry(model):
     """The outermost stable asymmetric state eps* > 0 of the deterministic drift
-    ``F(N_r) - F(N_l)`` (NOTES.md), or None if there is none (``reduced.exact.fixed_points``:
-    the exact root, not the leading order sqrt(3(mu-4)/16))."""
+    ``F(N_r) - F(N_l)`` (docs/physics.md, 'Bifurcation'), or None if there is none.
+
+    It is the exact zero from ``reduced.exact.fixed_points`` (not the leading order
+    sqrt(3(mu-4)/16)), found in log space for any mu: a well closer to the wall than
+    double precision resolves in eps (the simplified model from mu ~ 76 on, where
+    1/2 - eps* ~ exp(-mu/2)) is the wall itself, and 0.5 is returned.
+    """
     from .exact import fixed_points  # exact imports nothing from here; keep import time low
 
     wells = [p.eps for p in fixed_points(model) if p.eps > 0 and p.stable]

@@ -16,6 +16,27 @@ from ._common import (_check_model, _eps_array, _exp_or_raise, _log_F_sides, _lo
 from ._quadrature import _Diffusion
 
 
+# The scan for zeros of u: logarithmic at eps = 0 (down to 5e-10), uniform in the
+# middle, logarithmic at the wall down to a gap 1/2 - eps of 5e-14; closer to the wall
+# the gap itself is the coordinate (_wall_roots), so a well may sit at any distance.
+_SCAN = np.unique(np.concatenate([
+    0.5 * np.logspace(-9, -1, 300), np.linspace(0.05, 0.45, 401),
+    0.5 - 0.5 * np.logspace(-1, -13, 400)]))
+# Closest gap to the wall the wall scan resolves: n = N gap must stay a normal double
+# for the model's log_rate. A well closer than this is the wall to double precision.
+_MIN_GAP = 1e-300
+_WALL_SCAN_POINTS = 700  # about one point per unit of ln(gap) from 5e-14 down to 1e-300
+# u is a difference of two logs: below this fraction of their size its sign is rounding
+# (e.g. at mu = 4, where u ~ eps^3), so such points bracket nothing
+_LOG_ROUNDING = 1e-14
+# A stiffness within this fraction of |ell'(x_l)| + |ell'(x_r)| is at the level of the
+# error of the 5-point differences: the point is marginal and counts as not stable.
+_MARGINAL = 1e-7
+# |u| below this at a given eps_star accepts it as a fixed point: F_l and F_r agree to
+# 1e-8 (beyond it, resolution_tolerance decides for wells narrower than a double's ulp)
+_BALANCE = 1e-8
+
+
 def _dlogF_dx(model, x):
     """ell'(x) = d log F(N x) / dx by a 5-point central difference (step relative to
     the distance from the walls, so it also works a hair away from them)."""
@@ -26,15 +47,76 @@ def _dlogF_dx(model, x):
     return (f(-2) - 8 * f(-1) + 8 * f(1) - f(2)) / (12.0 * h)
 
 
+def _dlogF_dx_full_side(model, gap, step=1e-4):
+    """ell'(1 - gap) for a gap far below the resolution of 1 - gap: a 5-point backward
+    difference from x = 1 - gap (it never asks for n > N)."""
+    N = model.N
+    x = 1.0 - gap
+    f = [float(model.log_rate(np.array([N * (x - k * step)]))[0]) for k in range(5)]
+    return (25 * f[0] - 48 * f[1] + 36 * f[2] - 16 * f[3] + 3 * f[4]) / (12.0 * step)
+
+
 @dataclass(frozen=True)
 class FixedPoint:
-    """A zero of the drift. ``stiffness`` = ell'(x_l) + ell'(x_r), ell(x) = log F(N x):
-    a'(eps*) = -F(N_l) stiffness / N, so the point is stable iff stiffness > 0 (beyond
-    the ~1e-7 relative error of the numerical derivative; marginal points are not)."""
+    """A zero of the drift a(eps).
+
+    Attributes
+    ----------
+    eps : float
+        Where the drift vanishes. A well closer to the wall than double precision
+        resolves in eps (``1/2 - |eps*| < 2^-55``) is the wall itself: ``eps = +-1/2``
+        exactly and ``at_wall`` is True.
+    stable : bool
+        ``stiffness > 0`` beyond the ~1e-7 relative error of the numerical derivatives
+        (marginal points are not stable); the same rule for a root and its mirror.
+    stiffness : float
+        ``ell'(x_l) + ell'(x_r)``, ell(x) = log F(N x), x_l,r = 1/2 +- eps*:
+        ``a'(eps*) = -F(N_l) stiffness / N``. ``inf`` when the gap to the wall is below
+        1e-300 (beyond what the model's ``n = N (1/2 - |eps|)`` resolves).
+    log_gap : float
+        ``ln(1/2 - |eps*|)``, the distance to the nearest wall in log space: resolved
+        where eps is not (``-inf`` when the gap is below 1e-300).
+    at_wall : bool
+        The well is the wall to double precision (see ``eps``).
+    """
 
     eps: float
     stable: bool
     stiffness: float
+    log_gap: float
+    at_wall: bool
+
+
+def _wall_u(model, gap):
+    """u at eps = 1/2 - gap, evaluated in the gap coordinate (x_r = gap exactly)."""
+    N = model.N
+    g = np.asarray(gap, dtype=float)
+    return model.log_rate(N * g) - model.log_rate(N * (1.0 - g))
+
+
+def _wall_roots(model, gap_hi):
+    """Zeros of u closer to the wall eps = 1/2 than ``gap_hi``, as FixedPoints, found in
+    t = ln(gap) (only asked for when the drift still points to the wall at gap_hi)."""
+    t = np.linspace(math.log(gap_hi), math.log(_MIN_GAP), _WALL_SCAN_POINTS)
+    vals = _wall_u(model, np.exp(t))
+    if np.any(np.isnan(vals)):
+        raise FloatingPointError("u near the wall is NaN: the model's log_rate failed there")
+    out = []
+    for k in np.flatnonzero(np.sign(vals[:-1]) * np.sign(vals[1:]) < 0):
+        lt = brentq(lambda x: float(_wall_u(model, np.array([math.exp(x)]))[0]), t[k + 1], t[k],
+                    xtol=1e-14)
+        out.append(_wall_point(model, math.exp(lt), lt))
+    if vals[-1] > 0:  # still pushed to the wall at the smallest gap: the wall, unresolved
+        out.append(FixedPoint(0.5, True, math.inf, -math.inf, True))
+    return out
+
+
+def _wall_point(model, gap, log_gap):
+    dr = float(_dlogF_dx(model, gap))
+    dl = _dlogF_dx_full_side(model, gap)
+    s = dl + dr
+    eps = 0.5 - gap
+    return FixedPoint(eps, bool(s > _MARGINAL * (abs(dl) + abs(dr))), s, log_gap, eps == 0.5)
 
 
 def fixed_points(model):
@@ -43,8 +125,16 @@ def fixed_points(model):
     They are the zeros of u(eps) = log F(N_r) - log F(N_l) (log space, so any model).
     eps = 0 is always one; the others are bracketed by sign changes on a grid that is
     logarithmically refined at 0 and at the walls, then refined by Brent's method, and
-    mirrored. For the simplified model they solve x = tanh(mu x / 4), x = 2 eps (from
-    2 artanh(2 eps) = mu eps): three for mu > 4, eps* ~ +-sqrt(3 (mu-4)/16) near 4.
+    mirrored. Where the drift still points to the wall at the grid's last point (gap
+    1/2 - eps = 5e-14), the search goes on in ln(gap) down to a gap of 1e-300, so a well
+    at any distance from the wall is found; one closer than double precision resolves in
+    eps is reported as the wall itself (``FixedPoint.at_wall``). For the simplified
+    model the zeros solve x = tanh(mu x / 4), x = 2 eps (from 2 artanh(2 eps) = mu eps):
+    three for mu > 4, eps* ~ +-sqrt(3 (mu-4)/16) near 4 and 1/2 - eps* ~ exp(-mu/2) for
+    large mu (the wall to double precision from mu ~ 76 on).
+
+    Asymmetric zeros closer to eps = 0 than 5e-10 (mu within ~1e-17 of 4 for the
+    simplified model) are not resolved: there the symmetric state is marginal.
 
     Returns
     -------
@@ -52,27 +142,27 @@ def fixed_points(model):
     """
     _check_model(model)
     u = lambda e: float(_log_ratio(model, np.array([e]))[0])  # noqa: E731
-    grid = np.unique(np.concatenate([
-        0.5 * np.logspace(-9, -1, 300), np.linspace(0.05, 0.45, 401),
-        0.5 - 0.5 * np.logspace(-1, -13, 400)]))
+    grid = _SCAN
     ll, lr = _log_F_sides(model, grid)
     vals = _require_finite("u on the scan grid", lr - ll)
-    # u is a difference of two logs: below ~1e-14 of their size its sign is rounding
-    # (e.g. at mu = 4, where u ~ eps^3), so such points bracket nothing
-    noise = 1e-14 * (np.abs(ll) + np.abs(lr) + 1.0)
+    noise = _LOG_ROUNDING * (np.abs(ll) + np.abs(lr) + 1.0)
     sig = np.flatnonzero(np.abs(vals) > noise)
     roots = [0.0]
     for a, b in zip(sig[:-1], sig[1:]):
         if vals[a] * vals[b] < 0:
             roots.append(brentq(u, grid[a], grid[b], xtol=1e-15, rtol=1e-14))
-    out = []
+    points = []
     for r in roots:
         dl, dr = float(_dlogF_dx(model, 0.5 + r)), float(_dlogF_dx(model, 0.5 - r))
         s = dl + dr
-        # marginal (|s| at the level of the derivative's error) counts as not stable
-        out.append(FixedPoint(r, s > 1e-7 * (abs(dl) + abs(dr)), s))
-        if r > 0:
-            out.append(FixedPoint(-r, s > 0, s))
+        points.append(FixedPoint(r, bool(s > _MARGINAL * (abs(dl) + abs(dr))), s, math.log(0.5 - r), False))
+    if vals[-1] > noise[-1]:
+        points += _wall_roots(model, 0.5 - grid[-1])
+    out = []
+    for p in points:
+        out.append(p)
+        if p.eps > 0:
+            out.append(FixedPoint(-p.eps, p.stable, p.stiffness, p.log_gap, p.at_wall))
     return sorted(out, key=lambda p: p.eps)
 
 
@@ -91,6 +181,44 @@ def _well_and_saddle(model):
     return well, saddles[-1]
 
 
+def resolution_tolerance(model, eps, stiffness):
+    """How far from 0 ``u(eps) = ln(W+/W-)`` may be at a double ``eps`` next to a true
+    zero: the rounding of the two logs plus |u'| = |stiffness| times two ulps of eps."""
+    e = np.array([eps])
+    ll, lr = _log_F_sides(model, e)
+    return float(_LOG_ROUNDING * (abs(ll[0]) + abs(lr[0]) + 1.0) + abs(stiffness) * 2.0 * np.spacing(abs(eps)))
+
+
+def _no_stable_state_reason(fps):
+    centre = min(fps, key=lambda p: abs(p.eps))
+    return (f"no stable state with eps >= 0: the symmetric state is unstable or marginal (stiffness "
+            f"{centre.stiffness:.3g}) and no stable asymmetric zero of the drift lies between eps = 5e-10 and "
+            "the wall, so the model sits at or just above its critical point (mu = 4 for the simplified "
+            "model), where the linear-noise variance diverges")
+
+
+def _fixed_point_at(model, eps_star):
+    """The FixedPoint at a given eps_star, or a ValueError that says why it is none."""
+    e = float(_eps_array("eps_star", eps_star))
+    fps = fixed_points(model)
+    if abs(e) == 0.5:  # u = -inf at the wall itself: decided by the search in ln(gap)
+        walls = [p for p in fps if p.at_wall and p.eps == e]
+        if walls:
+            return walls[0]
+        raise ValueError(f"eps_star={eps_star!r} is the wall, where the drift is -F(N)/N, not zero, and no stable "
+                         "state lies within double precision of it (fixed points: "
+                         f"{[round(p.eps, 12) for p in fps]})")
+    u = float(_log_ratio(model, np.array([e]))[0])
+    dl, dr = float(_dlogF_dx(model, 0.5 + e)), float(_dlogF_dx(model, 0.5 - e))
+    s = dl + dr
+    tol = resolution_tolerance(model, e, s)
+    if abs(u) > max(_BALANCE, tol):
+        raise ValueError(f"eps_star={eps_star!r} is not a fixed point of the drift: ln(W+/W-) = {u:.3g} there, "
+                         f"while rounding eps to double precision allows {max(_BALANCE, tol):.2g} (fixed points: "
+                         f"{[round(p.eps, 12) for p in fps]})")
+    return FixedPoint(e, bool(s > _MARGINAL * (abs(dl) + abs(dr))), s, math.log(0.5 - abs(e)), False)
+
+
 def linear_noise_variance(model, eps_star=None):
     """Linear-noise (Gaussian) variance of eps around a stable fixed point.
 
@@ -101,32 +229,49 @@ def linear_noise_variance(model, eps_star=None):
     asymmetric roots, its leading order as mu -> 4+ is ``1 / (4 N (mu - 4))``, the
     paper's std = [4N(mu-4)]^(-1/2) (``leading_order_variance``).
 
+    The Gaussian approximation needs its std far below the gap to the wall,
+    ``sqrt(var) << 1/2 - |eps*|``; for the simplified model at large mu that gap is
+    ~exp(-mu/2), so there the exact ``well_moments`` describe the chain and this is
+    only the formula's value (docs/physics.md, 'Fluctuations and the variance formula').
+
     Parameters
     ----------
     model : FluxModel
-    eps_star : float, optional
+    eps_star : float or FixedPoint, optional
         A stable fixed point; default the stable one with eps >= 0 (0 if 0 is stable).
+        A float is accepted where ``|u(eps_star)|`` is below 1e-8 or below what rounding
+        eps to double precision implies there (a well narrower than an ulp of eps);
+        ``+-1/2`` names a well at the wall.
 
     Returns
     -------
     float
+        0.0 for a well at the wall closer than 1e-300 (its stiffness is infinite).
+
+    Raises
+    ------
+    ValueError
+        ``eps_star`` is not a fixed point (the message gives the residual and the fixed
+        points).
+    FloatingPointError
+        The stable state is marginal or missing: the variance diverges.
     """
-    _check_model(model)
-    if eps_star is None:
-        stable = [p for p in fixed_points(model) if p.stable and p.eps >= 0]
+    N = _check_model(model)
+    if isinstance(eps_star, FixedPoint):
+        p = eps_star
+    elif eps_star is None:
+        fps = fixed_points(model)
+        stable = [q for q in fps if q.stable and q.eps >= 0]
         if not stable:
-            raise FloatingPointError("no linearly stable fixed point with eps >= 0: the "
-                                     "linear-noise variance diverges (critical point)")
-        eps_star = stable[0].eps
-    e = float(_eps_array("eps_star", eps_star))
-    if abs(float(_log_ratio(model, np.array([e]))[0])) > 1e-8:
-        raise ValueError(f"eps_star={eps_star!r} is not a fixed point of the drift")
-    dl, dr = _dlogF_dx(model, 0.5 + e), _dlogF_dx(model, 0.5 - e)
-    s = float(dl + dr)
-    if not s > 1e-7 * float(abs(dl) + abs(dr)):
-        raise FloatingPointError(f"eps_star={e!r} is not linearly stable (stiffness {s:.3g}): "
-                                 "the linear-noise variance diverges at the critical point")
-    return 1.0 / (model.N * s)
+            raise FloatingPointError(_no_stable_state_reason(fps))
+        p = stable[0]
+    else:
+        p = _fixed_point_at(model, eps_star)
+    if not p.stable:
+        raise FloatingPointError(f"eps_star={p.eps!r} is not linearly stable (stiffness {p.stiffness:.3g}): "
+                                 "the linear-noise variance diverges there (a critical point if the "
+                                 "stiffness is ~0, a saddle if it is negative)")
+    return 1.0 / (N * p.stiffness)
 
 
 def leading_order_variance(N, mu):
@@ -197,6 +342,9 @@ def log_kramers_mfpt(model, target="saddle"):
         raise ValueError(f"target must be 'saddle' or 'other_well', got {target!r}")
     _check_model(model)
     well, saddle = _well_and_saddle(model)
+    if not math.isfinite(well.stiffness):
+        raise ValueError(f"the well sits at the wall, closer than {_MIN_GAP:g} (log gap {well.log_gap}): its "
+                         "curvature is beyond double precision and Kramers' quadratic well does not exist")
     N = model.N
     d = _Diffusion(model)
     em, es = np.array([well.eps]), np.array([saddle.eps])
