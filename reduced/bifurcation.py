@@ -9,12 +9,14 @@ Since ``d eps/dt = [F(Nbar_r) - F(Nbar_l)] / N``, a balanced state is stable whe
 i.e. when ``F'(Nbar_l) + F'(Nbar_r) > 0``; for the symmetric state, when
 ``dF/dNbar_side > 0`` at ``Nbar/2``. The symmetric state always balances.
 
-Theories:
-- ``"full"``: F from the hydrodynamic profiles (``reduced.hydro``);
+Theories (by name, from ``reduced.theories.THEORIES``):
 - ``"simplified"``: the constant-temperature flux, whose balance is the vanishing of the
   bracket of eq. (dte). Its roots are exact: with ``x = 2 eps`` the bracket vanishes when
   ``artanh(x) = mu x / 4``, i.e. ``x = tanh(mu x / 4)``; the pitchfork is at mu = 4 and
-  ``eps_leading_order(mu) = sqrt(3 (mu - 4) / 16)`` is only its leading order.
+  ``eps_leading_order(mu) = sqrt(3 (mu - 4) / 16)`` is only its leading order;
+- ``"full"`` and any other registered one-sided theory: F from that theory's profiles
+  through a cached flux table, roots by bracketing and Brent's method, polished on the
+  exact profiles.
 """
 
 import math
@@ -23,17 +25,16 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import brentq
 
+from . import theories
 from .validation import array, positive, real
 from .flux import flux_table, log_slit_flux
-from .hydro import solve_profile
+from .theories import THEORIES
 
-THEORIES = ("full", "simplified")
 COLUMNS = ["h", "mu", "eps", "stable", "branch", "slope", "residual"]
 
 
 def _check_theory(theory):
-    if theory not in THEORIES:
-        raise ValueError(f"theory must be one of {THEORIES}, got {theory!r}")
+    theories.one_sided(theory)
 
 
 def eps_leading_order(mu):
@@ -88,10 +89,10 @@ def _side_grid(n_grid):
     return np.unique(np.concatenate([a, 1.0 - a]))
 
 
-def _full_rows(system, nbar, hs, q_second_term, n_grid, cache, polish):
+def _table_rows(system, nbar, hs, theory, q_second_term, n_grid, cache, polish):
     x = _side_grid(n_grid)
     hs_sorted = np.unique(hs)
-    tab = flux_table(system, nbar * x, hs_sorted, q_second_term=q_second_term, cache=cache)
+    tab = flux_table(system, nbar * x, hs_sorted, theory=theory, q_second_term=q_second_term, cache=cache)
     eps_f = np.linspace(0.0, 0.5 - 1e-4, 2001)[1:]
     rows = []
     for j, h in enumerate(hs_sorted):
@@ -115,7 +116,8 @@ def _full_rows(system, nbar, hs, q_second_term, n_grid, cache, polish):
             res = float(delta(e))
             if polish:  # Newton on the exact profiles, with the spline's slope
                 for _ in range(4):
-                    lf = log_slit_flux(system, nbar * np.array([0.5 + e, 0.5 - e]), h, q_second_term=q_second_term)
+                    lf = log_slit_flux(system, nbar * np.array([0.5 + e, 0.5 - e]), h, theory=theory,
+                                       q_second_term=q_second_term)
                     res = float(lf[0] - lf[1])
                     if abs(res) < 1e-12:
                         break
@@ -138,13 +140,15 @@ def bifurcation_diagram(system, nbar, hs, *, theory="full", q_second_term=True, 
         ``N / W`` (> 0): discs per unit width of one compartment, both sides together.
     hs : array_like
         Slit heights (>= 0).
-    theory : {"full", "simplified"}
+    theory : str
+        A name in ``reduced.theories.THEORIES`` (``"full"``, ``"simplified"``, ...).
     q_second_term : bool
-        Full theory: keep the second term of Q.
+        Profile theories: keep the second term of Q.
     n_grid : int
-        Full theory: number of ``Nbar_side`` nodes of the flux table (cached on disk).
+        Profile theories: number of ``Nbar_side`` nodes of the flux table (cached on
+        disk).
     polish : bool
-        Full theory: refine each root with exact profiles so that the flux balance
+        Profile theories: refine each root with exact profiles so that the flux balance
         holds to ~1e-12 in ``ln F``.
 
     Returns
@@ -160,18 +164,19 @@ def bifurcation_diagram(system, nbar, hs, *, theory="full", q_second_term=True, 
     if theory == "simplified":
         rows = _simplified_rows(system, nbar, hs)
     else:
-        rows = _full_rows(system, nbar, hs, q_second_term, int(n_grid), cache, polish)
+        rows = _table_rows(system, nbar, hs, theory, q_second_term, int(n_grid), cache, polish)
     df = pd.DataFrame(rows, columns=COLUMNS)
     df.insert(0, "theory", theory)
     return df.sort_values(["h", "eps"], ignore_index=True)
 
 
-def _symmetric_slope_full(system, nbar, q_second_term):
+def _symmetric_slope(system, nbar, theory, q_second_term):
     """``h -> d ln F / d ln Nbar_side`` at ``Nbar/2``, by Richardson-extrapolated central
     differences of exact profiles (error ~1e-9)."""
     half = 0.5 * nbar
     d = 1e-3
-    profs = {k: solve_profile(system, half * (1.0 + k * d), q_second_term=q_second_term)
+    profile = theories.get(theory).profile
+    profs = {k: profile(system, half * (1.0 + k * d), q_second_term=q_second_term)
              for k in (-1.0, -0.5, 0.5, 1.0)}
 
     def lf(k, h):
@@ -204,7 +209,7 @@ def critical_height(system, nbar, *, theory="full", q_second_term=True):
         def g(h):
             return 2.0 - system.mu(h, nbar) / 2.0
     else:
-        g = _symmetric_slope_full(system, nbar, q_second_term)
+        g = _symmetric_slope(system, nbar, theory, q_second_term)
     if g(0.0) <= 0.0:
         raise ValueError("the symmetric state is unstable already at h = 0")
     hi = 0.5 * h_s

@@ -3,7 +3,7 @@
 A compartment whose column holds ``Nbar_side`` discs per unit width emits discs through
 a slit of opening S at height h at the rate ``F = S n(h) sqrt(T(h) / 2 pi)`` (paper, text
 after eq. const), with n and T from the hydrodynamic profile (``reduced.hydro``). With
-the constant-temperature profile this is ``F = C Nbar_side^2 exp(-mu (Nbar_side/Nbar)^2)``,
+the constant-temperature profile (theory ``"simplified"``) this is ``F = C Nbar_side^2 exp(-mu (Nbar_side/Nbar)^2)``,
 ``C = S g D / (2 sqrt(2 pi) v_b)``, the flux behind the paper's eq. (dte).
 
 Tables of ``log F`` over a grid of ``Nbar_side`` (and of h) are cached on disk by their
@@ -26,24 +26,21 @@ import numpy as np
 from scipy.interpolate import CubicSpline, RectBivariateSpline
 
 from . import cache as _disk
+from . import theories
 from .validation import array
-from .hydro import constant_temperature_profile, solve_profile
 from .models import FluxModel, SimplifiedFlux, TabulatedFlux, _check_N
 from .system import System
+from .theories import THEORIES
 
-THEORIES = ("full", "constant-T")
 _TABLE_VERSION = 1  # bump when the profile solver changes its answers
 
 
 def _check_theory(theory):
-    if theory not in THEORIES:
-        raise ValueError(f"theory must be one of {THEORIES}, got {theory!r}")
+    theories.one_sided(theory)
 
 
 def _profile(system, nbar_side, theory, q_second_term):
-    if theory == "constant-T":
-        return constant_temperature_profile(system, nbar_side)
-    return solve_profile(system, nbar_side, q_second_term=q_second_term)
+    return theories.get(theory).profile(system, nbar_side, q_second_term=q_second_term)
 
 
 def _log_flux_of_profile(system, prof, h):
@@ -76,8 +73,9 @@ def slit_flux(system, nbar_side, h, *, theory="full", q_second_term=True):
         Discs per unit width on the emitting side, ``N_side / W`` (> 0).
     h : float or array
         Height of the slit (>= 0); broadcast against ``nbar_side``.
-    theory : {"full", "constant-T"}
-        Profile from the full hydrodynamic equations or paper eq. (const).
+    theory : str
+        A name in ``reduced.theories.THEORIES``: ``"full"`` (the hydrodynamic
+        equations) or ``"simplified"`` (constant temperature, paper eq. const).
     q_second_term : bool
         Keep the second term of the energy input Q (full theory only).
     """

@@ -97,14 +97,15 @@ class System:
 
     @property
     def flux_prefactor(self):
-        """``C`` in the constant-T flux ``F(Nbar_side) = C Nbar_side^2 exp(-mu x^2)``,
+        """``C`` in the constant-temperature (simplified) flux
+        ``F(Nbar_side) = C Nbar_side^2 exp(-mu x^2)``,
         ``C = S g D / (2 sqrt(2 pi) v_b)`` (discs per unit time)."""
         self._require_dissipation()
         return self.S * self.g * self.D / (2.0 * math.sqrt(2.0 * math.pi) * self.v_b)
 
     @property
     def F0(self):
-        """Rate unit of the simplified model, ``F0 = C / W^2``: with it the constant-T
+        """Rate unit of the simplified model, ``F0 = C / W^2``: with it the simplified
         flux of n discs is ``F0 n^2 exp(-mu (n/N)^2)`` (paper eq. dte)."""
         return self.flux_prefactor / self.W**2
 

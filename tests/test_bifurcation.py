@@ -20,7 +20,7 @@ def test_simplified_roots_balance_the_constant_temperature_flux():
     s = System()
     df = bifurcation_diagram(s, NBAR, np.linspace(0.3, 2.0, 18), theory="simplified")
     for row in df.itertuples():
-        fl, fr = slit_flux(s, NBAR * np.array([0.5 + row.eps, 0.5 - row.eps]), row.h, theory="constant-T")
+        fl, fr = slit_flux(s, NBAR * np.array([0.5 + row.eps, 0.5 - row.eps]), row.h, theory="simplified")
         assert fl == pytest.approx(fr, rel=1e-12)
     # one symmetric state per h; two asymmetric ones exactly where mu > 4
     assert (df.branch == "symmetric").sum() == 18

@@ -21,7 +21,7 @@ def _constant_T_flux(s, nbar_side, nbar, h):
 def test_constant_temperature_flux_is_the_closed_form(e, h):
     s = System(e=e, S=0.07)
     nb = np.array([3.0, 50.0, 112.5, 225.0])
-    np.testing.assert_allclose(slit_flux(s, nb, h, theory="constant-T"),
+    np.testing.assert_allclose(slit_flux(s, nb, h, theory="simplified"),
                                _constant_T_flux(s, nb, 225.0, h), rtol=1e-12)
 
 
