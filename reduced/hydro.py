@@ -38,16 +38,19 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicHermiteSpline
 
-from .validation import array, positive
+from .validation import array, flag, instance, positive
 from .system import System
 
 SQRT_2_OVER_PI = math.sqrt(2.0 / math.pi)
 
 _RTOL = 1e-11
 _ATOL = 1e-13
-_MAX_2L = 690.0        # exp(2 L) must stay below the float64 overflow threshold
+_MAX_2L = 690.0        # exp(2 L) must stay below the float64 overflow threshold (e^709.8)
+_MAX_LAMBDA = 1e6      # 2 L(0) ~ 1.4 sqrt(lambda) = 1400 there: refused without integrating
+_MAX_LOG_T = 450.0     # T^(3/2) of the dissipation and T/g must stay below e^709.8
 _LID_REL = 1e-9        # node spacing below this (relative to z) is not resolvable
 _BALANCE_TOL = 1e-7    # accepted relative residual of the mass and energy balances
+_DENSE = 0.5           # area fraction beyond which the message flags a dense column
 
 
 class ProfileError(ValueError):
@@ -215,6 +218,93 @@ def _gauss_integral(spline, z_lo, z_hi, f):
     return float(np.sum(vals @ w * half))
 
 
+def _check_resolvable(system, nbar, lam):
+    """Refuse, before any work, a column whose numbers leave double precision: a shape
+    parameter so large that T(0)/T_top overflows (2 L(0) ~ 1.4 sqrt(lambda), beyond
+    _MAX_2L from lambda ~ 2.4e5; above _MAX_LAMBDA the integration would also take
+    unbounded time), or a floor temperature so high that T^(3/2) or the heights T/g
+    overflow (a very dilute column: T(0) ~ (v_b / (D nbar chi))^2, chi <= 1/2)."""
+    if not lam <= _MAX_LAMBDA:
+        raise ProfileError(
+            f"lambda = 4 pi r^2 (1-e) nbar^2 = {lam:.6g} (nbar = {nbar!r}) makes T(0)/T_top = exp(~{1.4 * math.sqrt(lam):.4g}), "
+            "beyond double precision: the column is far too dense and inelastic for the dilute theory "
+            "(lower nbar or raise e)")
+    log_T0 = 2.0 * (math.log(system.v_b) - math.log(system.D) - math.log(nbar) - math.log(0.5))
+    if log_T0 > _MAX_LOG_T or log_T0 - math.log(system.g) > _MAX_LOG_T:
+        raise ProfileError(
+            f"nbar = {nbar!r} makes the floor temperature T(0) >= exp({log_T0:.4g}) (T ~ (v_b / (D nbar))^2, "
+            f"scale height T/g), beyond what double precision resolves in T^(3/2) and in z: the column is "
+            "too dilute (raise nbar)")
+
+
+def _floor_scales(system, nbar, chi1, L1, q_second_term):
+    """The floor condition (eq. bound) in closed form for w = sqrt(T(0)):
+    ``D nbar chi(0) w^2 - v_b w - c v_b^2 = 0``. Returns (T0, T_top, n0, Q)."""
+    v_b = system.v_b
+    a = system.D * nbar * chi1
+    c = SQRT_2_OVER_PI * v_b**2 if q_second_term else 0.0
+    w = (v_b + math.sqrt(v_b * v_b + 4.0 * a * c)) / (2.0 * a)
+    T0 = w * w
+    T_top = T0 * math.exp(-2.0 * L1)
+    n0 = system.g * nbar / T0
+    Q = n0 * (v_b * T0 + c * w)
+    return T0, T_top, n0, Q
+
+
+def _representation(sol, lam, g, T0, T_top, xi1):
+    """The solution as a cubic Hermite spline of (u, L, chi) against z, up to the
+    highest height double precision separates from its neighbours.
+
+    Returns (spline, top, lid_mass, log_n_peak): ``top`` = (u, L, chi) at the highest
+    kept height, ``lid_mass`` the fraction of the mass above it (0 when resolved to the
+    top), ``log_n_peak`` the largest ``u - 2 L`` (ln n up to a constant) on the nodes."""
+    u, (chi, L, xi) = _nodes(sol)
+    # z = (1/g) int_u^0 T du' (dz/du = -T/g), from the scaled integral xi.
+    z = (T0 * xi1 - T_top * np.exp(2.0 * L) * xi - T_top * u) / g
+    z[-1] = 0.0
+    # Heights must be strictly increasing in double precision; a lid that is thinner
+    # than that cannot be represented as a function of z.
+    z_rev, u_rev, L_rev, chi_rev = z[::-1], u[::-1], L[::-1], chi[::-1]
+    spacing_ok = np.diff(z_rev) > _LID_REL * z_rev[1:]
+    n_keep = z_rev.size if spacing_ok.all() else int(np.argmin(spacing_ok)) + 1
+    keep = np.arange(n_keep)
+    z_k, u_k, L_k, chi_k = z_rev[keep], u_rev[keep], L_rev[keep], chi_rev[keep]
+    T_k = T_top * np.exp(2.0 * L_k)
+    dudz = -g / T_k
+    s2 = np.exp(2.0 * u_k)
+    y = np.column_stack([u_k, L_k, chi_k])
+    dy = np.column_stack([dudz, 0.5 * lam * s2 * chi_k * dudz,
+                          (1.0 - 2.0 * chi_k - 0.5 * lam * s2 * chi_k**2) * dudz])
+    spline = CubicHermiteSpline(z_k, y, dy, extrapolate=False)
+    resolved_to_top = keep[-1] == z_rev.size - 1
+    lid_mass = 0.0 if resolved_to_top else float(math.exp(u_k[-1]))
+    top = (float(u_k[-1]), float(L_k[-1]), float(chi_k[-1]))
+    return spline, top, lid_mass, float(np.max(u_k - 2.0 * L_k))
+
+
+def _balances(system, nbar, spline, top, lid_mass, T_top, Q):
+    """Relative residuals of the mass and energy balances, ``int n dz = Nbar`` and
+    ``int D n^2 T^(3/2) dz = Q``, by quadrature in z of the representation (independent
+    of the u-ODE), with the isothermal tail or the lid added in closed form."""
+    g, D = system.g, system.D
+    z_top = float(spline.x[-1])
+    ln_n0 = math.log(g * nbar / T_top)
+    mass = _gauss_integral(spline, 0.0, z_top, lambda v: np.exp(ln_n0 + v[:, 0] - 2.0 * v[:, 1]))
+    n_top = math.exp(ln_n0 + top[0] - 2.0 * top[1])
+    T_end = T_top * math.exp(2.0 * top[1])
+    mass += n_top * T_end / g if lid_mass == 0.0 else lid_mass * nbar
+
+    def dissipation(v):
+        return D * np.exp(2.0 * (ln_n0 + v[:, 0] - 2.0 * v[:, 1])) * (T_top * np.exp(2.0 * v[:, 1])) ** 1.5
+
+    loss = _gauss_integral(spline, 0.0, z_top, dissipation)
+    if lid_mass == 0.0:
+        loss += D * n_top**2 * T_end**1.5 * T_end / (2.0 * g)
+    else:  # heat still carried into the lid is dissipated there
+        loss += D * g * nbar**2 * math.sqrt(T_top) * math.exp(top[1] + 2.0 * top[0]) * top[2]
+    return abs(mass - nbar) / nbar, abs(loss - Q) / Q
+
+
 def solve_profile(system, nbar, *, q_second_term=True, check=True):
     """Solve the hydrodynamic equations of one column (paper eqs. equ, Q, bound).
 
@@ -237,68 +327,25 @@ def solve_profile(system, nbar, *, q_second_term=True, check=True):
     Raises
     ------
     ValueError
-        For ``nbar <= 0`` or ``e = 1`` (no stationary state without dissipation).
+        For an invalid argument, or ``e = 1`` (no stationary state without dissipation).
     ProfileError
-        If the column is beyond double precision or fails its balance checks.
+        If the column is beyond double precision (so dense and inelastic that T(0)/T_top
+        overflows, or so dilute that T(0) does), or fails its balance checks.
     """
+    instance("system", system, System)
     nbar = positive("nbar", nbar)
+    q_second_term = flag("q_second_term", q_second_term)
+    check = flag("check", check)
     system._require_dissipation()
-    g, v_b = system.g, system.v_b
     lam = system.column_parameter(nbar)
+    _check_resolvable(system, nbar, lam)
     sol = _column_solution(lam)
     chi1, L1, xi1 = sol.y[:, -1]
-
-    # Floor condition (eq. bound) in closed form for w = sqrt(T(0)).
-    a = system.D * nbar * chi1
-    c = SQRT_2_OVER_PI * v_b**2 if q_second_term else 0.0
-    w = (v_b + math.sqrt(v_b * v_b + 4.0 * a * c)) / (2.0 * a)
-    T0 = w * w
-    T_top = T0 * math.exp(-2.0 * L1)
-    n0 = g * nbar / T0
-    Q = n0 * (v_b * T0 + c * w)
-
-    u, (chi, L, xi) = _nodes(sol)
-    # z = (1/g) int_u^0 T du' (dz/du = -T/g), from the scaled integral xi.
-    z = (T0 * xi1 - T_top * np.exp(2.0 * L) * xi - T_top * u) / g
-    z[-1] = 0.0
-    # Heights must be strictly increasing in double precision; a lid that is thinner
-    # than that cannot be represented as a function of z.
-    z_rev, u_rev, L_rev, chi_rev = z[::-1], u[::-1], L[::-1], chi[::-1]
-    spacing_ok = np.diff(z_rev) > _LID_REL * z_rev[1:]
-    n_keep = z_rev.size if spacing_ok.all() else int(np.argmin(spacing_ok)) + 1
-    keep = np.arange(n_keep)
-    z_k, u_k, L_k, chi_k = z_rev[keep], u_rev[keep], L_rev[keep], chi_rev[keep]
-    T_k = T_top * np.exp(2.0 * L_k)
-    dudz = -g / T_k
-    s2 = np.exp(2.0 * u_k)
-    y = np.column_stack([u_k, L_k, chi_k])
-    dy = np.column_stack([dudz, 0.5 * lam * s2 * chi_k * dudz,
-                          (1.0 - 2.0 * chi_k - 0.5 * lam * s2 * chi_k**2) * dudz])
-    spline = CubicHermiteSpline(z_k, y, dy, extrapolate=False)
-    resolved_to_top = keep[-1] == z_rev.size - 1
-    lid_mass = 0.0 if resolved_to_top else float(math.exp(u_k[-1]))
-    z_top = float(z_k[-1])
-    top = (float(u_k[-1]), float(L_k[-1]), float(chi_k[-1]))
-
-    # Balances by quadrature in z of the representation (independent of the u-ODE).
-    ln_n0 = math.log(g * nbar / T_top)
-    mass = _gauss_integral(spline, 0.0, z_top, lambda v: np.exp(ln_n0 + v[:, 0] - 2.0 * v[:, 1]))
-    n_top = math.exp(ln_n0 + top[0] - 2.0 * top[1])
-    T_end = T_top * math.exp(2.0 * top[1])
-    mass += n_top * T_end / g if resolved_to_top else lid_mass * nbar
-    D = system.D
-
-    def dissipation(v):
-        return D * np.exp(2.0 * (ln_n0 + v[:, 0] - 2.0 * v[:, 1])) * (T_top * np.exp(2.0 * v[:, 1])) ** 1.5
-
-    loss = _gauss_integral(spline, 0.0, z_top, dissipation)
-    if resolved_to_top:
-        loss += D * n_top**2 * T_end**1.5 * T_end / (2.0 * g)
-    else:  # heat still carried into the lid is dissipated there
-        loss += D * g * nbar**2 * math.sqrt(T_top) * math.exp(top[1] + 2.0 * top[0]) * top[2]
-    mass_res = abs(mass - nbar) / nbar
-    energy_res = abs(loss - Q) / Q
-    n_max = math.exp(ln_n0 + float(np.max(u_k - 2.0 * L_k)))
+    T0, T_top, n0, Q = _floor_scales(system, nbar, chi1, L1, q_second_term)
+    spline, top, lid_mass, log_n_peak = _representation(sol, lam, system.g, T0, T_top, xi1)
+    z_top = float(spline.x[-1])
+    mass_res, energy_res = _balances(system, nbar, spline, top, lid_mass, T_top, Q)
+    n_max = math.exp(math.log(system.g * nbar / T_top) + log_n_peak)
     area = math.pi * system.r**2 * n_max
 
     ok = mass_res < _BALANCE_TOL and energy_res < _BALANCE_TOL and np.isfinite([T0, T_top, n0]).all()
@@ -306,9 +353,9 @@ def solve_profile(system, nbar, *, q_second_term=True, check=True):
                                   f"energy {energy_res:.2e}")
     if lid_mass > 0:
         msg += f"; cold lid with {lid_mass:.3g} of the mass above z = {z_top:.6g} not resolved in z"
-    if area > 0.5:
+    if area > _DENSE:
         msg += f"; dense: area fraction up to {area:.3g}, outside the dilute theory"
-    prof = Profile(system=system, nbar=nbar, q_second_term=bool(q_second_term), lam=lam, T0=T0,
+    prof = Profile(system=system, nbar=nbar, q_second_term=q_second_term, lam=lam, T0=T0,
                    T_top=T_top, n0=n0, Q=Q, z_range=(0.0, z_top), lid_mass=lid_mass,
                    max_area_fraction=area, success=bool(ok), message=msg,
                    mass_residual=mass_res, energy_residual=energy_res, nfev=int(sol.nfev),
@@ -329,8 +376,13 @@ class ConstantTemperatureProfile:
     nbar: float
 
     def __post_init__(self):
+        instance("system", self.system, System)
         object.__setattr__(self, "nbar", positive("nbar", self.nbar))
         self.system._require_dissipation()
+        n0 = self.n0  # g Nbar / T_inf: refused if T_inf is so large that it underflows
+        if not (n0 > 0.0 and math.isfinite(self.Q)):
+            raise ValueError(f"nbar = {self.nbar!r} makes n(0) = {n0!r} and Q = {self.Q!r}: beyond double "
+                             "precision (a column this dilute is too hot to represent)")
 
     @property
     def T0(self):

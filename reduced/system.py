@@ -5,17 +5,30 @@ slit of opening ``S`` at height h. Hard discs of radius ``r``, mass m = 1 and no
 restitution ``e`` fall under gravity ``g``; a sawtooth floor returns a disc hitting it
 with ``v_z' = 2 v_b - v_z`` (Eggers, PRL 83, 5322 (1999), "Sand as Maxwell's demon").
 
-Conventions (``shared/NOTES.md``): ``Nbar = N / W`` is the number of discs per unit of
-ONE compartment's width, summed over both sides, ``Nbar = Nbar_l + Nbar_r`` with
-``Nbar_side = N_side / W``; ``eps = N_l / N - 1/2``.
+Conventions (docs/physics.md, 'Conventions'): ``Nbar = N / W`` is the number of discs
+per unit of ONE compartment's width, summed over both sides, ``Nbar = Nbar_l + Nbar_r``
+with ``Nbar_side = n_side / W``; ``eps = n_left / N - 1/2``.
+
+Every derived quantity is checked: a combination of valid parameters whose value leaves
+double precision (an overflowing T_inf, a critical height that underflows) is refused
+with a ``ValueError`` that names the parameters, never returned as inf or 0.
 """
 
 from dataclasses import dataclass, field
 import math
 
-from .validation import nonnegative, positive, real
+import numpy as np
+
+from .validation import array, integer, nonnegative, positive, real
 
 SQRT_PI = math.sqrt(math.pi)
+
+
+def _representable(value, what, given):
+    """``value`` if it is a finite nonzero double; else ValueError naming ``given``."""
+    if not (math.isfinite(value) and value != 0.0):
+        raise ValueError(f"{what} = {value!r} for {given}: beyond double precision")
+    return value
 
 
 @dataclass(frozen=True)
@@ -58,8 +71,10 @@ class System:
         set_(self, "W", positive("W", self.W))
         set_(self, "S", positive("S", self.S))
         # 2D discs (paper, after eq. equ): conductivity kappa T^(1/2), loss D n^2 T^(3/2).
-        set_(self, "kappa", 1.0 / (SQRT_PI * self.r))
+        set_(self, "kappa", _representable(1.0 / (SQRT_PI * self.r), "kappa = 1/(sqrt(pi) r)", f"r = {self.r!r}"))
         set_(self, "D", 4.0 * SQRT_PI * self.r * (1.0 - self.e))
+        if self.e < 1.0:
+            _representable(self.D, "D = 4 sqrt(pi) r (1-e)", f"r = {self.r!r}, e = {self.e!r}")
 
     def params(self):
         """The defining parameters as a plain dict (for hashing, tables and reports)."""
@@ -67,21 +82,29 @@ class System:
 
     def nbar(self, N):
         """Nbar = N / W for N discs in the box."""
-        return nonnegative("N", N) / self.W
+        N = nonnegative("N", N)
+        out = N / self.W
+        return out if N == 0 else _representable(out, "N / W", f"N = {N!r}, W = {self.W!r}")
 
     def mu(self, h, nbar):
         """Control parameter of the simplified theory, paper eq. (mu):
         ``mu = 4 pi g h r^2 (1-e)^2 Nbar^2 / v_b^2``."""
         h = nonnegative("h", h)
         nbar = positive("nbar", nbar)
-        return 4.0 * math.pi * self.g * h * self.r**2 * (1.0 - self.e) ** 2 * nbar**2 / self.v_b**2
+        out = 4.0 * math.pi * self.g * h * self.r**2 * (1.0 - self.e) ** 2 * (nbar * nbar) / (self.v_b * self.v_b)
+        if not math.isfinite(out):
+            raise ValueError(f"mu = {out!r} for h = {h!r}, nbar = {nbar!r}: beyond double precision")
+        return out
 
     def column_parameter(self, nbar):
         """``lambda = D Nbar^2 / kappa = 4 pi r^2 (1-e) Nbar^2`` for a column holding
         ``nbar`` discs per unit width: the one number that fixes the SHAPE of the
         hydrodynamic profile in the mass coordinate (see ``reduced.hydro``)."""
         nbar = positive("nbar", nbar)
-        return self.D * nbar**2 / self.kappa
+        out = self.D * (nbar * nbar) / self.kappa
+        if not math.isfinite(out):
+            raise ValueError(f"lambda = D nbar^2 / kappa = {out!r} for nbar = {nbar!r}: beyond double precision")
+        return out
 
     def _require_dissipation(self):
         if self.e == 1.0:
@@ -93,7 +116,8 @@ class System:
         ``T_inf = (2 v_b / (D Nbar))^2`` for a column of ``nbar`` discs per unit width."""
         nbar = positive("nbar", nbar)
         self._require_dissipation()
-        return (2.0 * self.v_b / (self.D * nbar)) ** 2
+        x = 2.0 * self.v_b / (self.D * nbar)
+        return _representable(x * x, "T_inf = (2 v_b / (D nbar))^2", f"nbar = {nbar!r}")
 
     @property
     def flux_prefactor(self):
@@ -101,19 +125,21 @@ class System:
         ``F(Nbar_side) = C Nbar_side^2 exp(-mu x^2)``,
         ``C = S g D / (2 sqrt(2 pi) v_b)`` (discs per unit time)."""
         self._require_dissipation()
-        return self.S * self.g * self.D / (2.0 * math.sqrt(2.0 * math.pi) * self.v_b)
+        return _representable(self.S * self.g * self.D / (2.0 * math.sqrt(2.0 * math.pi) * self.v_b),
+                              "C = S g D / (2 sqrt(2 pi) v_b)", f"S, g, D, v_b of {self!r}")
 
     @property
     def F0(self):
         """Rate unit of the simplified model, ``F0 = C / W^2``: with it the simplified
         flux of n discs is ``F0 n^2 exp(-mu (n/N)^2)`` (paper eq. dte)."""
-        return self.flux_prefactor / self.W**2
+        return _representable(self.flux_prefactor / (self.W * self.W), "F0 = C / W^2", f"W = {self.W!r}")
 
     def h_critical_simplified(self, nbar):
         """Height at which mu = 4 (the simplified theory's pitchfork)."""
         nbar = positive("nbar", nbar)
         self._require_dissipation()
-        return self.v_b**2 / (math.pi * self.g * self.r**2 * (1.0 - self.e) ** 2 * nbar**2)
+        out = self.v_b**2 / (math.pi * self.g * self.r**2 * (1.0 - self.e) ** 2 * (nbar * nbar))
+        return _representable(out, "the simplified critical height", f"nbar = {nbar!r}")
 
 
 # -- counts and the asymmetry (eps = n_left / N - 1/2) ------------------------------------
@@ -123,29 +149,42 @@ _ON_GRID = 1e-9
 
 
 def eps_of_count(n_left, N):
-    """``eps = n_left / N - 1/2``."""
-    return n_left / N - 0.5
+    """``eps = n_left / N - 1/2`` (``n_left`` a number or an array of counts in 0..N)."""
+    N = integer("N", N, lo=1)
+    if isinstance(n_left, (list, tuple, np.ndarray)) and np.ndim(n_left) > 0:
+        return array("n_left", n_left, lo=0.0, hi=N) / N - 0.5
+    return real("n_left", n_left, lo=0.0, hi=N) / N - 0.5
 
 
 def nearest_count(N, eps):
-    """The count n_left nearest to ``eps`` (halves round to even)."""
-    return int(round(N * (0.5 + eps)))
+    """The count n_left nearest to ``eps`` (halves round to even), in 0..N."""
+    N = integer("N", N, lo=1)
+    return int(round(N * (0.5 + real("eps", eps, lo=-0.5, hi=0.5))))
+
+
+def _eps_bound(N, eps, infinite):
+    N = integer("N", N, lo=1)
+    if eps == infinite and not isinstance(eps, bool):
+        return N, None
+    return N, real("eps", eps)
 
 
 def count_at_least(N, eps):
     """The smallest n_left with ``n_left / N - 1/2 >= eps`` (up to :data:`_ON_GRID`),
     clipped to ``N + 1`` (no count reaches it) and ``0``; ``N + 1`` for ``eps = inf``."""
-    if eps == math.inf:
+    N, eps = _eps_bound(N, eps, math.inf)
+    if eps is None:
         return N + 1
-    return min(N + 1, max(0, math.ceil(N * (0.5 + eps) - _ON_GRID)))
+    return min(N + 1, max(0, math.ceil(N * (0.5 + max(-1.0, min(1.0, eps))) - _ON_GRID)))
 
 
 def count_at_most(N, eps):
     """The largest n_left with ``n_left / N - 1/2 <= eps`` (up to :data:`_ON_GRID`),
     clipped to ``-1`` (no count reaches it) and ``N``; ``-1`` for ``eps = -inf``."""
-    if eps == -math.inf:
+    N, eps = _eps_bound(N, eps, -math.inf)
+    if eps is None:
         return -1
-    return max(-1, min(N, math.floor(N * (0.5 + eps) + _ON_GRID)))
+    return max(-1, min(N, math.floor(N * (0.5 + max(-1.0, min(1.0, eps))) + _ON_GRID)))
 
 
 __all__ = ["System", "eps_of_count", "nearest_count", "count_at_least", "count_at_most"]
