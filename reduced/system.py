@@ -24,6 +24,16 @@ from .validation import array, integer, nonnegative, positive, real
 SQRT_PI = math.sqrt(math.pi)
 
 
+def _evaluate(formula):
+    """``formula()``, with Python's float overflow (``x**2`` raises) and a zero divisor
+    mapped to inf, for the checks below; ``**`` is kept because ``x**2`` and ``x*x``
+    differ in the last bit for some x and the values must not change."""
+    try:
+        return formula()
+    except (OverflowError, ZeroDivisionError):
+        return math.inf
+
+
 def _representable(value, what, given):
     """``value`` if it is a finite nonzero double; else ValueError naming ``given``."""
     if not (math.isfinite(value) and value != 0.0):
@@ -91,7 +101,7 @@ class System:
         ``mu = 4 pi g h r^2 (1-e)^2 Nbar^2 / v_b^2``."""
         h = nonnegative("h", h)
         nbar = positive("nbar", nbar)
-        out = 4.0 * math.pi * self.g * h * self.r**2 * (1.0 - self.e) ** 2 * (nbar * nbar) / (self.v_b * self.v_b)
+        out = _evaluate(lambda: 4.0 * math.pi * self.g * h * self.r**2 * (1.0 - self.e) ** 2 * nbar**2 / self.v_b**2)
         if not math.isfinite(out):
             raise ValueError(f"mu = {out!r} for h = {h!r}, nbar = {nbar!r}: beyond double precision")
         return out
@@ -101,7 +111,7 @@ class System:
         ``nbar`` discs per unit width: the one number that fixes the SHAPE of the
         hydrodynamic profile in the mass coordinate (see ``reduced.hydro``)."""
         nbar = positive("nbar", nbar)
-        out = self.D * (nbar * nbar) / self.kappa
+        out = _evaluate(lambda: self.D * nbar**2 / self.kappa)
         if not math.isfinite(out):
             raise ValueError(f"lambda = D nbar^2 / kappa = {out!r} for nbar = {nbar!r}: beyond double precision")
         return out
@@ -116,8 +126,8 @@ class System:
         ``T_inf = (2 v_b / (D Nbar))^2`` for a column of ``nbar`` discs per unit width."""
         nbar = positive("nbar", nbar)
         self._require_dissipation()
-        x = 2.0 * self.v_b / (self.D * nbar)
-        return _representable(x * x, "T_inf = (2 v_b / (D nbar))^2", f"nbar = {nbar!r}")
+        return _representable(_evaluate(lambda: (2.0 * self.v_b / (self.D * nbar)) ** 2),
+                              "T_inf = (2 v_b / (D nbar))^2", f"nbar = {nbar!r}")
 
     @property
     def flux_prefactor(self):
@@ -132,13 +142,13 @@ class System:
     def F0(self):
         """Rate unit of the simplified model, ``F0 = C / W^2``: with it the simplified
         flux of n discs is ``F0 n^2 exp(-mu (n/N)^2)`` (paper eq. dte)."""
-        return _representable(self.flux_prefactor / (self.W * self.W), "F0 = C / W^2", f"W = {self.W!r}")
+        return _representable(_evaluate(lambda: self.flux_prefactor / self.W**2), "F0 = C / W^2", f"W = {self.W!r}")
 
     def h_critical_simplified(self, nbar):
         """Height at which mu = 4 (the simplified theory's pitchfork)."""
         nbar = positive("nbar", nbar)
         self._require_dissipation()
-        out = self.v_b**2 / (math.pi * self.g * self.r**2 * (1.0 - self.e) ** 2 * (nbar * nbar))
+        out = _evaluate(lambda: self.v_b**2 / (math.pi * self.g * self.r**2 * (1.0 - self.e) ** 2 * nbar**2))
         return _representable(out, "the simplified critical height", f"nbar = {nbar!r}")
 
 
