@@ -26,11 +26,19 @@ import pandas as pd
 from scipy.optimize import brentq
 
 from . import theories
-from .validation import array, positive, real
-from .flux import flux_table, log_slit_flux
+from .cache import cache_dir
+from .validation import array, check_work, flag, instance, integer, positive, real
+from .flux import _PROFILE_WORK, flux_table, log_slit_flux
+from .system import System
 from .theories import THEORIES
 
 COLUMNS = ["h", "mu", "eps", "stable", "branch", "slope", "residual"]
+_SIDE_MIN = 1e-4      # smallest Nbar_side / Nbar of the flux table (and 1/2 - eps of the scan)
+_EPS_NODES = 2001     # scan of Delta(eps)/eps on [0, 1/2 - _SIDE_MIN] for sign changes
+_POLISH_STEPS = 4     # Newton steps on the exact profiles ...
+_POLISH_TOL = 1e-12   # ... until |ln F_l - ln F_r| is below this
+_DIFF_STEP = 1e-3     # relative step of the Richardson differences of critical_height
+_H_SEARCH = 1e3       # critical_height looks up to this many simplified critical heights
 
 
 def _check_theory(theory):
@@ -50,20 +58,27 @@ def eps_leading_order(mu):
 def simplified_root(mu):
     """The asymmetric root ``eps* > 0`` of the bracket of eq. (dte) for ``mu > 4``
     (exact: ``2 eps*`` solves ``x = tanh(mu x / 4)``); 0 for ``mu <= 4``."""
-    mu = real("mu", mu)
-    if mu < 0:
-        raise ValueError(f"mu must be >= 0, got {mu!r}")
+    mu = real("mu", mu, lo=0.0)
     if mu <= 4.0:
         return 0.0
 
-    # artanh(x)/x rises monotonically from 1 at x = 0 to infinity at x = 1.
+    # artanh(x)/x rises monotonically from 1 at x = 0 to infinity at x = 1; below 1e-4
+    # its series 1 + x^2/3 is exact to double precision.
     def f(x):
         return (1.0 + x * x / 3.0 if x < 1e-4 else math.atanh(x) / x) - mu / 4.0
 
-    hi = 1.0 - 1e-16
+    hi = 1.0 - 1e-16  # the largest x whose artanh is finite, to a factor 2
     if f(hi) <= 0.0:  # mu so large that 1 - x* is below double resolution
         return 0.5 * hi
     return 0.5 * brentq(f, 0.0, hi, xtol=1e-15, rtol=1e-15)
+
+
+def _mu_of_heights(system, nbar, hs):
+    """mu at the highest slit, refused by name (hs, nbar) if it leaves double precision."""
+    try:
+        return system.mu(float(np.max(hs)), nbar)
+    except ValueError as err:
+        raise ValueError(f"hs up to {float(np.max(hs))!r} with nbar = {nbar!r}: {err}") from None
 
 
 def _simplified_rows(system, nbar, hs):
@@ -85,7 +100,7 @@ def _simplified_rows(system, nbar, hs):
 
 
 def _side_grid(n_grid):
-    a = np.geomspace(1e-4, 0.5, n_grid // 2)
+    a = np.geomspace(_SIDE_MIN, 0.5, n_grid // 2)
     return np.unique(np.concatenate([a, 1.0 - a]))
 
 
@@ -93,7 +108,7 @@ def _table_rows(system, nbar, hs, theory, q_second_term, n_grid, cache, polish):
     x = _side_grid(n_grid)
     hs_sorted = np.unique(hs)
     tab = flux_table(system, nbar * x, hs_sorted, theory=theory, q_second_term=q_second_term, cache=cache)
-    eps_f = np.linspace(0.0, 0.5 - 1e-4, 2001)[1:]
+    eps_f = np.linspace(0.0, 0.5 - _SIDE_MIN, _EPS_NODES)[1:]
     rows = []
     for j, h in enumerate(hs_sorted):
         col = tab.at_height(j)
@@ -115,11 +130,11 @@ def _table_rows(system, nbar, hs, theory, q_second_term, n_grid, cache, polish):
             e = brentq(lambda t: float(delta(t) / t) if t > 0 else s0, lo, hi, xtol=1e-14)
             res = float(delta(e))
             if polish:  # Newton on the exact profiles, with the spline's slope
-                for _ in range(4):
+                for _ in range(_POLISH_STEPS):
                     lf = log_slit_flux(system, nbar * np.array([0.5 + e, 0.5 - e]), h, theory=theory,
                                        q_second_term=q_second_term)
                     res = float(lf[0] - lf[1])
-                    if abs(res) < 1e-12:
+                    if abs(res) < _POLISH_TOL:
                         break
                     e -= res / float(slope(e))
             sl = float(slope(e))
@@ -158,13 +173,21 @@ def bifurcation_diagram(system, nbar, hs, *, theory="full", q_second_term=True, 
         "asymmetric"; both signs of eps are listed), ``slope`` (``Delta'(eps)``, > 0 when
         stable) and ``residual`` (``|ln F_l - ln F_r|`` at the returned eps).
     """
+    instance("system", system, System)
     _check_theory(theory)
     nbar = positive("nbar", nbar)
-    hs = np.atleast_1d(array("hs", hs, lo=0.0, ndim_max=1))
+    hs = np.atleast_1d(array("hs", hs, lo=0.0, ndim_max=1, min_size=1))
+    q_second_term = flag("q_second_term", q_second_term)
+    polish = flag("polish", polish)
+    n_grid = integer("n_grid", n_grid, lo=8)
+    if cache is not False and cache is not True:
+        cache_dir(cache)  # a path, or ValueError naming cache
+    _mu_of_heights(system, nbar, hs)
     if theory == "simplified":
         rows = _simplified_rows(system, nbar, hs)
     else:
-        rows = _table_rows(system, nbar, hs, theory, q_second_term, int(n_grid), cache, polish)
+        check_work(_PROFILE_WORK * n_grid, "n_grid (one profile per node of the flux table)")
+        rows = _table_rows(system, nbar, hs, theory, q_second_term, n_grid, cache, polish)
     df = pd.DataFrame(rows, columns=COLUMNS)
     df.insert(0, "theory", theory)
     return df.sort_values(["h", "eps"], ignore_index=True)
@@ -174,7 +197,7 @@ def _symmetric_slope(system, nbar, theory, q_second_term):
     """``h -> d ln F / d ln Nbar_side`` at ``Nbar/2``, by Richardson-extrapolated central
     differences of exact profiles (error ~1e-9)."""
     half = 0.5 * nbar
-    d = 1e-3
+    d = _DIFF_STEP
     profile = theories.get(theory).profile
     profs = {k: profile(system, half * (1.0 + k * d), q_second_term=q_second_term)
              for k in (-1.0, -0.5, 0.5, 1.0)}
@@ -202,8 +225,10 @@ def critical_height(system, nbar, *, theory="full", q_second_term=True):
     ValueError
         If no change of stability is found below 1e3 times the simplified value.
     """
+    instance("system", system, System)
     _check_theory(theory)
     nbar = positive("nbar", nbar)
+    q_second_term = flag("q_second_term", q_second_term)
     h_s = system.h_critical_simplified(nbar)
     if theory == "simplified":
         def g(h):
@@ -215,7 +240,7 @@ def critical_height(system, nbar, *, theory="full", q_second_term=True):
     hi = 0.5 * h_s
     while g(hi) > 0.0:
         hi *= 2.0
-        if hi > 1e3 * h_s:
+        if hi > _H_SEARCH * h_s:
             raise ValueError(f"no critical height below h = {hi!r}")
     return brentq(g, 0.0, hi, xtol=1e-13 * hi, rtol=1e-13)
 

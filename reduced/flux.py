@@ -27,12 +27,22 @@ from scipy.interpolate import CubicSpline, RectBivariateSpline
 
 from . import cache as _disk
 from . import theories
-from .validation import array
+from .validation import array, check_memory, check_work, flag, instance, integer, real
 from .models import FluxModel, SimplifiedFlux, TabulatedFlux, _check_N
 from .system import System
 from .theories import THEORIES
+from .hydro import ProfileError
 
 _TABLE_VERSION = 1  # bump when the profile solver changes its answers
+# Work of one profile for validation.check_work: about the right-hand-side evaluations
+# of its ODE solve (nfev is 1e3..2e4 over the accepted range of lambda)
+_PROFILE_WORK = 1e4
+# HydroFlux tabulates every n up to this many discs, else this many nodes evenly in n
+_HYDRO_NODES = 1024
+# Midpoints at which HydroFlux measures its interpolation error against exact profiles
+_HYDRO_ERROR_PROBES = 6
+# A query this close to the ends of a table's nbar_side range (relative) is inside it
+_TABLE_EDGE = 1e-12
 
 
 def _check_theory(theory):
@@ -44,16 +54,32 @@ def _profile(system, nbar_side, theory, q_second_term):
 
 
 def _log_flux_of_profile(system, prof, h):
+    if getattr(prof, "lid_mass", 0.0) > 0.0 and np.any(h > prof.z_range[1]):
+        raise ValueError(f"h = {float(np.max(h))!r} lies in the cold lid of the column with nbar_side = "
+                         f"{getattr(prof, 'nbar', '?')!r} (above z = {prof.z_range[1]:.6g}), which double precision "
+                         "does not resolve; see reduced.hydro")
     return (math.log(system.S) - 0.5 * math.log(2.0 * math.pi)
             + prof.log_n(h) + 0.5 * np.log(prof.T(h)))
 
 
+def _broadcast(nb, hh):
+    try:
+        return np.broadcast_arrays(nb, hh)
+    except ValueError:
+        raise ValueError(f"nbar_side (shape {nb.shape}) and h (shape {hh.shape}) must broadcast "
+                         "against each other") from None
+
+
 def log_slit_flux(system, nbar_side, h, *, theory="full", q_second_term=True):
     """``ln F`` of :func:`slit_flux`; broadcasts ``nbar_side`` against ``h``."""
+    instance("system", system, System)
     _check_theory(theory)
+    q_second_term = flag("q_second_term", q_second_term)
     nb = array("nbar_side", nbar_side, lo=0.0, lo_open=True, ndim_max=8)
     hh = array("h", h, lo=0.0, ndim_max=8)
-    nb_b, h_b = np.broadcast_arrays(nb, hh)
+    nb_b, h_b = _broadcast(nb, hh)
+    check_memory(16.0 * nb_b.size, "nbar_side and h")
+    check_work(_PROFILE_WORK * np.unique(nb).size, "nbar_side (one profile per distinct value)")
     out = np.empty(nb_b.shape)
     for value in np.unique(nb_b):
         sel = nb_b == value
@@ -79,7 +105,17 @@ def slit_flux(system, nbar_side, h, *, theory="full", q_second_term=True):
     q_second_term : bool
         Keep the second term of the energy input Q (full theory only).
     """
-    return np.exp(log_slit_flux(system, nbar_side, h, theory=theory, q_second_term=q_second_term))
+    return _exp_flux(log_slit_flux(system, nbar_side, h, theory=theory, q_second_term=q_second_term))
+
+
+def _exp_flux(log_f):
+    if np.any(log_f > _LOG_MAX):
+        raise ValueError("the flux for these nbar_side and h exceeds double precision (ln F = "
+                         f"{float(np.max(log_f)):.6g}); use the log")
+    return np.exp(log_f)
+
+
+_LOG_MAX = math.log(np.finfo(float).max)  # exp beyond this overflows
 
 
 @dataclass(frozen=True)
@@ -120,25 +156,28 @@ class FluxTable:
 
     def at_height(self, j):
         """The one-height table of column ``j`` (exact there; no profile is solved)."""
+        j = integer("j", j, lo=0, hi=self.h.size - 1)
         return FluxTable(self.system, self.nbar_side, self.h[j:j + 1], self.log_flux[:, j:j + 1],
                          self.theory, self.q_second_term, f"{self.key}/{j}", self.from_cache, 0.0)
 
     def _args(self, nbar_side, h):
         nb = array("nbar_side", nbar_side, lo=0.0, lo_open=True, ndim_max=8)
         lo, hi = self.nbar_side[0], self.nbar_side[-1]
-        if np.any((nb < lo * (1 - 1e-12)) | (nb > hi * (1 + 1e-12))):
+        if np.any((nb < lo * (1 - _TABLE_EDGE)) | (nb > hi * (1 + _TABLE_EDGE))):
             raise ValueError(f"nbar_side must lie in the table's range [{lo!r}, {hi!r}]")
         x = np.clip(nb, lo, hi)
         if self.h.size == 1:
-            if h is not None and not np.allclose(h, self.h[0], rtol=1e-14, atol=0):
-                raise ValueError(f"h must be {self.h[0]!r}, the table's only height")
+            if h is not None:
+                hh = array("h", h, lo=0.0, ndim_max=8)
+                if not np.allclose(hh, self.h[0], rtol=1e-14, atol=0):
+                    raise ValueError(f"h must be {self.h[0]!r}, the table's only height")
             return x, None
         if h is None:
             raise ValueError("h is required: the table spans several heights")
         hh = array("h", h, lo=0.0, ndim_max=8)
         if np.any((hh < self.h[0]) | (hh > self.h[-1])):
             raise ValueError(f"h must lie in the table's range [{self.h[0]!r}, {self.h[-1]!r}]")
-        return np.broadcast_arrays(x, hh)
+        return _broadcast(x, hh)
 
     def _eval(self, nbar_side, h, dx):
         args = self._args(nbar_side, h)
@@ -155,7 +194,7 @@ class FluxTable:
 
     def __call__(self, nbar_side, h=None):
         """Interpolated ``F``."""
-        return np.exp(self.log(nbar_side, h))
+        return _exp_flux(self.log(nbar_side, h))
 
     def dlog(self, nbar_side, h=None):
         """``d ln F / d ln Nbar_side``."""
@@ -164,8 +203,8 @@ class FluxTable:
 
     def derivative(self, nbar_side, h=None):
         """``dF / dNbar_side``."""
-        nb = np.asarray(nbar_side, dtype=float)
-        return self(nbar_side, h) * self.dlog(nbar_side, h) / nb
+        nb = array("nbar_side", nbar_side, lo=0.0, lo_open=True, ndim_max=8)
+        return self(nb, h) * self.dlog(nb, h) / nb
 
 
 def flux_table(system, nbar_side, h, *, theory="full", q_second_term=True, cache=True, progress=False):
@@ -188,13 +227,20 @@ def flux_table(system, nbar_side, h, *, theory="full", q_second_term=True, cache
     -------
     FluxTable
     """
+    instance("system", system, System)
     _check_theory(theory)
+    q_second_term = flag("q_second_term", q_second_term)
+    progress = flag("progress", progress)
+    if cache is not False and cache is not True:
+        _disk.cache_dir(cache)  # a path, or ValueError naming cache
     nb = array("nbar_side", nbar_side, lo=0.0, lo_open=True, ndim_max=1)
     hh = np.atleast_1d(array("h", h, lo=0.0, ndim_max=1))
     if nb.ndim != 1 or nb.size < 4 or np.any(np.diff(nb) <= 0):
         raise ValueError("nbar_side must be a strictly increasing 1-D grid of at least 4 values")
-    if hh.size > 1 and np.any(np.diff(hh) <= 0):
-        raise ValueError("h must be one height or a strictly increasing grid")
+    if hh.size < 1 or hh.size > 1 and np.any(np.diff(hh) <= 0):
+        raise ValueError("h must be one height or a strictly increasing grid (not empty)")
+    check_memory(8.0 * 3 * nb.size * hh.size, "nbar_side and h (the table)")
+    check_work(_PROFILE_WORK * nb.size, "nbar_side (one profile per value)")
     desc = {"version": _TABLE_VERSION, "system": system.params(), "nbar_side": nb, "h": hh,
             "theory": theory, "q_second_term": bool(q_second_term)}
     key = _disk.make_key(desc)
@@ -225,7 +271,8 @@ def flux_table(system, nbar_side, h, *, theory="full", q_second_term=True, cache
 class HydroFlux(FluxModel):
     """Hydrodynamic flux model: ``F(n) = slit_flux(Nbar_side = n / W, h)`` in physical
     time units, from a cached flux table over n = 1..N (every integer for N <= 1024,
-    else 1024 points evenly spaced in n, interpolated as in :class:`FluxTable`).
+    else 1024 points evenly spaced in n, interpolated as in :class:`FluxTable`), for
+    any one-sided theory of ``reduced.theories.THEORIES``.
 
     Attributes
     ----------
@@ -247,22 +294,29 @@ class HydroFlux(FluxModel):
     interpolation_error: float = field(init=False, compare=False)
 
     def __post_init__(self):
+        instance("system", self.system, System)
         N = _check_N(self.N)
         if N < 4:
             raise ValueError(f"N must be >= 4 for a hydrodynamic flux table, got {N}")
         object.__setattr__(self, "N", N)
-        h = array("h", self.h, lo=0.0, ndim_max=1)
-        object.__setattr__(self, "h", float(h))
-        n_nodes = np.arange(1, N + 1, dtype=float) if N <= 1024 else np.linspace(1.0, N, 1024)
-        tab = flux_table(self.system, n_nodes / self.system.W, self.h, theory=self.theory,
-                         q_second_term=self.q_second_term, cache=self.cache)
+        object.__setattr__(self, "h", real("h", self.h, lo=0.0))
+        object.__setattr__(self, "q_second_term", flag("q_second_term", self.q_second_term))
+        _check_theory(self.theory)
+        W = self.system.W
+        n_nodes = np.arange(1, N + 1, dtype=float) if N <= _HYDRO_NODES else np.linspace(1.0, N, _HYDRO_NODES)
+        try:
+            tab = flux_table(self.system, n_nodes / W, self.h, theory=self.theory,
+                             q_second_term=self.q_second_term, cache=self.cache)
+        except ProfileError as err:  # name what the user chose: N, h and the system
+            raise ValueError(f"N = {N} discs (nbar_side up to N / W = {N / W:.6g}) at h = {self.h!r} has no "
+                             f"profile for every occupation: {err}") from None
         object.__setattr__(self, "table", tab)
         err = 0.0
-        if N > 1024:
-            mids = 0.5 * (n_nodes[:-1] + n_nodes[1:])[:: max(1, (n_nodes.size - 1) // 6)]
-            exact = log_slit_flux(self.system, mids / self.system.W, self.h, theory=self.theory,
+        if N > _HYDRO_NODES:
+            mids = 0.5 * (n_nodes[:-1] + n_nodes[1:])[:: max(1, (n_nodes.size - 1) // _HYDRO_ERROR_PROBES)]
+            exact = log_slit_flux(self.system, mids / W, self.h, theory=self.theory,
                                   q_second_term=self.q_second_term)
-            err = float(np.max(np.abs(tab.log(mids / self.system.W) - exact) / np.maximum(1.0, np.abs(exact))))
+            err = float(np.max(np.abs(tab.log(mids / W) - exact) / np.maximum(1.0, np.abs(exact))))
         object.__setattr__(self, "interpolation_error", err)
 
     def _log_rate(self, n):

@@ -2,7 +2,7 @@
 the slit, for the two-compartment birth-death chain on n = N_l in {0..N}.
 
 The chain jumps n -> n-1 at rate F(n) (the left side emits) and n -> n+1 at rate
-F(N-n) (the right side emits); ``shared/NOTES.md``. Every model gives ``log F`` because
+F(N-n) (the right side emits); docs/physics.md, 'The chain'. Every model gives ``log F`` because
 at large mu the rates span hundreds of orders of magnitude; ``F(0) = 0`` exactly, so
 ``log_rate(0) = -inf`` (an empty side emits nothing; this is not an underflow).
 
@@ -14,13 +14,15 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.interpolate import PchipInterpolator
 
-from .validation import array, real
+from .validation import array, check_memory, integer, real
+
+
+# A value this close to the largest tabulated n (relative) counts as inside the data
+_DATA_EDGE = 1e-12
 
 
 def _check_N(N):
-    if isinstance(N, bool) or int(N) != N or N < 1:
-        raise ValueError(f"N must be an integer >= 1, got {N!r}")
-    return int(N)
+    return integer("N", N, lo=1)
 
 
 class FluxModel:
@@ -43,6 +45,7 @@ class FluxModel:
 
     def log_rates(self):
         """(log_down, log_up) over n = 0..N: log F(n) and log F(N - n)."""
+        check_memory(8.0 * 4 * (self.N + 1), "N (the rates over n = 0..N)")
         n = np.arange(self.N + 1, dtype=float)
         ld = self.log_rate(n)
         return ld, ld[::-1].copy()
@@ -61,10 +64,7 @@ class SimplifiedFlux(FluxModel):
 
     def __post_init__(self):
         object.__setattr__(self, "N", _check_N(self.N))
-        mu = real("mu", self.mu)
-        if mu < 0:
-            raise ValueError(f"mu must be >= 0, got {self.mu!r}")
-        object.__setattr__(self, "mu", mu)
+        object.__setattr__(self, "mu", real("mu", self.mu, lo=0.0))
 
     def _log_rate(self, n):
         x = n / self.N
@@ -78,8 +78,8 @@ class TabulatedFlux(FluxModel):
 
     Below the smallest tabulated n the flux is continued as ``F ~ n^2``, the dilute limit
     of every column theory (a hot, dilute column emits ``S g Nbar_side / sqrt(2 pi T)``
-    with ``T ~ Nbar_side^-2``); the continuum functions need F down to n -> 0. Above
-    the largest tabulated n it raises rather than extrapolate."""
+    with ``T ~ Nbar_side^-2``); the continuum functions need F down to n -> 0. The data
+    must reach n = N (the chain needs every rate); it is never extrapolated above."""
 
     N: int
     n: np.ndarray
@@ -96,13 +96,15 @@ class TabulatedFlux(FluxModel):
         n, F = n[order], F[order]
         if np.any(np.diff(n) <= 0):
             raise ValueError("n must hold distinct values")
+        if n[-1] < self.N * (1 - _DATA_EDGE):
+            raise ValueError(f"n must reach N = {self.N} (the chain needs F(n) up to n = N), got max {n[-1]!r}")
         object.__setattr__(self, "n", n)
         object.__setattr__(self, "F", F)
         object.__setattr__(self, "_interp", PchipInterpolator(np.log(n), np.log(F), extrapolate=False))
 
     def _log_rate(self, n):
         lo, hi = self.n[0], self.n[-1]
-        if np.any(n > hi * (1 + 1e-12)):
+        if np.any(n > hi * (1 + _DATA_EDGE)):
             raise ValueError(f"n must be <= {hi}, the largest tabulated n")
         ln = np.log(np.clip(n, lo, hi))
         out = self._interp(ln)

@@ -7,34 +7,20 @@ N (1/2 + eps) discs and the right side N (1/2 - eps), and ``u(eps) = log F(N_r) 
 """
 
 import math
-import operator
 
 import numpy as np
 
-from ..validation import array
+from ..validation import array, check_memory, flux_model, integer, real
 
 
 def _check_model(model):
-    N = getattr(model, "N", None)
-    if N is None or not callable(getattr(model, "log_rate", None)):
-        raise ValueError("model must provide .N and .log_rate(n) (reduced.models.FluxModel)")
-    return int(N)
+    """``model.N`` of a flux model (``reduced.validation.flux_model``)."""
+    return flux_model("model", model)
 
 
 def _state(name, value, N):
     """An integer particle number in 0..N."""
-    if isinstance(value, (bool, np.bool_)):
-        raise ValueError(f"{name} must be an integer in 0..N={N}, got {value!r}")
-    try:
-        k = operator.index(value)
-    except TypeError:
-        if isinstance(value, (float, np.floating)) and float(value).is_integer():
-            k = int(value)
-        else:
-            raise ValueError(f"{name} must be an integer in 0..N={N}, got {value!r}") from None
-    if not 0 <= k <= N:
-        raise ValueError(f"{name} must lie in 0..N={N}, got {value!r}")
-    return k
+    return integer(name, value, lo=0, hi=N)
 
 
 def _checked_log_rates(model):
@@ -42,6 +28,7 @@ def _checked_log_rates(model):
     for n >= 1 and W+(n) for n <= N-1 must be finite (a -inf there would be an
     underflow in the model, not physics)."""
     N = _check_model(model)
+    check_memory(8.0 * 8 * (N + 1), "model.N (arrays over n = 0..N)")
     ld, lu = (np.asarray(a, dtype=float) for a in model.log_rates())
     if ld.shape != (N + 1,) or lu.shape != (N + 1,):
         raise ValueError("model.log_rates() must return two arrays of length N+1")
@@ -51,7 +38,7 @@ def _checked_log_rates(model):
     return N, ld, lu
 
 
-def _blocked_cumsum(x, block=1024):
+def _blocked_cumsum(x, block=1024):  # block ~ sqrt(N) at N ~ 1e6 minimizes the error
     """Cumulative sum with rounding error ~ (block + len/block) ulp instead of ~ len ulp:
     cumsum within blocks, then of the block totals (matters at N ~ 1e6)."""
     n = x.size
@@ -71,8 +58,12 @@ def _require_finite(name, value):
     return value
 
 
+# exp of more than this overflows double precision (ln of the largest double, 709.78)
+LOG_FLOAT_MAX = math.log(np.finfo(float).max)
+
+
 def _exp_or_raise(name, logvalue):
-    if logvalue > 709.0:
+    if logvalue > LOG_FLOAT_MAX:
         raise FloatingPointError(f"{name} = exp({logvalue:.6g}) overflows double "
                                  f"precision; use log_{name}")
     return math.exp(logvalue)
@@ -83,10 +74,11 @@ def _eps_grid(N):
 
 
 def _eps_array(name, eps):
-    e = array(name, eps, ndim_max=8)
-    if np.any(np.abs(e) > 0.5):
-        raise ValueError(f"{name} must lie in [-1/2, 1/2], got {e[np.abs(e) > 0.5].ravel()[:3]!r}")
-    return e
+    return array(name, eps, lo=-0.5, hi=0.5, ndim_max=8)
+
+
+def _eps_value(name, eps):
+    return real(name, eps, lo=-0.5, hi=0.5)
 
 
 def _log_F_sides(model, eps):

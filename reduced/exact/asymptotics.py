@@ -10,8 +10,8 @@ import numpy as np
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
-from ..validation import real
-from ._common import (_check_model, _eps_array, _exp_or_raise, _log_F_sides, _log_noise_squared,
+from ..validation import choice, real
+from ._common import (_check_model, _eps_value, _exp_or_raise, _log_F_sides, _log_noise_squared,
                       _log_ratio, _require_finite)
 from ._quadrature import _Diffusion
 
@@ -199,7 +199,7 @@ def _no_stable_state_reason(fps):
 
 def _fixed_point_at(model, eps_star):
     """The FixedPoint at a given eps_star, or a ValueError that says why it is none."""
-    e = float(_eps_array("eps_star", eps_star))
+    e = _eps_value("eps_star", eps_star)
     fps = fixed_points(model)
     if abs(e) == 0.5:  # u = -inf at the wall itself: decided by the search in ln(gap)
         walls = [p for p in fps if p.at_wall and p.eps == e]
@@ -217,6 +217,12 @@ def _fixed_point_at(model, eps_star):
                          f"while rounding eps to double precision allows {max(_BALANCE, tol):.2g} (fixed points: "
                          f"{[round(p.eps, 12) for p in fps]})")
     return FixedPoint(e, bool(s > _MARGINAL * (abs(dl) + abs(dr))), s, math.log(0.5 - abs(e)), False)
+
+
+class NotStableError(FloatingPointError, ValueError):
+    """The given eps_star is a fixed point, but not a stable one: the linear-noise
+    variance diverges there. A ValueError (the argument is unsuitable) and, as before,
+    a FloatingPointError (the value does not exist)."""
 
 
 def linear_noise_variance(model, eps_star=None):
@@ -252,9 +258,11 @@ def linear_noise_variance(model, eps_star=None):
     ------
     ValueError
         ``eps_star`` is not a fixed point (the message gives the residual and the fixed
-        points).
+        points), or it is one but not stable (``NotStableError``, also a
+        FloatingPointError).
     FloatingPointError
-        The stable state is marginal or missing: the variance diverges.
+        The model has no stable state with eps >= 0 (marginal or just past a critical
+        point): the variance diverges.
     """
     N = _check_model(model)
     if isinstance(eps_star, FixedPoint):
@@ -268,9 +276,9 @@ def linear_noise_variance(model, eps_star=None):
     else:
         p = _fixed_point_at(model, eps_star)
     if not p.stable:
-        raise FloatingPointError(f"eps_star={p.eps!r} is not linearly stable (stiffness {p.stiffness:.3g}): "
-                                 "the linear-noise variance diverges there (a critical point if the "
-                                 "stiffness is ~0, a saddle if it is negative)")
+        raise NotStableError(f"eps_star={p.eps!r} is not linearly stable (stiffness {p.stiffness:.3g}): "
+                             "the linear-noise variance diverges there (a critical point if the "
+                             "stiffness is ~0, a saddle if it is negative)")
     return 1.0 / (N * p.stiffness)
 
 
@@ -282,13 +290,14 @@ def leading_order_variance(N, mu):
     -N e^{-mu/4} (mu - 4) and b^2 = e^{-mu/4}/2), and ``1 / (2 N (4 - mu))`` for mu < 4
     (around eps = 0, where it is exact: a'(0) = -2N e^{-mu/4} (1 - mu/4)). Diverges at 4.
     """
-    N = real("N", N)
-    mu = real("mu", mu)
-    if N <= 0:
-        raise ValueError(f"N must be > 0, got {N!r}")
-    if mu == 4.0 or mu < 0:
+    N = real("N", N, lo=0.0, lo_open=True)
+    mu = real("mu", mu, lo=0.0)
+    if mu == 4.0:
         raise ValueError(f"mu must be >= 0 and != 4, got {mu!r}")
-    return 1.0 / (4.0 * N * (mu - 4.0)) if mu > 4.0 else 1.0 / (2.0 * N * (4.0 - mu))
+    out = 1.0 / (4.0 * N * (mu - 4.0)) if mu > 4.0 else 1.0 / (2.0 * N * (4.0 - mu))
+    if not (math.isfinite(out) and out > 0.0):
+        raise ValueError(f"the variance for N = {N!r}, mu = {mu!r} is {out!r}: beyond double precision")
+    return out
 
 
 def paper_std(N, mu):
@@ -338,8 +347,7 @@ def log_kramers_mfpt(model, target="saddle"):
     cut in half). The b ratio comes from p ~ exp(Phi)/b^2 (multiplicative noise).
     Relative corrections are O(1/N).
     """
-    if target not in ("saddle", "other_well"):
-        raise ValueError(f"target must be 'saddle' or 'other_well', got {target!r}")
+    choice("target", target, ("saddle", "other_well"))
     _check_model(model)
     well, saddle = _well_and_saddle(model)
     if not math.isfinite(well.stiffness):

@@ -1,10 +1,14 @@
 """Exact integrated autocorrelation times of observables of a stationary birth-death
 chain (docs/physics.md, 'The chain')."""
 
+import math
+
 import numpy as np
 from scipy.special import logsumexp
 
-from ._common import _check_model, _checked_log_rates, _eps_grid, _require_finite
+from ..validation import array, choice
+
+from ._common import _check_model, _checked_log_rates, _eps_grid
 from .chain import log_stationary_distribution
 
 
@@ -24,25 +28,31 @@ def birth_death_autocorrelation_time(log_pi, log_up, f):
         log W+(n), the rate from state n to n+1 (the last entry is not used).
     f : array, shape (m,)
     """
-    lp = np.asarray(log_pi, dtype=float)
-    lu = np.asarray(log_up, dtype=float)
-    f = np.asarray(f, dtype=float)
+    lp = array("log_pi", log_pi, ndim=1, min_size=2)
+    if isinstance(log_up, (str, bytes)) or np.ndim(log_up) != 1 or np.shape(log_up) != lp.shape:
+        raise ValueError(f"log_up must be an array of the shape of log_pi {lp.shape}, got {log_up!r:.60}")
+    # its last entry (the rate out of the top state) is not used and may be -inf
+    lu = np.concatenate([array("log_up", np.asarray(log_up)[:-1]), [0.0]])
+    f = array("f", f, shape=lp.shape)
     p = np.exp(lp - logsumexp(lp))
     fc = f - p @ f
     var = float(p @ fc**2)
     if not var > 0:
-        raise FloatingPointError("the observable has zero variance")
+        raise ValueError("f has zero variance under the weights log_pi: no autocorrelation time")
     S = np.cumsum(p * fc)[:-1]
-    with np.errstate(over="ignore"):
+    with np.errstate(over="ignore", invalid="ignore"):
         terms = S * S * np.exp(-(lp[:-1] - logsumexp(lp)) - lu[:-1])
-    return _require_finite("autocorrelation time", float(terms.sum()) / var)
+        tau = float(terms.sum()) / var
+    if not math.isfinite(tau):
+        raise ValueError(f"the autocorrelation time for these log_pi, log_up and f is {tau!r}: beyond double "
+                         "precision (a rate exp(log_up) or a weight exp(log_pi) under- or overflows)")
+    return tau
 
 
 def integrated_autocorrelation_time(model, observable="eps"):
     """Exact integrated autocorrelation time of ``eps`` or ``|eps|`` for the chain
     (:func:`birth_death_autocorrelation_time`)."""
-    if observable not in ("eps", "abs_eps"):
-        raise ValueError(f"observable must be 'eps' or 'abs_eps', got {observable!r}")
+    choice("observable", observable, ("eps", "abs_eps"))
     N = _check_model(model)
     _, _, lu = _checked_log_rates(model)
     eps = _eps_grid(N)

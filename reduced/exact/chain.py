@@ -13,6 +13,8 @@ import math
 import numpy as np
 from scipy.special import logsumexp
 
+from ..validation import choice, integer
+
 from ._common import (_blocked_cumsum, _check_model, _checked_log_rates, _eps_grid, _exp_or_raise,
                       _require_finite, _state)
 
@@ -122,10 +124,10 @@ def well_moments(model, side=+1, *, split="auto"):
     -------
     WellMoments
     """
-    if side not in (1, -1) or isinstance(side, bool):
+    if integer("side", side, lo=-1, hi=1) == 0:
         raise ValueError(f"side must be +1 or -1, got {side!r}")
-    if split not in ("auto", "halves"):
-        raise ValueError(f"split must be 'auto' or 'halves', got {split!r}")
+    side = int(side)
+    choice("split", split, ("auto", "halves"))
     N = _check_model(model)
     lp = log_stationary_distribution(model)
     eps = _eps_grid(N)

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from ._common import (_check_model, _eps_array, _exp_or_raise, _log_F_sides, _log_noise_squared,
+from ._common import (_check_model, _eps_array, _eps_value, _exp_or_raise, _log_F_sides, _log_noise_squared,
                       _require_finite)
 from ._quadrature import _Diffusion, _log_fp_mfpt_up, _log_normalization
 
@@ -94,8 +94,8 @@ def log_fp_mfpt(model, eps_start, eps_target):
         ``log T``; ``-inf`` if start == target.
     """
     _check_model(model)
-    x0 = float(_eps_array("eps_start", eps_start))
-    y = float(_eps_array("eps_target", eps_target))
+    x0 = _eps_value("eps_start", eps_start)
+    y = _eps_value("eps_target", eps_target)
     if x0 == y:
         return -math.inf
     if y < x0:
