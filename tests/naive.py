@@ -1,32 +1,44 @@
-"""Slow, plainly correct oracles for small chains (N <= 30).
+"""Slow, plainly correct oracles for the hopping chain and its diffusion approximation,
+for small chains (N <= 30 or so where a dense generator is built).
 
-They share no code with ``reduced.exact``: the generator matrix is built from the rates
-and linear systems are solved, in float64 with numpy, or in 60-digit decimal arithmetic
-(Gaussian elimination with partial pivoting) for rates spanning many decades.
+They share no code with ``reduced``: the generator matrix is built from the rates and
+its linear systems are solved, in float64 with numpy or in 60-digit decimal arithmetic
+(Gaussian elimination with partial pivoting) for rates spanning many decades; the
+Fokker-Planck mean first-passage time is its textbook double integral integrated as an
+ODE; the SSA is a plain Python loop.
 """
 
 from decimal import Decimal, localcontext
+import math
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
 
+def rates(model):
+    """(down, up) rates over n = 0..N: W-(n) = F(n), W+(n) = F(N-n), plain exp of the
+    model's log rates."""
+    n = np.arange(model.N + 1, dtype=float)
+    return np.exp(model.log_rate(n)), np.exp(model.log_rate(model.N - n))
+
+
 def generator(model):
-    """Generator matrix Q (rows sum to 0) of the chain n -> n-1 at F(n), n -> n+1 at F(N-n)."""
+    """Dense generator Q (rows sum to 0) of the chain n -> n-1 at F(n), n -> n+1 at F(N-n)."""
+    down, up = rates(model)
     N = model.N
-    F = np.exp(model.log_rate(np.arange(N + 1, dtype=float)))
     Q = np.zeros((N + 1, N + 1))
     for n in range(N + 1):
         if n > 0:
-            Q[n, n - 1] = F[n]
+            Q[n, n - 1] = down[n]
         if n < N:
-            Q[n, n + 1] = F[N - n]
+            Q[n, n + 1] = up[n]
         Q[n, n] = -Q[n].sum()
     return Q
 
 
-def stationary_nullspace(Q):
-    """pi with pi Q = 0 and sum(pi) = 1: replace one balance equation by normalization."""
+def stationary(model):
+    """pi with pi Q = 0 and sum(pi) = 1: one balance equation replaced by normalization."""
+    Q = generator(model)
     A = Q.T.copy()
     A[-1, :] = 1.0
     rhs = np.zeros(len(Q))
@@ -34,11 +46,44 @@ def stationary_nullspace(Q):
     return np.linalg.solve(A, rhs)
 
 
-def mfpt_linear_solve(Q, start, target):
-    """Mean hitting time of ``target``: solve Q_sub tau = -1 on the other states."""
+def stationary_log(model):
+    """log pi by detailed balance, pi(n+1)/pi(n) = up(n)/down(n+1), in log space (for
+    large N where the generator is too big or its entries underflow)."""
+    ld = model.log_rate(np.arange(model.N + 1, dtype=float))
+    lu = ld[::-1]
+    lp = np.concatenate([[0.0], np.cumsum(lu[:-1] - ld[1:])])
+    lp -= lp.max()
+    return lp - np.log(np.exp(lp).sum())
+
+
+def mfpt(model, start, target):
+    """Mean hitting time of ``target`` from ``start``: solve Q_sub tau = -1 on the other
+    states (for a birth-death chain, also the time to reach the set beyond ``target``)."""
+    Q = generator(model)
     keep = [k for k in range(len(Q)) if k != target]
     tau = np.linalg.solve(Q[np.ix_(keep, keep)], -np.ones(len(keep)))
     return 0.0 if start == target else tau[keep.index(start)]
+
+
+def fp_mfpt(a, b2, x0, y):
+    """Fokker-Planck mean first-passage time from x0 to y of dx = a dt + sqrt(b2) dW on
+    [-1/2, 1/2] with reflecting walls. Upward (y > x0, reflection at -1/2) the textbook
+    double integral is integrated as an ODE system with DOP853 (tight tolerances):
+    psi' = 2a/b^2, M' = 2 exp(psi)/b^2, T' = exp(-psi) M; psi(-1/2) = M(-1/2) = 0, T
+    counted from x0. Downward through the mirror x -> -x (drift -a(-x), noise b2(-x)).
+    Plain exponentials: for small N only."""
+    if y < x0:
+        return fp_mfpt(lambda e: -a(-e), lambda e: b2(-e), -x0, -y)
+
+    def rhs(z, s):
+        psi, M = s[0], s[1]
+        return [2 * a(z) / b2(z), 2 * np.exp(psi) / b2(z), np.exp(-psi) * M]
+
+    opts = dict(method="DOP853", rtol=1e-12, atol=1e-14)
+    first = solve_ivp(rhs, (-0.5, x0), [0.0, 0.0, 0.0], **opts)
+    psi, M = first.y[0, -1], first.y[1, -1]
+    second = solve_ivp(rhs, (x0, y), [psi, M, 0.0], **opts)
+    return second.y[2, -1]
 
 
 def _solve_decimal(A, b):
@@ -64,8 +109,7 @@ def log_mfpt_decimal(N, mu, start, target, prec=60):
     60-digit Gaussian elimination of the hitting-time equations."""
     with localcontext() as ctx:
         ctx.prec = prec
-        mu_d, N_d = Decimal(repr(mu)), Decimal(N)
-        F = [Decimal(n) ** 2 * (-mu_d * (Decimal(n) / N_d) ** 2).exp() for n in range(N + 1)]
+        F = _rates_decimal(N, mu)
         keep = [k for k in range(N + 1) if k != target]
         idx = {k: i for i, k in enumerate(keep)}
         A = [[Decimal(0)] * len(keep) for _ in keep]
@@ -78,22 +122,6 @@ def log_mfpt_decimal(N, mu, start, target, prec=60):
                 A[idx[n]][idx[n + 1]] = up
         tau = _solve_decimal(A, [Decimal(-1)] * len(keep))
         return float(tau[idx[start]].ln())
-
-
-def fp_mfpt_ode(a, b2, x0, y):
-    """FP mean first-passage time x0 -> y > x0 with reflection at -1/2, by integrating
-    the textbook double integral as an ODE system with DOP853 (tight tolerances):
-    psi' = 2a/b^2, M' = 2 exp(psi)/b^2, T' = exp(-psi) M; psi(-1/2) = M(-1/2) = 0,
-    T counted from x0. Plain exponentials: for small N only."""
-    def rhs(z, s):
-        psi, M = s[0], s[1]
-        return [2 * a(z) / b2(z), 2 * np.exp(psi) / b2(z), np.exp(-psi) * M]
-
-    opts = dict(method="DOP853", rtol=1e-12, atol=1e-14)
-    first = solve_ivp(rhs, (-0.5, x0), [0.0, 0.0, 0.0], **opts)
-    psi, M = first.y[0, -1], first.y[1, -1]
-    second = solve_ivp(rhs, (x0, y), [psi, M, 0.0], **opts)
-    return second.y[2, -1]
 
 
 def _rates_decimal(N, mu):
@@ -144,3 +172,31 @@ def log_mfpt_first_step_decimal(N, mu, start, target, prec=60):
                 if k <= start:
                     total += d
         return float(total.ln()) if total > 0 else -np.inf
+
+
+def ssa_python(model, n0, uniforms, dt_sample, n_samples):
+    """Plain SSA with one uniform per event (direction, then the same uniform rescaled
+    within its branch for the holding time), consuming ``uniforms`` in order.
+    Returns (samples of n at k dt_sample, event times, n after each event)."""
+    down, up = rates(model)
+    n, t, k, i = n0, 0.0, 0, 0
+    out, times, states = [], [], []
+    while True:
+        u = uniforms[i]
+        i += 1
+        R = down[n] + up[n]
+        p = up[n] / R
+        if u < p:
+            step, v = 1, u / p
+        else:
+            step, v = -1, (u - p) / (1 - p)
+        t_new = t - math.log(v) / R
+        while k < n_samples and k * dt_sample < t_new:
+            out.append(n)
+            k += 1
+        if k >= n_samples:
+            return np.array(out), np.array(times), np.array(states)
+        t = t_new
+        n += step
+        times.append(t)
+        states.append(n)

@@ -25,7 +25,7 @@ def _mode_and_centre(m):
 def test_stationary_matches_nullspace_oracle(N, mu):
     m = SimplifiedFlux(N, mu)
     pi = ex.stationary_distribution(m)
-    ref = naive.stationary_nullspace(naive.generator(m))
+    ref = naive.stationary(m)
     np.testing.assert_allclose(pi, ref, rtol=1e-10, atol=1e-300)
     assert pi.sum() == pytest.approx(1.0, abs=1e-14)
 
@@ -74,7 +74,7 @@ def test_moments_against_oracle():
     (1, 2.0, 0, 1), (10, 6.0, 8, 5), (20, 8.0, 18, 3), (25, 3.0, 1, 20), (30, 4.5, 15, 29)])
 def test_mfpt_matches_linear_solve(N, mu, i, j):
     m = SimplifiedFlux(N, mu)
-    ref = naive.mfpt_linear_solve(naive.generator(m), i, j)
+    ref = naive.mfpt(m, i, j)
     assert ex.mfpt(m, i, j) == pytest.approx(ref, rel=1e-9)
 
 
@@ -256,9 +256,7 @@ def test_barriers_merge_near_mu_4():
 def _ode_fp_mfpt(m, x0, y):
     a = lambda e: float(ex.drift(m, e))  # noqa: E731
     b2 = lambda e: float(ex.noise_squared(m, e))  # noqa: E731
-    if y < x0:  # mirror: a is odd, b^2 even
-        return naive.fp_mfpt_ode(lambda e: -a(-e), lambda e: b2(-e), -x0, -y)
-    return naive.fp_mfpt_ode(a, b2, x0, y)
+    return naive.fp_mfpt(a, b2, x0, y)
 
 
 @pytest.mark.parametrize("N,mu,x0,y", [

@@ -1,11 +1,11 @@
-"""The Gillespie kernels against the plain oracles of tests/naive_chain.py."""
+"""The Gillespie kernels against the plain oracles of tests/naive.py."""
 
 import numba
 import numpy as np
 import pytest
 from scipy import stats
 
-from . import naive_chain as nc
+from . import naive
 from reduced import _rng, gillespie
 from reduced.models import FluxModel, SimplifiedFlux
 from reduced.switching import threshold_states
@@ -62,7 +62,7 @@ def test_ssa_event_by_event_against_python_ssa():
     st = _rng.seed_states([np.random.SeedSequence(seed).spawn(1)[0]])
     u = np.empty((1, int(res.events[0]) + 10))
     _rng._fill(st, 1, 0.0, u)
-    samples, times, states = nc.ssa_python(m, 10, u[0], 0.05, res.t.size)
+    samples, times, states = naive.ssa_python(m, 10, u[0], 0.05, res.t.size)
     assert np.array_equal(res.n[0], samples)
     assert len(times) == res.events[0]
     # switching entries at exactly the event times the Python loop reaches the thresholds
@@ -84,7 +84,7 @@ def test_ssa_stationary_histogram_chi_square():
     m = SimplifiedFlux(30, 4.5)
     res = gillespie.simulate(m, 80.0, 80.0, n_replicas=4000, n0=15, rng=2024)
     n = res.n[:, -1]
-    pi = nc.stationary(m)
+    pi = naive.stationary(m)
     obs = np.bincount(n, minlength=31)
     exp = pi * n.size
     keep = exp >= 5  # pool the sparse tails
@@ -93,7 +93,7 @@ def test_ssa_stationary_histogram_chi_square():
     chi2 = ((o - e) ** 2 / e).sum()
     assert stats.chi2.sf(chi2, o.size - 1) > 1e-3
     # the test has power: the same samples reject the law of a nearby mu
-    e2 = nc.stationary(SimplifiedFlux(30, 4.3)) * n.size
+    e2 = naive.stationary(SimplifiedFlux(30, 4.3)) * n.size
     e2 = np.append(e2[keep], e2[~keep].sum())
     assert stats.chi2.sf(((o - e2) ** 2 / e2).sum(), o.size - 1) < 1e-3
 
@@ -104,7 +104,7 @@ def test_ssa_mfpt_against_exact_chain():
     from reduced.switching import mean_first_passage_time, residence_times
     est = mean_first_passage_time(residence_times(res.switching))
     n_lo, n_hi = threshold_states(30, res.switching.eps_in)
-    exact = nc.mfpt(m, n_hi, n_lo)  # from the entry state to the other threshold
+    exact = naive.mfpt(m, n_hi, n_lo)  # from the entry state to the other threshold
     assert est.count > 1500
     assert abs(est.mean - exact) < 3 * est.stderr
 
@@ -189,7 +189,7 @@ def test_tau_leap_large_N_variance(tau_error):
     # tau_error/lambda); the estimate must agree with it within 3 batch-means standard
     # errors plus 0.3% (the bias formula is only the leading order).
     m = SimplifiedFlux(100_000, 6.0)
-    lp = nc.stationary_log(m)
+    lp = naive.stationary_log(m)
     e = np.arange(m.N + 1) / m.N - 0.5
     p = np.exp(lp) * (e > 0)
     p /= p.sum()
@@ -224,7 +224,7 @@ def test_extreme_sizes_finite_and_in_the_well():
     # N = 2 (three states) against the dense generator: fraction of time at n = 2
     m = SimplifiedFlux(2, 1.0)
     res = gillespie.simulate(m, 4000.0, 0.1, n_replicas=2, n0=1, rng=6)
-    pi = nc.stationary(m)
+    pi = naive.stationary(m)
     b = np.array([x.mean() for x in np.array_split(res.n == 2, 40, axis=1)])
     assert abs(b.mean() - pi[2]) < 3 * b.std(ddof=1) / np.sqrt(b.size)
     # N = 1e6 by tau-leaping: stays at the exact stable state within a few linear-noise
@@ -247,7 +247,7 @@ def test_ssa_with_hydrodynamic_rates_samples_the_exact_chain():
     t_mix = 20 * mfpt(m, 18, 36)  # far beyond the slowest passage from the centre
     res = gillespie.simulate(m, t_mix, t_mix, n_replicas=3000, n0=18, rng=77)
     n = res.n[:, -1]
-    pi = nc.stationary(m)
+    pi = naive.stationary(m)
     obs = np.bincount(n, minlength=37)
     exp = pi * n.size
     keep = exp >= 5

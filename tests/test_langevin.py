@@ -6,7 +6,7 @@ import numba
 import numpy as np
 import pytest
 
-from . import naive_chain as nc
+from . import naive
 from reduced import langevin
 from reduced.langevin import SDETable
 from reduced.models import SimplifiedFlux
@@ -161,7 +161,7 @@ def test_langevin_mfpt_against_fokker_planck(method, dt):
     ein = res.switching.eps_in
     est = mean_first_passage_time(residence_times(res.switching))
     a, b = paper_drift_noise(N, mu)
-    exact = nc.fp_mfpt(a, b, ein, -ein)
+    exact = naive.fp_mfpt(a, lambda e: b(e) ** 2, ein, -ein)
     assert est.count > 1200
     assert abs(est.mean - exact) < 3 * est.stderr, (est, exact)
 
