@@ -31,6 +31,7 @@ from .validation import array, check_work, flag, instance, integer, positive, re
 from .flux import _PROFILE_WORK, flux_table, log_slit_flux
 from .system import System
 from .theories import THEORIES
+from .hydro import ProfileError
 
 COLUMNS = ["h", "mu", "eps", "stable", "branch", "slope", "residual"]
 _SIDE_MIN = 1e-4      # smallest Nbar_side / Nbar of the flux table (and 1/2 - eps of the scan)
@@ -85,12 +86,12 @@ def _simplified_rows(system, nbar, hs):
     rows = []
     for h in hs:
         mu = system.mu(h, nbar)
-        # Delta'(eps) for ln F = 2 ln x - mu x^2 (x = Nbar_side/Nbar): 4/(1 - 4 eps^2) - mu.
+        # Delta'(eps) for ln F = 2 ln x - mu x^2 (x = Nbar_side/Nbar): 8/(1 - 4 eps^2) - 2 mu.
         rows.append(dict(h=h, mu=mu, eps=0.0, stable=bool(mu <= 4.0), branch="symmetric",
-                         slope=4.0 - mu, residual=0.0))
+                         slope=2.0 * (4.0 - mu), residual=0.0))
         e = simplified_root(mu)
         if e > 0.0:
-            slope = 4.0 / (1.0 - 4.0 * e * e) - mu
+            slope = 2.0 * (4.0 / (1.0 - 4.0 * e * e) - mu)
             x = 2.0 * e
             res = abs(2.0 * math.log((1 + x) / (1 - x)) - mu * x)
             for sign in (1.0, -1.0):
@@ -187,7 +188,10 @@ def bifurcation_diagram(system, nbar, hs, *, theory="full", q_second_term=True, 
         rows = _simplified_rows(system, nbar, hs)
     else:
         check_work(_PROFILE_WORK * n_grid, "n_grid (one profile per node of the flux table)")
-        rows = _table_rows(system, nbar, hs, theory, q_second_term, n_grid, cache, polish)
+        try:
+            rows = _table_rows(system, nbar, hs, theory, q_second_term, n_grid, cache, polish)
+        except ProfileError as err:  # the columns are nbar_side = nbar (1/2 +- eps)
+            raise ProfileError(f"nbar = {nbar!r} (its columns hold up to nbar_side = nbar): {err}") from None
     df = pd.DataFrame(rows, columns=COLUMNS)
     df.insert(0, "theory", theory)
     return df.sort_values(["h", "eps"], ignore_index=True)

@@ -42,6 +42,8 @@ def test_a_registered_theory_reaches_flux_bifurcation_and_critical_height(isothe
     assert len(got) == len(ref)
     np.testing.assert_allclose(got.eps, ref.eps, atol=1e-9)
     assert (got.stable.to_numpy() == ref.stable.to_numpy()).all()
+    # the slope column is Delta'(eps) in both (the simplified one was Delta'/2)
+    np.testing.assert_allclose(got.slope, ref.slope, rtol=1e-5, atol=1e-6)
     assert critical_height(s, NBAR, theory=isothermal_copy) == pytest.approx(
         critical_height(s, NBAR, theory="simplified"), rel=1e-7)
     # and the hopping chain's flux model: HydroFlux with this theory is the constant-T flux
