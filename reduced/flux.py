@@ -50,7 +50,10 @@ def _check_theory(theory):
 
 
 def _profile(system, nbar_side, theory, q_second_term):
-    return theories.get(theory).profile(system, nbar_side, q_second_term=q_second_term)
+    try:
+        return theories.get(theory).profile(system, nbar_side, q_second_term=q_second_term)
+    except ProfileError as err:  # name the argument of the flux functions
+        raise ProfileError(f"nbar_side = {nbar_side!r}: {err}") from None
 
 
 def _log_flux_of_profile(system, prof, h):

@@ -24,27 +24,32 @@ Contents, by module
 ``fokker_planck`` (the diffusion, by quadrature): ``drift``, ``noise_squared``,
 ``fp_log_stationary_density``, ``fp_stationary_density``, ``log_fp_mfpt``, ``fp_mfpt``
 (the quadrature engine is the private ``_quadrature``).
-``asymptotics``: ``FixedPoint``, ``fixed_points``, ``linear_noise_variance``,
+``asymptotics``: ``FixedPoint``, ``fixed_points``, ``linear_noise_variance`` (and its
+``NotStableError``),
 ``leading_order_variance``, ``paper_std``, ``wkb_barrier``, ``fp_barrier``,
 ``log_kramers_mfpt``, ``kramers_mfpt``.
 ``autocorrelation``: ``birth_death_autocorrelation_time``,
 ``integrated_autocorrelation_time``.
+``critical`` (the law at mu = 4): ``C_QUARTIC``, ``X2_LIMIT``, ``X4_LIMIT``,
+``BINDER_LIMIT`` (the Binder cumulant's critical value).
 """
 
 from .chain import (StationaryMoments, WellMoments, log_mfpt, log_stationary_distribution, mfpt,
                     stationary_distribution, stationary_moments, well_moments)
 from .fokker_planck import (drift, fp_log_stationary_density, fp_mfpt, fp_stationary_density, log_fp_mfpt,
                             noise_squared)
-from .asymptotics import (FixedPoint, fixed_points, fp_barrier, kramers_mfpt, leading_order_variance,
+from .asymptotics import (FixedPoint, NotStableError, fixed_points, fp_barrier, kramers_mfpt, leading_order_variance,
                           linear_noise_variance, log_kramers_mfpt, paper_std, wkb_barrier)
 from .autocorrelation import birth_death_autocorrelation_time, integrated_autocorrelation_time
+from .critical import BINDER_LIMIT, C_QUARTIC, X2_LIMIT, X4_LIMIT
 
 __all__ = [
     "log_stationary_distribution", "stationary_distribution", "StationaryMoments",
     "stationary_moments", "WellMoments", "well_moments", "log_mfpt", "mfpt",
     "drift", "noise_squared", "fp_log_stationary_density", "fp_stationary_density",
-    "log_fp_mfpt", "fp_mfpt", "FixedPoint", "fixed_points", "linear_noise_variance",
+    "log_fp_mfpt", "fp_mfpt", "FixedPoint", "NotStableError", "fixed_points", "linear_noise_variance",
     "leading_order_variance", "paper_std", "wkb_barrier", "fp_barrier",
     "log_kramers_mfpt", "kramers_mfpt",
     "birth_death_autocorrelation_time", "integrated_autocorrelation_time",
+    "C_QUARTIC", "X2_LIMIT", "X4_LIMIT", "BINDER_LIMIT",
 ]
