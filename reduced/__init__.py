@@ -1,5 +1,15 @@
-"""sanddemon.reduced: the hydrodynamic theory (profiles, slit flux, bifurcation) and the
-reduced stochastic models of the granular Maxwell's demon (Eggers, PRL 83, 5322, 1999)."""
+"""reduced: the hydrodynamic theory of the granular Maxwell's demon (Eggers, PRL 83, 5322,
+1999) and its reduced stochastic models (docs/physics.md).
+
+Theory: ``system`` (the parameters, :class:`System`, and the eps/count conversions),
+``hydro`` (column profiles), ``theories`` (the registry of column theories by name),
+``flux`` (slit flux, flux tables, ``HydroFlux``), ``models`` (the flux-model interface
+and ``SimplifiedFlux``, ``TabulatedFlux``), ``bifurcation`` (stationary states, critical
+height), ``exact`` (exact and asymptotic results for the chain and its diffusion),
+``cache`` (the flux-table disk cache), ``validation`` (argument checks).
+Chain models: ``gillespie``, ``langevin``, ``switching``, ``estimators``.
+Rare events: ``splitting``.
+"""
 
 from .system import System
 

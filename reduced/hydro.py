@@ -9,7 +9,7 @@ with ``p(0) = g Nbar``, ``q(0) = Q = n(0) [v_b T(0) + sqrt(2/pi) v_b^2 T(0)^(1/2
 the sawtooth floor and ``q -> 0`` at the top (T tends to a constant).
 
 **Mass coordinate.** Shooting in z towards infinity is exponentially ill-conditioned
-(``shared/NOTES.md``). Instead we use the fraction of the column's mass above a height,
+(docs/physics.md, 'The column'). Instead we use the fraction of the column's mass above a height,
 ``s = p / p(0)`` in (0, 1], which maps the infinite column onto a finite interval and
 turns the top condition into an initial condition at s = 0. Writing
 ``T = T_top e^(2L)`` and ``q = D g Nbar^2 T_top^(1/2) e^L s^2 chi``, the equations become,
@@ -51,6 +51,9 @@ _MAX_LOG_T = 450.0     # T^(3/2) of the dissipation and T/g must stay below e^70
 _LID_REL = 1e-9        # node spacing below this (relative to z) is not resolvable
 _BALANCE_TOL = 1e-7    # accepted relative residual of the mass and energy balances
 _DENSE = 0.5           # area fraction beyond which the message flags a dense column
+_S_START = 1e-6        # the ODE starts at s = _S_START / sqrt(lambda), where the series is exact
+_NODE_DL = 0.004       # interpolation nodes: L changes by at most this between two ...
+_NODE_DU = 0.04        # ... and u = ln s by at most this
 
 
 class ProfileError(ValueError):
@@ -181,7 +184,7 @@ class Profile:
 
 def _column_solution(lam):
     """Integrate the scaled column equations for shape parameter ``lam``."""
-    s0 = min(1e-6, 1e-6 / math.sqrt(lam)) if lam > 0 else 1e-6
+    s0 = min(_S_START, _S_START / math.sqrt(lam)) if lam > 0 else _S_START
     u0 = math.log(s0)
     sol = solve_ivp(_rhs, (u0, 0.0), _series_start(lam, s0), method="DOP853", args=(lam,),
                     rtol=_RTOL, atol=_ATOL, dense_output=True)
@@ -201,7 +204,7 @@ def _nodes(sol):
     L = sol.y[1]
     pieces = [t[:1]]
     for a, b, la, lb in zip(t[:-1], t[1:], L[:-1], L[1:]):
-        k = int(math.ceil(max(abs(lb - la) / 0.004, (b - a) / 0.04, 1.0)))
+        k = int(math.ceil(max(abs(lb - la) / _NODE_DL, (b - a) / _NODE_DU, 1.0)))
         pieces.append(np.linspace(a, b, k + 1)[1:])
     u = np.concatenate(pieces)
     return u, sol.sol(u)

@@ -10,7 +10,7 @@ from reduced.hydro import solve_profile
 
 
 def _constant_T_flux(s, nbar_side, nbar, h):
-    """C Nbar_side^2 exp(-mu (Nbar_side/Nbar)^2) from the raw parameters (NOTES.md)."""
+    """C Nbar_side^2 exp(-mu (Nbar_side/Nbar)^2) from the raw parameters (docs/physics.md, 'The slit flux')."""
     D = 4 * math.sqrt(math.pi) * s.r * (1 - s.e)
     C = s.S * s.g * D / (2 * math.sqrt(2 * math.pi) * s.v_b)
     mu = 4 * math.pi * s.g * h * s.r**2 * (1 - s.e) ** 2 * nbar**2 / s.v_b**2

@@ -31,6 +31,10 @@ _GL_S = _spectral_integration_matrix()
 # Base panels for the potential: Chebyshev-clustered towards the walls, where at large
 # mu the drift changes on a scale ~exp(-mu/2); eps = 0 is an edge.
 _P0 = 256
+# A panel is cut so that Phi changes by at most this across a part (exp(Phi) by e^4: the
+# 16-point rule and the spectral integration are then accurate to ~1e-13)
+_MAX_DPHI = 4.0
+_MAX_PANELS = 400_000  # beyond this N times the barrier is too large for the quadrature
 _BASE_EDGES = -0.5 * np.cos(np.pi * np.arange(_P0 + 1) / _P0)
 _BASE_EDGES[_P0 // 2] = 0.0
 
@@ -75,7 +79,7 @@ class _Diffusion:
             phi = self.phi(eps)
         return math.log(2.0) + phi - _log_noise_squared(self.model, eps)
 
-    def panels(self, forced, relevant, max_dphi=4.0, max_panels=400_000):
+    def panels(self, forced, relevant, max_dphi=_MAX_DPHI, max_panels=_MAX_PANELS):
         """Edges of composite panels: the base panels split at the ``forced`` points,
         then each panel that ``relevant(edges, phi, log_m)`` marks (phi, log_m at its
         edges and nodes, one row per panel) is cut into equal parts across which Phi
@@ -109,9 +113,12 @@ class _Diffusion:
 
 
 _CUTOFF = 80.0  # contributions below exp(-80) of the dominant one are irrelevant
+# The outer integral of the MFPT also keeps panels within this much more of its own
+# maximum (log M(z) is estimated by the running maximum of log m, up to log widths)
+_OUTER_MARGIN = 40.0
 
 
-def _log_normalization(d, max_dphi=4.0, cutoff=_CUTOFF):
+def _log_normalization(d, max_dphi=_MAX_DPHI, cutoff=_CUTOFF):
     def relevant(edges, ph, lm):
         return lm.max(axis=1) > lm.max() - cutoff
     edges = d.panels([], relevant, max_dphi)
@@ -119,7 +126,7 @@ def _log_normalization(d, max_dphi=4.0, cutoff=_CUTOFF):
     return float(logsumexp(lm + np.log(w))) - math.log(2.0)  # Z = int exp(Phi)/b^2
 
 
-def _log_fp_mfpt_up(d, x0, y, max_dphi=4.0, cutoff=_CUTOFF):
+def _log_fp_mfpt_up(d, x0, y, max_dphi=_MAX_DPHI, cutoff=_CUTOFF):
     """log T for x0 < y with reflection at -1/2:
     T = int_{x0}^{y} dz exp(-Phi(z)) M(z),  M(z) = int_{-1/2}^{z} m(w) dw."""
 
@@ -129,7 +136,7 @@ def _log_fp_mfpt_up(d, x0, y, max_dphi=4.0, cutoff=_CUTOFF):
         # log M(z) is about the running maximum of log m (up to log widths)
         g = -ph + np.maximum.accumulate(lm.max(axis=1))[:, None]
         gmax = g.max(axis=1)
-        outer = inside & (gmax > gmax[inside].max() - cutoff - 40.0)
+        outer = inside & (gmax > gmax[inside].max() - cutoff - _OUTER_MARGIN)
         return inner | outer
 
     edges = d.panels([x0, y], relevant, max_dphi)

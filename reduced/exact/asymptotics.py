@@ -319,7 +319,7 @@ def wkb_barrier(model):
     to the well (= int ln(W-/W+) d(n/N) from the well to the saddle).
 
     log pi(well) - log pi(saddle) = N dS + O(1), and the chain's switching time grows
-    like exp(N dS) (NOTES.md).
+    like exp(N dS) (docs/physics.md, 'Switching').
     """
     _check_model(model)
     return _barrier(model, lambda e: float(_log_ratio(model, np.array([e]))[0]))

@@ -29,7 +29,7 @@ def _log_pi_unnormalized(model):
 def log_stationary_distribution(model):
     """Logarithm of the chain's stationary distribution over n = 0..N.
 
-    Detailed balance of the birth-death chain (NOTES.md, "Exact results"),
+    Detailed balance of the birth-death chain (docs/physics.md, 'The chain'),
     ``pi(n+1)/pi(n) = W+(n)/W-(n+1)``, summed in log space and normalized by
     log-sum-exp, so entries far below 1e-308 are still resolved.
 
@@ -102,6 +102,9 @@ class WellMoments:
     n_wells: int
 
 
+_TIE = 1e-12  # log pi (and eps) differences below this are rounding, not a second peak
+
+
 def well_moments(model, side=+1, *, split="auto"):
     """Within-well mean, variance and std of eps under the exact stationary distribution.
 
@@ -131,8 +134,8 @@ def well_moments(model, side=+1, *, split="auto"):
     N = _check_model(model)
     lp = log_stationary_distribution(model)
     eps = _eps_grid(N)
-    centre = np.abs(eps) <= 0.5 / N + 1e-12  # the central state(s)
-    bimodal = lp.max() > lp[centre].max() + 1e-12
+    centre = np.abs(eps) <= 0.5 / N + _TIE  # the central state(s)
+    bimodal = lp.max() > lp[centre].max() + _TIE
     if split == "auto" and not bimodal:
         w = np.ones(N + 1)
         n_wells = 1
@@ -151,7 +154,7 @@ def log_mfpt(model, start, target):
     """Logarithm of the exact mean first-passage time of the chain from ``start`` to
     ``target`` (particle numbers on the left, either direction).
 
-    Standard birth-death sums (NOTES.md): upward, the mean time to first go from k to
+    Standard birth-death sums (docs/physics.md, 'The chain'): upward, the mean time to first go from k to
     k+1 is ``(sum_{l<=k} pi(l)) / (pi(k) W+(k))`` and these add from k = start to
     target-1; downward, ``(sum_{l>=k} pi(l)) / (pi(k) W-(k))`` from k = start down to
     target+1. Evaluated with cumulative log-sum-exp in O(N), so values far beyond 1e300

@@ -16,7 +16,7 @@ from ._quadrature import _Diffusion, _log_fp_mfpt_up, _log_normalization
 
 
 def drift(model, eps):
-    """Ito drift ``a(eps) = [F(N_r) - F(N_l)] / N`` (NOTES.md; paper eq. dte)."""
+    """Ito drift ``a(eps) = [F(N_r) - F(N_l)] / N`` (docs/physics.md, 'The Langevin equation'; paper eq. dte)."""
     _check_model(model)
     e = _eps_array("eps", eps)
     ll, lr = _log_F_sides(model, e)
@@ -37,7 +37,7 @@ def fp_log_stationary_density(model, eps_grid):
     """log of the Fokker-Planck stationary density of eps on [-1/2, 1/2].
 
     Reflecting walls, zero probability current: ``p(eps) = exp(Phi(eps)) / (Z b^2(eps))``
-    with ``Phi = int_0^eps 2a/b^2`` (NOTES.md; Ito convention). Phi' = 2N tanh(u/2),
+    with ``Phi = int_0^eps 2a/b^2`` (docs/physics.md, 'The Langevin equation'; Ito convention). Phi' = 2N tanh(u/2),
     u = log F(N_r) - log F(N_l), is integrated by 16-point Gauss-Legendre on 256 panels
     clustered at the walls; Z by composite Gauss-Legendre in log space on panels across
     which Phi changes by <= 4.
@@ -74,7 +74,7 @@ def log_fp_mfpt(model, eps_start, eps_target):
     """log of the Fokker-Planck mean first-passage time from eps_start to eps_target.
 
     Double-integral formula for a diffusion on [-1/2, 1/2] with reflecting walls
-    (NOTES.md), upward (target > start, reflection at -1/2):
+    (docs/physics.md, 'The Langevin equation'), upward (target > start, reflection at -1/2):
     ``T = int_{x0}^{y} dz exp(-Phi(z)) int_{-1/2}^{z} 2 exp(Phi(w)) / b^2(w) dw``.
     Downward passages use the mirror symmetry a(-eps) = -a(eps), b^2(-eps) = b^2(eps).
     Quadrature: composite 16-point Gauss-Legendre in log space on panels across which
