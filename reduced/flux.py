@@ -34,9 +34,9 @@ from .theories import THEORIES
 from .hydro import ProfileError
 
 _TABLE_VERSION = 1  # bump when the profile solver changes its answers
-# Work of one profile for validation.check_work: about the right-hand-side evaluations
-# of its ODE solve (nfev is 1e3..2e4 over the accepted range of lambda)
-_PROFILE_WORK = 1e4
+# Work of one profile for validation.check_work, in its units (chain events at ~1e8 per
+# second): a profile takes 1..10 ms (its ODE solve needs 1e3..2e4 evaluations)
+_PROFILE_WORK = 1e5
 # HydroFlux tabulates every n up to this many discs, else this many nodes evenly in n
 _HYDRO_NODES = 1024
 # Midpoints at which HydroFlux measures its interpolation error against exact profiles
@@ -52,7 +52,7 @@ def _check_theory(theory):
 def _profile(system, nbar_side, theory, q_second_term):
     try:
         return theories.get(theory).profile(system, nbar_side, q_second_term=q_second_term)
-    except ProfileError as err:  # name the argument of the flux functions
+    except ValueError as err:  # the column of this load cannot be solved: name the argument
         raise ProfileError(f"nbar_side = {nbar_side!r}: {err}") from None
 
 
@@ -257,12 +257,14 @@ def flux_table(system, nbar_side, h, *, theory="full", q_second_term=True, cache
             cache = False
     t0 = time.perf_counter()
     out = np.empty((nb.size, hh.size))
-    it = nb
+    # the extremes first: a load beyond the theory's range fails before the work
+    order = [nb.size - 1, 0] + list(range(1, nb.size - 1))
+    it = order
     if progress:
         from tqdm.auto import tqdm
-        it = tqdm(nb, desc="flux table", unit="profile")
-    for i, value in enumerate(it):
-        prof = _profile(system, float(value), theory, q_second_term)
+        it = tqdm(order, desc="flux table", unit="profile")
+    for i in it:
+        prof = _profile(system, float(nb[i]), theory, q_second_term)
         out[i] = _log_flux_of_profile(system, prof, hh)
     elapsed = time.perf_counter() - t0
     if cache is not False:
@@ -305,12 +307,14 @@ class HydroFlux(FluxModel):
         object.__setattr__(self, "h", real("h", self.h, lo=0.0))
         object.__setattr__(self, "q_second_term", flag("q_second_term", self.q_second_term))
         _check_theory(self.theory)
+        if self.cache is not False and self.cache is not True:
+            _disk.cache_dir(self.cache)  # a path, or ValueError naming cache
         W = self.system.W
         n_nodes = np.arange(1, N + 1, dtype=float) if N <= _HYDRO_NODES else np.linspace(1.0, N, _HYDRO_NODES)
         try:
             tab = flux_table(self.system, n_nodes / W, self.h, theory=self.theory,
                              q_second_term=self.q_second_term, cache=self.cache)
-        except ProfileError as err:  # name what the user chose: N, h and the system
+        except ValueError as err:  # name what the user chose: N, h and the system
             raise ValueError(f"N = {N} discs (nbar_side up to N / W = {N / W:.6g}) at h = {self.h!r} has no "
                              f"profile for every occupation: {err}") from None
         object.__setattr__(self, "table", tab)

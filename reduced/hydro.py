@@ -382,10 +382,11 @@ class ConstantTemperatureProfile:
         instance("system", self.system, System)
         object.__setattr__(self, "nbar", positive("nbar", self.nbar))
         self.system._require_dissipation()
-        n0 = self.n0  # g Nbar / T_inf: refused if T_inf is so large that it underflows
-        if not (n0 > 0.0 and math.isfinite(self.Q)):
-            raise ValueError(f"nbar = {self.nbar!r} makes n(0) = {n0!r} and Q = {self.Q!r}: beyond double "
-                             "precision (a column this dilute is too hot to represent)")
+        n0 = self.n0  # g Nbar / T_inf: refused where it under- or overflows
+        if not (n0 > 0.0 and math.isfinite(n0) and math.isfinite(self.Q)):
+            kind = "dilute, too hot" if n0 == 0.0 else "dense, too cold"
+            raise ProfileError(f"nbar = {self.nbar!r} makes n(0) = {n0!r} and Q = {self.Q!r}: beyond double "
+                               f"precision (a column this {kind} to represent)")
 
     @property
     def T0(self):

@@ -77,20 +77,20 @@ def register(theory):
     return theory
 
 
-def get(name):
-    """The registered :class:`Theory` called ``name`` (``ValueError`` naming
-    ``theory`` and the registered names otherwise)."""
-    return THEORIES[choice("theory", name, tuple(THEORIES))]
+def get(theory):
+    """The registered :class:`Theory` called ``theory`` (``ValueError`` naming it and
+    the registered names otherwise)."""
+    return THEORIES[choice("theory", theory, tuple(THEORIES))]
 
 
-def one_sided(name):
-    """The registered theory ``name``, refused if its flux depends on both compartments
-    (the one-sided slit flux and flux tables cannot represent it)."""
-    theory = get(name)
-    if theory.coupled:
-        raise ValueError(f"theory {name!r} couples the two compartments: its flux needs both loads "
-                         f"(use THEORIES[{name!r}].log_flux_pair)")
-    return theory
+def one_sided(theory):
+    """The registered theory ``theory``, refused if its flux depends on both
+    compartments (the one-sided slit flux and flux tables cannot represent it)."""
+    entry = get(theory)
+    if entry.coupled:
+        raise ValueError(f"theory {theory!r} couples the two compartments: its flux needs both loads "
+                         f"(use THEORIES[{theory!r}].log_flux_pair)")
+    return entry
 
 
 def _full(system, nbar_side, *, q_second_term=True):
