@@ -125,3 +125,25 @@ def test_hostile_argument(fn, baseline, param, examples, monkeypatch, tmp_path):
         meets_contract(lambda: fn(**{**baseline, param: value}), param)
 
     run()
+
+
+# the cases of the reliability audit (issue 11, item 14), each with the argument to name
+REPORTED = [
+    (lambda: solve_profile(S, 1e-300), "nbar"),             # ended in a scipy error
+    (lambda: solve_profile(S, 1e300), "nbar"),              # OverflowError
+    (lambda: solve_profile(S, 1e10), "nbar"),               # integrated for ever (lambda = 6e15)
+    (lambda: flux_table(S, GRID, [], cache=False), "h"),    # fitpack error
+    (lambda: HydroFlux(S, 20, [0.9, 1.0], cache=False), "h"),  # TypeError
+    (lambda: SimplifiedFlux(float("inf"), 5), "N"),         # OverflowError not naming N
+    (lambda: slit_flux(S, "abc", 0.9), "nbar_side"),
+    (lambda: slit_flux("x", 100.0, 0.9), "system"),
+    (lambda: slit_flux(S, [10.0, 20.0, 30.0], [0.1, 0.2]), "nbar_side"),  # shapes do not broadcast
+    (lambda: critical_height(S, 1e200, theory="simplified"), "nbar"),   # h_c underflows to 0: looped
+    (lambda: exact.linear_noise_variance(MODEL, [0.1, 0.2]), "eps_star"),
+]
+
+
+@pytest.mark.parametrize("k", range(len(REPORTED)))
+def test_reported_inputs_are_refused_by_name(k):
+    call, name = REPORTED[k]
+    assert meets_contract(call, name) is None  # refused in time, naming the argument
