@@ -1,9 +1,10 @@
 """Effusion flux through the slit and flux tables.
 
-A compartment whose column holds ``Nbar_side`` discs per unit width emits discs through
+A compartment whose column holds ``nbar_side`` discs per unit width emits discs through
 a slit of opening S at height h at the rate ``F = S n(h) sqrt(T(h) / 2 pi)`` (paper, text
-after eq. const), with n and T from the hydrodynamic profile (``reduced.hydro``). With
-the constant-temperature profile (theory ``"simplified"``) this is ``F = C Nbar_side^2 exp(-mu (Nbar_side/Nbar)^2)``,
+after eq. const; docs/physics.md, 'The slit flux'), with n and T from the profile of a
+theory in ``reduced.theories.THEORIES``. With the constant-temperature profile (theory
+``"simplified"``) this is ``F = C nbar_side^2 exp(-mu (nbar_side/Nbar)^2)``,
 ``C = S g D / (2 sqrt(2 pi) v_b)``, the flux behind the paper's eq. (dte).
 
 Tables of ``log F`` over a grid of ``Nbar_side`` (and of h) are cached on disk by their

@@ -229,8 +229,8 @@ def _check_resolvable(system, nbar, lam):
     overflow (a very dilute column: T(0) ~ (v_b / (D nbar chi))^2, chi <= 1/2)."""
     if not lam <= _MAX_LAMBDA:
         raise ProfileError(
-            f"lambda = 4 pi r^2 (1-e) nbar^2 = {lam:.6g} (nbar = {nbar!r}) makes T(0)/T_top = exp(~{1.4 * math.sqrt(lam):.4g}), "
-            "beyond double precision: the column is far too dense and inelastic for the dilute theory "
+            f"lambda = 4 pi r^2 (1-e) nbar^2 = {lam:.6g} (nbar = {nbar!r}) makes T(0)/T_top = "
+            f"exp(~{1.4 * math.sqrt(lam):.4g}), beyond double precision: the column is far too dense and inelastic for the dilute theory "
             "(lower nbar or raise e)")
     log_T0 = 2.0 * (math.log(system.v_b) - math.log(system.D) - math.log(nbar) - math.log(0.5))
     if log_T0 > _MAX_LOG_T or log_T0 - math.log(system.g) > _MAX_LOG_T:

@@ -31,7 +31,7 @@ its flux model's ``log_rate(n) == log_rate_pair(n, N - n)``.
 from dataclasses import dataclass
 from typing import Callable, Optional
 
-from .hydro import constant_temperature_profile, solve_profile
+from . import hydro
 from .validation import choice
 
 
@@ -93,12 +93,13 @@ def one_sided(theory):
     return entry
 
 
+# looked up at call time, so that reduced.hydro stays the one place a profile is solved
 def _full(system, nbar_side, *, q_second_term=True):
-    return solve_profile(system, nbar_side, q_second_term=q_second_term)
+    return hydro.solve_profile(system, nbar_side, q_second_term=q_second_term)
 
 
 def _simplified(system, nbar_side, *, q_second_term=True):
-    return constant_temperature_profile(system, nbar_side)  # first term of Q only (eq. const)
+    return hydro.constant_temperature_profile(system, nbar_side)  # first term of Q only (eq. const)
 
 
 register(Theory("full", _full, "hydrodynamic column, paper eqs. (equ), (Q), (bound)"))

@@ -40,8 +40,7 @@ def test_simplified_scene_never_solves_a_profile(tmp_path, monkeypatch):
     def forbidden(*a, **k):
         raise AssertionError("a profile was solved")
 
-    monkeypatch.setattr(reduced.hydro, "solve_profile", forbidden)
-    monkeypatch.setattr("reduced.flux.solve_profile", forbidden)
+    monkeypatch.setattr(reduced.hydro, "solve_profile", forbidden)  # where every theory's profile is solved
     rec = run_mod.run_scene(_write(tmp_path, SIMPLIFIED), tmp_path / "out", cache=tmp_path / "c", max_workers=1)
     assert rec.ran == ["bifurcation_simplified"] and rec.cached == []
     assert plan(["bifurcation_simplified"]) == ["bifurcation_simplified"]
@@ -117,7 +116,7 @@ def test_hydrodynamic_rates_are_solved_once_and_reused(tmp_path, monkeypatch):
     def forbidden(*a, **k):
         raise AssertionError("a profile was solved again")
 
-    monkeypatch.setattr("reduced.flux.solve_profile", forbidden)
+    monkeypatch.setattr("reduced.hydro.solve_profile", forbidden)  # where every theory's profile is solved
     # another seed: the hopping stage runs again, its flux table comes from the cache
     rec = run_mod.run_scene(_write(tmp_path, HYDRO_HOPPING.replace("seed = 1", "seed = 2"), "s2.toml"),
                             tmp_path / "o2", **kw)

@@ -16,9 +16,10 @@ NBAR = 225.0
 @pytest.fixture
 def isothermal_copy():
     """A theory registered from outside: the constant-temperature column under a new name."""
-    t = theories.register(theories.Theory(
-        "isothermal-copy", lambda system, nbar_side, *, q_second_term=True: ConstantTemperatureProfile(system, nbar_side),
-        "test copy of the simplified theory"))
+    def profile(system, nbar_side, *, q_second_term=True):
+        return ConstantTemperatureProfile(system, nbar_side)
+
+    t = theories.register(theories.Theory("isothermal-copy", profile, "test copy of the simplified theory"))
     yield t.name
     del theories.THEORIES[t.name]
 
