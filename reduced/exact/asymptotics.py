@@ -33,7 +33,7 @@ _LOG_ROUNDING = 1e-14
 # error of the 5-point differences: the point is marginal and counts as not stable.
 _MARGINAL = 1e-7
 # |u| below this at a given eps_star accepts it as a fixed point: F_l and F_r agree to
-# 1e-8 (beyond it, resolution_tolerance decides for wells narrower than a double's ulp)
+# 1e-8 (beyond it, _resolution_tolerance decides for wells narrower than a double's ulp)
 _BALANCE = 1e-8
 
 
@@ -181,7 +181,7 @@ def _well_and_saddle(model):
     return well, saddles[-1]
 
 
-def resolution_tolerance(model, eps, stiffness):
+def _resolution_tolerance(model, eps, stiffness):
     """How far from 0 ``u(eps) = ln(W+/W-)`` may be at a double ``eps`` next to a true
     zero: the rounding of the two logs plus |u'| = |stiffness| times two ulps of eps."""
     e = np.array([eps])
@@ -211,7 +211,7 @@ def _fixed_point_at(model, eps_star):
     u = float(_log_ratio(model, np.array([e]))[0])
     dl, dr = float(_dlogF_dx(model, 0.5 + e)), float(_dlogF_dx(model, 0.5 - e))
     s = dl + dr
-    tol = resolution_tolerance(model, e, s)
+    tol = _resolution_tolerance(model, e, s)
     if abs(u) > max(_BALANCE, tol):
         raise ValueError(f"eps_star={eps_star!r} is not a fixed point of the drift: ln(W+/W-) = {u:.3g} there, "
                          f"while rounding eps to double precision allows {max(_BALANCE, tol):.2g} (fixed points: "
