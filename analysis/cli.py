@@ -1,12 +1,34 @@
-"""The ``sanddemon`` command line."""
+"""The ``sanddemon`` command line.
+
+Usage errors (an unknown or invalid scene, a bad setting, an output folder that cannot be
+written, an unreachable scheduler) print one line ``sanddemon run: ...`` and exit with
+code 2; Ctrl-C exits with 130 after the workers are stopped (finished stages and tasks
+stay in the cache, so a rerun resumes).
+"""
 
 import argparse
-from pathlib import Path
 import sys
 import time
 
 BENCHES = {"hydro": "analysis.bench_hydro", "stochastic": "analysis.bench_stochastic",
            "particles": "analysis.bench_particles", "rare": "analysis.bench_rare"}
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (``prog: message``, exit code 2)."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: {message}\n")
+
+
+def _positive_int(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}")
+    return value
 
 
 def _cmd_run(args):
@@ -16,9 +38,14 @@ def _cmd_run(args):
         rec = run_scene(args.scene, args.out, quick=args.quick, scheduler=args.scheduler,
                         max_workers=args.workers)
     except ValueError as err:
-        raise SystemExit(f"sanddemon run: {err}") from None
+        print(f"sanddemon run: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("sanddemon run: interrupted; finished stages are cached, rerun to resume", file=sys.stderr)
+        return 130
     print(f"scene {args.scene!r} written to {rec.out}/ in {time.perf_counter() - t:.1f} s "
           f"(computed {len(rec.ran)} stages, {len(rec.cached)} from the cache; see report.md)")
+    return 0
 
 
 def _cmd_scenes(args):
@@ -28,51 +55,33 @@ def _cmd_scenes(args):
         sc = load_scene(name)
         print(f"{name:24s} {sc.get('description', '')}")
     print(f"\nbuilt-in scene files live in {builtin_path('default').parent}; copy one to start your own")
-
-
-def _cmd_figures(args):
-    import matplotlib
-    matplotlib.use("Agg")
-    from reduced import System
-
-    from .figures import bifurcation_figure, profiles_figure
-    from .report import save_figure
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    s = System()
-    for stem, fig in (("fig2_profiles", profiles_figure(s, 320 / s.W, z_max=1.5)),
-                      ("fig3_bifurcation", bifurcation_figure(s, 360 / s.W))):
-        for p in save_figure(fig, out, stem):
-            print(p)
+    return 0
 
 
 def _cmd_bench(args):
     import importlib
     importlib.import_module(BENCHES[args.what]).main(args.rest)
+    return 0
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="sanddemon", description="The granular Maxwell's demon toolkit.")
-    sub = ap.add_subparsers(dest="command", required=True)
+    ap = _Parser(prog="sanddemon", description="The granular Maxwell's demon toolkit.")
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
     run = sub.add_parser("run", help="run a scene (default: the paper's theory, Figs. 2 and 3)")
     run.add_argument("scene", nargs="?", default="default")
     run.add_argument("--out", help="output folder (default results/SCENE)")
     run.add_argument("--quick", action="store_true", help="the scene's quick variant")
     run.add_argument("--scheduler", help="Dask scheduler address (default: local processes)")
-    run.add_argument("--workers", type=int, help="local worker processes")
+    run.add_argument("--workers", type=_positive_int, help="local worker processes (>= 1)")
     run.set_defaults(func=_cmd_run)
     sc = sub.add_parser("scenes", help="list the built-in scenes")
     sc.set_defaults(func=_cmd_scenes)
-    fig = sub.add_parser("figures", help="write the analogues of the paper's Figs. 2 and 3")
-    fig.add_argument("--out", default="figures")
-    fig.set_defaults(func=_cmd_figures)
     bench = sub.add_parser("bench", help="benchmarks: " + ", ".join(BENCHES))
     bench.add_argument("what", choices=sorted(BENCHES))
     bench.add_argument("rest", nargs=argparse.REMAINDER)
     bench.set_defaults(func=_cmd_bench)
     args = ap.parse_args(argv)
-    args.func(args)
-    return 0
+    return args.func(args)
 
 
 if __name__ == "__main__":

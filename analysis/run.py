@@ -1,49 +1,81 @@
 """Running a scene: resolve what its outputs need, compute or load those stages, write
-tables, figures and ``report.md``."""
+tables, figures and ``report.md`` (atomically; see ``analysis.report``)."""
 
 from pathlib import Path
 import time
 
 import matplotlib
 
+from reduced import validation
+
 from . import scene as scene_mod
-from . import studies  # noqa: F401  (registers stages and outputs)
+from . import outputs, studies  # noqa: F401  (register outputs and stages)
 from .executors import executor
-from .report import write_report
-from .stages import OUTPUTS, Context, plan, run_stages
+from .report import OutputFolder, report_text
+from .stages import OUTPUTS, STAGES, Context, plan, run_stages, writable
 
 
 def load_scene(name_or_path):
     return scene_mod.load(name_or_path, outputs_known=OUTPUTS)
 
 
+def _output_folder(out):
+    """Check the output folder before any work: a folder (made if missing) we can write."""
+    p = Path(out)
+    if p.exists() and not p.is_dir():
+        raise ValueError(f"out: {str(p)!r} exists and is not a folder")
+    if not writable(p):
+        raise ValueError(f"out: cannot write to {str(p)!r} (permission denied or read-only)")
+    return OutputFolder(p)
+
+
+def read_settings(names, settings):
+    """{"section.key": value} of every setting the stages ``names`` read (the report's
+    parameters: what the results depend on)."""
+    out = {}
+    for name in names:
+        for path in STAGES[name].reads:
+            section, _, key = path.partition(".")
+            keys = [key] if key else sorted(settings[section])
+            for k in keys:
+                out[f"{section}.{k}"] = settings[section][k]
+    return dict(sorted(out.items()))
+
+
 def run_scene(name_or_path, out=None, *, quick=False, scheduler=None, max_workers=None, cache=None,
               progress=True):
     """Run a scene (built-in name or TOML path). Returns the :class:`RunRecord` with the
-    stages that ran and those loaded from the cache."""
+    stages that ran and those loaded from the cache, ``files`` and ``out``.
+
+    ``cache``: the cache folder (default ``$SANDDEMON_CACHE`` or ``~/.cache/sanddemon``),
+    or False for none. ``max_workers``: local worker processes (>= 1; 1 runs everything
+    in this process)."""
     matplotlib.use("Agg")
+    if max_workers is not None:
+        max_workers = validation.integer("max_workers", max_workers, lo=1)
     sc = load_scene(name_or_path)
     settings = scene_mod.settings(sc, quick=quick)
-    ex = settings.get("executor", {})
-    out = Path(out) if out else Path("results") / sc["name"]
-    out.mkdir(parents=True, exist_ok=True)
+    ex = settings["executor"]
+    folder = _output_folder(Path(out) if out else Path("results") / sc["name"])
     names = plan(sc["outputs"])
     t0 = time.perf_counter()
-    with executor(scheduler or ex.get("scheduler"), max_workers or ex.get("max_workers")) as pool:
+    with executor(scheduler or ex["scheduler"] or None, max_workers or ex["max_workers"] or None) as pool:
         rec = run_stages(names, settings, Context(executor=pool, quick=quick, progress=progress), cache=cache)
-    sections, files = [], []
+    folder.begin(f"sanddemon run {sc['name']}")
+    sections = []
     for name in sc["outputs"]:
         o = OUTPUTS[name]
-        f, text = o.writer({k: rec.values[k] for k in rec.values}, out, settings)
-        files += f
-        sections.append((f"{name}: {o.doc}", text))
+        sections.append((f"{name}: {o.doc}", o.writer(rec.values, folder, settings)))
     timings = {f"stage {k}": v for k, v in rec.timings.items()}
     timings["total"] = time.perf_counter() - t0
     sections.append(("Stages", f"computed: {', '.join(rec.ran) or 'none'}; from the cache: "
-                               f"{', '.join(rec.cached) or 'none'}." + (" (quick variant)" if quick else "")))
-    seeds = {f"{sec}.seed": body["seed"] for sec, body in settings.items() if isinstance(body, dict) and "seed" in body}
-    write_report(out, f"sanddemon scene {sc['name']}: {sc.get('description', '')}", sections,
-                 {f"{sec}.{k}": v for sec, body in settings.items() for k, v in body.items()}, timings, seeds)
-    rec.files = files + ["report.md"]
-    rec.out = out
+                               f"{', '.join(rec.cached) or 'none'}." + (" (quick variant)" if quick else "")
+                     + ("" if rec.cache is not None else " Caching was off for this run.")))
+    params = read_settings(names, settings)
+    seeds = {k: v for k, v in params.items() if k.endswith(".seed")}
+    folder.text("report.md", report_text(f"sanddemon scene {sc['name']}: {sc.get('description', '')}",
+                                         sections, params, timings, seeds))
+    folder.finish()
+    rec.files = folder.files
+    rec.out = folder.path
     return rec

@@ -1,24 +1,45 @@
-"""The stage graph: what each output needs, computed once and cached by its inputs.
+"""The stage graph: what each output needs, computed once and cached by everything it
+depends on.
 
-A *stage* is a function of (a) the scene settings it declares it reads and (b) the values
-of the stages it depends on. Its cache key is the hash of its name, its version, those
-settings and its dependencies' keys, so rerunning a scene recomputes nothing and changing
-one setting recomputes exactly the stages that read it and those downstream of them.
+A *stage* is a function of (a) the scene settings it declares it reads, (b) the values of
+the stages it depends on and (c) the code that computes it. Its cache key is the hash of
+
+- its name and the resolved values of the settings it reads (``reads``: "section" or
+  "section.key"; defaults come from the scene schema, so changing a default changes the
+  key),
+- the identity of its code: the package version and the source of the module that
+  defines the stage and of every first-party module it imports, directly or through
+  others (found by reading the imports of each source file, function bodies included),
+- its dependencies' keys,
+
+so a rerun recomputes nothing, changing one setting or one line of a kernel the stage
+uses recomputes exactly the stages that depend on it, and nothing stale is ever served.
 An *output* names the stages it needs and a writer that turns their values into files
-(tables, figures) and a paragraph of the report; writers are cheap and always run.
+and a paragraph of the report; writers are cheap and always run.
 
-Stage values are pickled to ``$SANDDEMON_CACHE/stages/<key>.pkl`` atomically; an entry
-that fails to load is recomputed, not trusted.
+Stage values are pickled to ``<cache>/stages/<name>-<key>.pkl`` atomically, behind a
+header holding the SHA-256 of the pickle: an entry that is truncated, altered or
+foreign is deleted and recomputed, never trusted. A cache folder that cannot be written
+makes the run go uncached, with one warning.
 """
 
+import ast
 from dataclasses import dataclass, field
+from functools import lru_cache
+import hashlib
+import importlib.util
+from importlib import metadata
 import os
 from pathlib import Path
 import pickle
 import tempfile
 import time
+import warnings
 
 from reduced._cache import cache_dir, make_key
+
+FIRST_PARTY = ("reduced", "particles", "analysis")
+_MAGIC = b"sanddemon-pickle-v1\n"
 
 
 @dataclass(frozen=True)
@@ -27,7 +48,6 @@ class Stage:
     func: object
     needs: tuple = ()
     reads: tuple = ()        # "section" or "section.key"
-    version: int = 1
 
 
 @dataclass(frozen=True)
@@ -42,16 +62,18 @@ STAGES = {}
 OUTPUTS = {}
 
 
-def stage(name, *, needs=(), reads=(), version=1):
-    """Register ``func(settings, deps, ctx) -> value`` as a stage."""
+def stage(name, *, needs=(), reads=()):
+    """Register ``func(settings, deps, ctx) -> value`` as a stage. ``settings`` holds, per
+    section, the keys listed in ``reads`` (a bare section name reads all its keys)."""
     def deco(func):
-        STAGES[name] = Stage(name, func, tuple(needs), tuple(reads), version)
+        STAGES[name] = Stage(name, func, tuple(needs), tuple(reads))
         return func
     return deco
 
 
 def output(name, *, needs, doc=""):
-    """Register ``writer(values, out, settings) -> (files, report_text)`` as an output."""
+    """Register ``writer(values, out, settings) -> (files, report_text)`` as an output;
+    ``out`` is an :class:`analysis.report.OutputFolder`."""
     def deco(func):
         OUTPUTS[name] = Output(name, tuple(needs), func, doc)
         return func
@@ -78,40 +100,141 @@ def plan(outputs):
     return order
 
 
-def _subset(settings, reads):
+def subset(settings, reads):
+    """The part of the resolved ``settings`` a stage reads, as {section: {key: value}}."""
     sub = {}
     for path in reads:
         section, _, key = path.partition(".")
-        body = settings.get(section, {})
+        body = settings[section]
         if key:
-            if key in body:
-                sub[path] = body[key]
+            sub.setdefault(section, {})[key] = body[key]
         else:
-            sub[path] = dict(sorted(body.items()))
+            sub[section] = dict(sorted(body.items()))
     return sub
 
 
-def _load(path):
+# -- the identity of the code a stage runs ------------------------------------------------
+
+def _source(module):
+    """Source bytes of a first-party module (a hook for tests)."""
+    return Path(importlib.util.find_spec(module).origin).read_bytes()
+
+
+def _is_first_party(name):
+    return name.split(".")[0] in FIRST_PARTY
+
+
+def _find(name):
     try:
-        with open(path, "rb") as fh:
-            return True, pickle.load(fh)
+        spec = importlib.util.find_spec(name)
+    except (ImportError, ValueError):
+        return None
+    return spec if spec is not None and spec.origin and spec.origin.endswith(".py") else None
+
+
+@lru_cache(maxsize=None)
+def _imports(module):
+    """First-party modules ``module`` imports anywhere in its source (parents included,
+    since importing ``a.b`` runs ``a/__init__.py``)."""
+    spec = _find(module)
+    if spec is None:
+        return frozenset()
+    is_pkg = spec.submodule_search_locations is not None
+    package = module if is_pkg else module.rpartition(".")[0]
+    found = set()
+    for node in ast.walk(ast.parse(_source(module))):
+        names = []
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                parts = package.split(".")
+                base = ".".join(parts[: len(parts) - node.level + 1])
+                base = f"{base}.{node.module}" if node.module else base
+            else:
+                base = node.module
+            names = [base] + [f"{base}.{a.name}" for a in node.names]
+        for name in names:
+            if name and _is_first_party(name) and _find(name) is not None:
+                parts = name.split(".")
+                found.update(".".join(parts[:k]) for k in range(1, len(parts) + 1))
+    found.discard(module)
+    return frozenset(m for m in found if _find(m) is not None)
+
+
+def code_modules(module):
+    """``module`` and every first-party module it imports, transitively (sorted)."""
+    seen, todo = set(), [module]
+    while todo:
+        m = todo.pop()
+        if m not in seen:
+            seen.add(m)
+            todo.extend(_imports(m))
+    return sorted(seen)
+
+
+def _version():
+    try:
+        return metadata.version("sanddemon")
+    except metadata.PackageNotFoundError:  # pragma: no cover - run from a bare checkout
+        return "unknown"
+
+
+def code_identity(module):
+    """Hash of the package version and the source of ``module`` and all it imports."""
+    h = hashlib.sha256(_version().encode())
+    for m in code_modules(module):
+        h.update(m.encode() + b"\0" + hashlib.sha256(_source(m)).digest())
+    return h.hexdigest()
+
+
+def stage_key(st, settings, dep_keys):
+    """The cache key of stage ``st`` under the resolved ``settings``."""
+    return make_key({"stage": st.name, "settings": subset(settings, st.reads),
+                     "code": code_identity(st.func.__module__), "deps": list(dep_keys)})
+
+
+# -- the store: checksummed, atomic ------------------------------------------------------
+
+def _load(path):
+    """(found, value): an entry whose checksum or pickle does not hold is deleted."""
+    try:
+        blob = Path(path).read_bytes()
     except FileNotFoundError:
         return False, None
-    except Exception:  # truncated or foreign: recompute
+    n = len(_MAGIC)
+    try:
+        if blob[:n] != _MAGIC or hashlib.sha256(blob[n + 32:]).digest() != blob[n:n + 32]:
+            raise ValueError("checksum mismatch")
+        return True, pickle.loads(blob[n + 32:])
+    except Exception:  # truncated, altered or foreign: recompute rather than trust it
         Path(path).unlink(missing_ok=True)
         return False, None
 
 
 def _store(path, value):
+    path = Path(path)
+    payload = pickle.dumps(value, protocol=pickle.HIGHEST_PROTOCOL)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
     try:
         with os.fdopen(fd, "wb") as fh:
-            pickle.dump(value, fh, protocol=pickle.HIGHEST_PROTOCOL)
+            fh.write(_MAGIC + hashlib.sha256(payload).digest() + payload)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def writable(folder):
+    """True if files can be created in ``folder`` (made if missing)."""
+    try:
+        Path(folder).mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+        return True
+    except OSError:
+        return False
 
 
 @dataclass
@@ -143,22 +266,24 @@ class RunRecord:
     keys: dict = field(default_factory=dict)
     values: dict = field(default_factory=dict)
     timings: dict = field(default_factory=dict)
+    cache: object = None
 
 
-def task_cache(cache, kind, description):
+def task_cache(cache, kind, description, module):
     """(path of the finished result, path for checkpoints) of one long task inside a
-    stage, keyed by its description, or (None, None) without a cache: a stage killed
-    half-way keeps the tasks it finished and resumes the one it was running."""
+    stage, keyed by its description and the code of ``module`` (the module that runs
+    it, with all it imports), or (None, None) without a cache: a stage killed half-way
+    keeps the tasks it finished and resumes the one it was running."""
     if cache is None:
         return None, None
-    key = make_key({"kind": kind, **description})[:40]
+    key = make_key({"kind": kind, "code": code_identity(module), **description})[:40]
     folder = Path(cache) / "tasks"
     folder.mkdir(parents=True, exist_ok=True)
     return folder / f"{kind}-{key}.pkl", folder / f"{kind}-{key}.ckpt"
 
 
 def load_result(path):
-    """A task's stored result, or None (absent or unreadable)."""
+    """A task's stored result, or None (absent, or failing its checksum: deleted)."""
     if path is None:
         return None
     found, value = _load(path)
@@ -167,31 +292,47 @@ def load_result(path):
 
 def store_result(path, value):
     if path is not None:
-        _store(Path(path), value)
+        _store(path, value)
+
+
+def usable_cache(cache):
+    """The cache folder to use (None: caching off): ``cache`` False turns it off; a
+    folder that cannot be written turns it off with one warning."""
+    if cache is False:
+        return None
+    folder = cache_dir(cache)
+    if not writable(folder / "stages"):
+        warnings.warn(f"the cache folder {str(folder)!r} cannot be written: this run computes every stage "
+                      "and caches nothing", RuntimeWarning, stacklevel=3)
+        return None
+    return folder
 
 
 def run_stages(names, settings, ctx, *, cache=None):
-    """Compute (or load) the stages ``names`` in order."""
+    """Compute (or load) the stages ``names`` in order under the resolved ``settings``."""
     rec = RunRecord()
-    folder = cache_dir(cache) / "stages"
-    if cache is not False and ctx.cache is None:
-        ctx.cache = str(cache_dir(cache))
+    folder = usable_cache(cache)
+    rec.cache = folder
+    if ctx.cache is None and folder is not None:
+        ctx.cache = str(folder)
     for name in names:
         st = STAGES[name]
-        desc = {"stage": name, "version": st.version, "settings": _subset(settings, st.reads),
-                "deps": [rec.keys[d] for d in st.needs]}
-        key = make_key(desc)
+        key = stage_key(st, settings, [rec.keys[d] for d in st.needs])
         rec.keys[name] = key
-        path = folder / f"{name}-{key[:32]}.pkl"
-        found, value = _load(path) if cache is not False else (False, None)
+        path = None if folder is None else folder / "stages" / f"{name}-{key[:32]}.pkl"
+        found, value = _load(path) if path is not None else (False, None)
         if found:
             rec.cached.append(name)
         else:
             t = time.perf_counter()
-            value = st.func(_subset(settings, st.reads), {d: rec.values[d] for d in st.needs}, ctx)
+            value = st.func(subset(settings, st.reads), {d: rec.values[d] for d in st.needs}, ctx)
             rec.timings[name] = time.perf_counter() - t
-            if cache is not False:
+            if path is not None:
                 _store(path, value)
             rec.ran.append(name)
         rec.values[name] = value
     return rec
+
+
+__all__ = ["stage", "output", "plan", "subset", "code_modules", "code_identity", "stage_key", "run_stages",
+           "Context", "RunRecord", "task_cache", "load_result", "store_result", "usable_cache", "STAGES", "OUTPUTS"]

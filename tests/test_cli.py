@@ -1,3 +1,6 @@
+"""The command line: the default scene end to end, and one clear line (exit code 2) for
+every usage error."""
+
 import pandas as pd
 import pytest
 
@@ -10,6 +13,7 @@ def test_default_scene_writes_tables_figures_and_report(tmp_path):
                  "fig2_profiles.png", "fig2_profiles.pdf", "fig3_bifurcation.png", "fig3_bifurcation.pdf",
                  "hopping_eps.csv", "hopping_histogram.csv", "hopping.png"):
         assert (tmp_path / name).stat().st_size > 0, name
+    assert not (tmp_path / "INCOMPLETE").exists()
     prof = pd.read_csv(tmp_path / "profiles.csv")
     assert {"z", "n_full", "T_full", "n_const", "T_const"} <= set(prof.columns)
     diag = pd.read_csv(tmp_path / "bifurcation.csv")
@@ -28,13 +32,59 @@ def test_default_scene_writes_tables_figures_and_report(tmp_path):
     assert mean_emp == pytest.approx(mean_ex, abs=0.01)
     report = (tmp_path / "report.md").read_text()
     assert "Critical heights" in report and "numpy" in report
+    # the report lists the settings the results depend on, defaults included
+    assert "`bifurcation.n_grid` = 200" in report and "`hopping.dt_sample` = 20.0" in report
 
 
-def test_unknown_scene_is_refused(tmp_path):
-    with pytest.raises(SystemExit, match="unknown scene"):
-        main(["run", "nosuchscene", "--out", str(tmp_path)])
+def _one_line_error(capsys, argv, *needles):
+    with pytest.raises(SystemExit) as info:
+        code = main(argv)
+        raise SystemExit(code)
+    err = capsys.readouterr().err.strip()
+    assert info.value.code == 2, err
+    assert len(err.splitlines()) == 1, err
+    assert err.startswith("sanddemon run: "), err
+    for needle in needles:
+        assert needle in err, err
+    return err
+
+
+SCENE = """
+name = "t-cli"
+outputs = ["bifurcation_simplified"]
+[bifurcation]
+N = 200
+n_h = 4
+"""
+
+
+def test_usage_errors_are_one_line_with_exit_code_2(tmp_path, capsys):
+    good = tmp_path / "good.toml"
+    good.write_text(SCENE)
+    _one_line_error(capsys, ["run", "nosuchscene", "--out", str(tmp_path / "o")], "unknown scene")
+    _one_line_error(capsys, ["run", str(tmp_path / "missing.toml")], "missing.toml", "does not exist")
+    a_file = tmp_path / "a-file"
+    a_file.write_text("x")
+    _one_line_error(capsys, ["run", str(good), "--out", str(a_file)], "out:", "not a folder")
+    _one_line_error(capsys, ["run", str(good), "--out", "/proc/sanddemon-out"], "out:", "cannot write")
+    latin = tmp_path / "latin.toml"
+    latin.write_bytes(SCENE.replace("t-cli", "t-cli-\xe9").encode("latin-1"))
+    _one_line_error(capsys, ["run", str(latin)], "latin.toml", "not UTF-8")
+    heights = tmp_path / "heights.toml"
+    heights.write_text(SCENE + "h_min = 1.0\nh_max = 0.5\n")
+    _one_line_error(capsys, ["run", str(heights), "--out", str(tmp_path / "o")], "h_min", "h_max")
+    _one_line_error(capsys, ["run", str(good), "--workers", "0"], "--workers", ">= 1")
+    escape = tmp_path / "escape.toml"
+    escape.write_text(SCENE.replace('"t-cli"', '"../../outside"'))
+    _one_line_error(capsys, ["run", str(escape)], "name")
+    assert not (tmp_path.parent / "outside").exists()
+
+
+def test_unknown_scene_is_refused_before_any_work(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr("analysis.run.run_stages", lambda *a, **k: pytest.fail("work started"))
+    _one_line_error(capsys, ["run", "nosuchscene", "--out", str(tmp_path)], "unknown scene")
 
 
 def test_scenes_lists_the_builtins(capsys):
-    main(["scenes"])
+    assert main(["scenes"]) == 0
     assert "default" in capsys.readouterr().out

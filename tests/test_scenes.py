@@ -6,7 +6,7 @@ import pandas as pd
 import pytest
 
 from analysis import run as run_mod
-from analysis.studies import discs
+from analysis import tasks
 from particles import Simulation
 from reduced import System
 
@@ -52,7 +52,12 @@ def test_fig4_compares_three_dynamics(tmp_path):
     out, _ = _quick("fig4", tmp_path)
     df = pd.read_csv(out / "fig4_eps.csv")
     assert set(df.source) == {"discs", "hopping model", "Langevin (weak2)"}
-    assert df.eps.between(-0.5, 0.5).all()
+    # the discs and the chain move whole discs: eps = n_left / N - 1/2 with n_left an integer
+    counts = (df[df.source != "Langevin (weak2)"].eps + 0.5) * 180
+    assert np.allclose(counts, np.round(counts), rtol=0, atol=1e-9)
+    # the reflected Langevin path stays in the box and is continuous-valued
+    lan = df[df.source == "Langevin (weak2)"].eps
+    assert lan.abs().max() <= 0.5 and not np.allclose((lan + 0.5) * 180, np.round((lan + 0.5) * 180))
     text = (out / "report.md").read_text()
     assert "W = 0.8" in text and "Nbar = N/W = 225" in text
 
@@ -71,22 +76,43 @@ def test_crosscheck_table(tmp_path):
     assert hyd["hopping, hydrodynamic flux (exact)"] == pytest.approx(hyd["Langevin, hydrodynamic flux (Fokker-Planck)"], rel=0.02)
 
 
-def test_an_interrupted_disc_run_resumes_and_finished_runs_are_kept(tmp_path, monkeypatch):
+def _task(tmp_path):
     s = System(W=0.4)
     seed = np.random.SeedSequence(3).spawn(1)[0]
     args = (s.params(), 24, 0.6, 5.0, 20.0, 0.5, 1e-5, None, seed, str(tmp_path / "c"))
-    whole = discs._disc_task(args[:-1] + (None,))  # no cache: one uninterrupted run
-    # an interrupted run: its checkpoint written half-way through the warm-up
-    done, ckpt = discs.task_cache(str(tmp_path / "c"), "disc-run", {
+    done, ckpt = tasks.task_cache(str(tmp_path / "c"), "disc-run", {
         "system": s.params(), "N": 24, "h": 0.6, "t_warmup": 5.0, "t_run": 20.0, "sample_dt": 0.5,
-        "tc": 1e-5, "v_elastic": None, "seed": [seed.entropy, list(seed.spawn_key)]})
+        "tc": 1e-5, "v_elastic": None, "seed": [seed.entropy, list(seed.spawn_key)]}, "analysis.tasks")
+    return s, seed, args, done, ckpt
+
+
+def test_an_interrupted_disc_run_resumes_and_finished_runs_are_kept(tmp_path, monkeypatch):
+    s, seed, args, done, ckpt = _task(tmp_path)
+    whole = tasks.disc_run(args[:-1] + (None,))  # no cache: one uninterrupted run
+    # an interrupted run: its checkpoint written half-way through the warm-up
     sim = Simulation(s, 24, 0.6, rng=seed, tc=1e-5, sample_dt=0.5, T0=s.T_inf(24 / 0.4 / 2))
     sim.run(until=2.5, progress=False)
     sim.save(ckpt)
-    resumed = discs._disc_task(args)
+    resumed = tasks.disc_run(args)
     np.testing.assert_array_equal(resumed["eps"], whole["eps"])
     assert not ckpt.exists() and done.exists()
     # a finished run is loaded, not run again
-    monkeypatch.setattr(discs, "Simulation", None)
-    again = discs._disc_task(args)
+    monkeypatch.setattr("particles.Simulation", None)
+    again = tasks.disc_run(args)
     np.testing.assert_array_equal(again["eps"], whole["eps"])
+
+
+@pytest.mark.parametrize("damage", ["truncated", "garbage", "empty"])
+def test_a_damaged_checkpoint_is_discarded_and_the_task_restarted(tmp_path, damage):
+    s, seed, args, done, ckpt = _task(tmp_path)
+    whole = tasks.disc_run(args[:-1] + (None,))
+    sim = Simulation(s, 24, 0.6, rng=seed, tc=1e-5, sample_dt=0.5, T0=s.T_inf(24 / 0.4 / 2))
+    sim.run(until=2.5, progress=False)
+    sim.save(ckpt)
+    blob = ckpt.read_bytes()
+    ckpt.write_bytes({"truncated": blob[: len(blob) // 2], "garbage": b"\x00\x13 not a checkpoint",
+                      "empty": b""}[damage])
+    with pytest.warns(RuntimeWarning, match="discarding the unreadable checkpoint"):
+        redone = tasks.disc_run(args)
+    np.testing.assert_array_equal(redone["eps"], whole["eps"])
+    assert done.exists() and not ckpt.exists()

@@ -14,23 +14,24 @@ def table(tmp_path_factory):
     return pd.read_csv(tmp / "out" / "stiff.csv", keep_default_na=False, na_values=[""])
 
 
-def test_every_cell_is_accurate_or_refused(table):
+def test_every_cell_has_its_expected_status(table):
     assert set(table.status) <= {"accurate", "refused"}, table[table.status == "WRONG"]
-    acc = table[table.status == "accurate"]
-    assert (acc.error <= acc.tolerance).all()
+    wrong = table[table.status != table.expected]
+    assert wrong.empty, wrong[["case", "status", "expected", "message"]]
     ref = table[table.status == "refused"]
     assert ref.message.str.match(r"^(ValueError|FloatingPointError|ProfileError): \S").all()
-    assert (table.run_time >= 0).all()
 
 
 def test_the_table_covers_every_component_and_both_outcomes(table):
     assert {"profile solver", "flux table", "bifurcation", "exact formulas", "Gillespie",
             "Langevin", "disc simulation"} <= set(table.component)
     assert {"accurate", "refused"} == set(table.status)
+    assert {"accurate", "refused"} == set(table.expected)
 
 
 def test_a_wrong_answer_or_an_unexpected_error_is_not_hidden():
     assert run_cell("c", "x", lambda rng: (1.0, 0.5, "ref"), None)["status"] == "WRONG"
+    assert run_cell("c", "x", lambda rng: (0.4, 0.5, "ref"), None)["status"] == "accurate"
     assert run_cell("c", "x", lambda rng: (float("nan"), 0.5, "ref"), None)["status"] == "WRONG"
     row = run_cell("c", "x", lambda rng: (_ for _ in ()).throw(FloatingPointError("overflow")), None)
     assert row["status"] == "refused" and row["message"] == "FloatingPointError: overflow"

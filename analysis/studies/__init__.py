@@ -1,3 +1,6 @@
-"""The studies: each module registers the stages and outputs of one family of scenes."""
+"""The studies: each module declares its scene sections (with every default) and
+registers the stages that compute what one family of scenes needs. Writers live in
+``analysis.outputs``, so that a change to a figure never invalidates a cached stage."""
 
-from . import critical, discs, hopping, rare, stiff, switching, theory, variance, work_precision_study  # noqa: F401  (register stages and outputs)
+from . import (critical, crosscheck, discs, fig2, fig3, fig4, hopping, rare, stiff, switching,  # noqa: F401
+               theory, variance, work_precision)

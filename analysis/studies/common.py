@@ -1,30 +1,9 @@
 """Small helpers shared by the fluctuation studies (variance, switching, critical,
 work-precision, stiff)."""
 
-import math
-
 import numpy as np
 
 from reduced import exact
-
-
-def list_of(section, key, values, kind=float, lo=None, lo_open=False):
-    """Validate a list setting item by item (the scene schema checks only that it is a
-    list); raise ``ValueError`` naming ``section.key``."""
-    out = []
-    for v in values:
-        ok = isinstance(v, (int, float)) and not isinstance(v, bool)
-        if kind is int:
-            ok = ok and float(v).is_integer()
-        if ok and lo is not None:
-            ok = v > lo if lo_open else v >= lo
-        if not ok or not math.isfinite(float(v)):
-            bound = "" if lo is None else f" {'>' if lo_open else '>='} {lo}"
-            raise ValueError(f"{section}.{key}: every entry must be a {kind.__name__}{bound}, got {v!r}")
-        out.append(kind(v))
-    if not out:
-        raise ValueError(f"{section}.{key} must not be empty")
-    return out
 
 
 def relaxation_time(model):

@@ -47,7 +47,6 @@ import math
 
 import numpy as np
 import pandas as pd
-from matplotlib.figure import Figure
 from scipy.linalg import eigh_tridiagonal
 from scipy.special import gamma
 
@@ -55,31 +54,23 @@ from reduced import exact, gillespie
 from reduced.estimators import batch_means
 from reduced.models import SimplifiedFlux
 
-from ..report import save_figure
-from ..scene import POS, SEED, Field, register_section
-from ..stages import output, stage
-from .common import list_of, per_particle_hop_rate
+from ..scene import Field, register_section, seed_field
+from ..stages import stage
+from .common import per_particle_hop_rate
 
 C_QUARTIC = 8.0 / 3.0
 X2_LIMIT = gamma(0.75) / (gamma(0.25) * math.sqrt(C_QUARTIC))      # lim sqrt(N) <eps^2>
 X4_LIMIT = 1.0 / (4.0 * C_QUARTIC)                                 # lim N <eps^4>
 BINDER_LIMIT = 1.0 - gamma(0.25) ** 2 / (12.0 * gamma(0.75) ** 2)  # = 1 - X4 / (3 X2^2)
 
-DEFAULTS = dict(N=[16, 32, 64, 128, 256, 512, 1024, 4096, 16384, 65536, 262144, 1048576],
-                sim_N=[64, 256], sim_relax=4000.0, n_replicas=2, seed=8)
-register_section("critical", {"N": Field("list"), "sim_N": Field("list"), "sim_relax": Field("float", lo=40.0),
-                              "n_replicas": Field("int", lo=1), "seed": SEED})
-
-
-def critical_settings(settings):
-    v = DEFAULTS | settings.get("critical", {})
-    v["N"] = list_of("critical", "N", v["N"], int, lo=4)
-    v["sim_N"] = list_of("critical", "sim_N", v["sim_N"], int, lo=4)
-    return v
-
-
-def _section(settings):
-    return critical_settings({"critical": {k.split(".")[1]: val for k, val in settings.items()}})
+register_section("critical", {
+    "N": Field("list", [16, 32, 64, 128, 256, 512, 1024, 4096, 16384, 65536, 262144, 1048576], "N of the exact table",
+               item=Field("int", lo=4, hi=10**8)),
+    "sim_N": Field("list", [64, 256], "N of the Gillespie checks", item=Field("int", lo=4, hi=10**7)),
+    "sim_relax": Field("float", 4000.0, "length of each Gillespie run, in exact relaxation times", lo=40.0),
+    "n_replicas": Field("int", 2, "replicas per Gillespie check", lo=1, hi=1000),
+    "seed": seed_field(8),
+}, "the critical point mu = 4: moments, Binder cumulant and relaxation time against N")
 
 
 def spectral_gap(model):
@@ -113,7 +104,7 @@ def quartic_gap(L=3.5, n=8000):
 
 @stage("critical_exact", reads=("critical.N",))
 def _critical_exact(settings, deps, ctx):
-    v = _section(settings)
+    v = settings["critical"]
     rows = []
     for N in v["N"]:
         m = SimplifiedFlux(N, 4.0)
@@ -130,7 +121,7 @@ def _critical_exact(settings, deps, ctx):
 def _critical_sim(settings, deps, ctx):
     """Gillespie estimates of sqrt(N)<eps^2> and of N<eps^4> at mu = 4, runs of
     ``sim_relax`` exact relaxation times, batch-means errors."""
-    v = _section(settings)
+    v = settings["critical"]
     rows = []
     for k, N in enumerate(v["sim_N"]):
         m = SimplifiedFlux(N, 4.0)
@@ -158,51 +149,17 @@ def approach(table, column, limit):
     return a, p
 
 
-@output("critical", needs=("critical_exact", "critical_sim"),
-        doc="at mu = 4: sqrt(N)<eps^2>, the Binder cumulant and the relaxation time against N, with their limits")
-def _write_critical(values, out, settings):
-    ce = values["critical_exact"]
-    t, lam_s, sim = ce["table"], ce["lambda_s"], values["critical_sim"]
-    tau_limit = 1.0 / lam_s
-    t.to_csv(out / "critical_exact.csv", index=False)
-    sim.to_csv(out / "critical_sim.csv", index=False)
+@stage("critical_limits", needs=("critical_exact",))
+def _critical_limits(settings, deps, ctx):
+    """The N -> infinity limits beside the measured approach to them."""
+    ce = deps["critical_exact"]
+    t = ce["table"]
     limits = pd.DataFrame({"quantity": ["sqrtN_m2", "N_m4", "binder", "tau_hops_over_sqrtN"],
-                           "limit": [X2_LIMIT, X4_LIMIT, BINDER_LIMIT, tau_limit],
+                           "limit": [X2_LIMIT, X4_LIMIT, BINDER_LIMIT, 1.0 / ce["lambda_s"]],
                            "formula": ["Gamma(3/4)/(Gamma(1/4) sqrt(8/3))", "3/32", "1 - Gamma(1/4)^2/(12 Gamma(3/4)^2)",
                                        "1/lambda_s, gap of (1/2)d2/dx2 - (16/3)x^3 d/dx"]})
     fits = [approach(t, q, lim) for q, lim in zip(limits.quantity, limits.limit)]
     limits["coefficient_of_N^-1/2"] = [f[0] for f in fits]
     limits["measured_exponent"] = [f[1] for f in fits]
-    limits.to_csv(out / "critical_limits.csv", index=False)
-
-    fig = Figure(figsize=(11.0, 3.6), layout="constrained")
-    axs = fig.subplots(1, 3)
-    for ax, (q, lim, lab) in zip(axs, [("sqrtN_m2", X2_LIMIT, "sqrt(N) <eps^2>"), ("binder", BINDER_LIMIT, "Binder cumulant"),
-                                       ("tau_hops_over_sqrtN", tau_limit, "r_1 tau / sqrt(N)")]):
-        ax.semilogx(t.N, t[q], "o-", ms=3, label="exact chain")
-        ax.axhline(lim, color="k", lw=0.8, ls="--", label=f"N -> inf: {lim:.5f}")
-        ax.set_xlabel("N")
-        ax.set_ylabel(lab)
-        if q == "sqrtN_m2" and len(sim):
-            ax.errorbar(sim.N, sim.estimate, yerr=sim.se, fmt="s", mfc="none", color="k", ms=4, label="Gillespie")
-        ax.legend(fontsize=7)
-    files = ["critical_exact.csv", "critical_sim.csv", "critical_limits.csv"] + [p.name for p in save_figure(fig, out, "critical")]
-
-    big = t.iloc[-1]
-    slope = np.polyfit(np.log(t.N.iloc[-3:]), np.log(t.tau_hops.iloc[-3:]), 1)[0]
-    lines = ["At mu = 4 the stationary law tends to p(x) ~ exp(-(8/3) x^4), x = N^(1/4) eps (derivation in "
-             "`analysis/studies/critical.py`), giving:",
-             f"- sqrt(N)<eps^2> -> Gamma(3/4) / (Gamma(1/4) sqrt(8/3)) = {X2_LIMIT:.6f}; at N = {int(big.N)}: "
-             f"{big.sqrtN_m2:.6f};",
-             f"- Binder cumulant -> 1 - Gamma(1/4)^2 / (12 Gamma(3/4)^2) = {BINDER_LIMIT:.6f}; at N = {int(big.N)}: "
-             f"{big.binder:.6f};",
-             f"- relaxation time (exact spectral gap of the chain): r_1 tau / sqrt(N) -> 1/lambda_s = {tau_limit:.6f} "
-             f"(lambda_s = {lam_s:.6f} +- {ce['lambda_s_error']:.1e}, the gap of the limiting Fokker-Planck operator); "
-             f"at N = {int(big.N)}: {big.tau_hops_over_sqrtN:.6f}. Measured growth r_1 tau ~ N^{slope:.4f} over the three "
-             "largest N (predicted 1/2).",
-             "", "Approach: value - limit ~ a N^p fitted on the three largest N (`critical_limits.csv`): " +
-             ", ".join(f"{q} p = {p:.3f}" for q, p in zip(limits.quantity, limits.measured_exponent)) +
-             " (predicted p = -1/2)."]
-    if len(sim):
-        lines.append(f"Gillespie check of sqrt(N)<eps^2> at N = {list(map(int, sim.N))}: |z| <= {sim.z.abs().max():.2f}.")
-    return files, "\n".join(lines)
+    growth = np.polyfit(np.log(t.N.iloc[-3:]), np.log(t.tau_hops.iloc[-3:]), 1)[0]
+    return {"limits": limits, "tau_growth_exponent": float(growth)}

@@ -15,7 +15,6 @@ import math
 
 import numpy as np
 import pandas as pd
-from matplotlib.figure import Figure
 
 from reduced import exact, gillespie, splitting
 from reduced.flux import HydroFlux
@@ -23,37 +22,35 @@ from reduced.models import SimplifiedFlux
 from reduced.switching import mean_first_passage_time, residence_times, stable_asymmetry
 
 from ..executors import replica_seeds
-from ..report import save_figure
-from ..scene import POS, SEED, Field, register_section
-from ..stages import output, stage
+from ..scene import Field, positive_float, register_section, seed_field
+from ..stages import stage
 from .theory import system_of
 
 LN10 = math.log(10.0)
-DEFAULTS = dict(simplified_N=[50, 100, 200, 400], simplified_mu=[5.0, 6.0, 8.0], hydro_N=[90, 180, 360],
-                hydro_nbar=225.0, h=0.9, n_replicas=16, n_trials=0, p_target=0.2, langevin=True,
-                langevin_lambda_dt=0.005, langevin_max_N=200, langevin_max_mu=6.5, wp_N=30, wp_mu=6.0,
-                wp_replicas=8, wp_trials=[50, 100, 200, 400, 800, 1600], wp_t_end=[3e4, 1e5, 3e5, 1e6, 3e6],
-                seed=7)
+_COUNT = Field("int", lo=2, hi=10**7)
 register_section("rare", {
-    "simplified_N": Field("list"), "simplified_mu": Field("list"), "hydro_N": Field("list"),
-    "hydro_nbar": Field("float", **POS), "h": Field("float", **POS), "n_replicas": Field("int", lo=2),
-    "n_trials": Field("int", lo=0), "p_target": Field("float", lo=0.0, lo_open=True, hi=0.9),
-    "langevin": Field("bool"), "langevin_lambda_dt": Field("float", lo=0.0, lo_open=True, hi=0.5),
-    "langevin_max_N": Field("int", lo=0), "langevin_max_mu": Field("float", lo=0.0), "wp_N": Field("int", lo=4), "wp_mu": Field("float", lo=4.0, lo_open=True),
-    "wp_replicas": Field("int", lo=2), "wp_trials": Field("list"), "wp_t_end": Field("list"), "seed": SEED})
-
-
-def rare_settings(settings):
-    rs = DEFAULTS | settings.get("rare", {})
-    for key in ("simplified_N", "hydro_N", "wp_trials"):
-        if not all(isinstance(v, int) and not isinstance(v, bool) and v >= 2 for v in rs[key]):
-            raise ValueError(f"rare.{key} must be a list of integers >= 2, got {rs[key]!r}")
-    for key in ("simplified_mu", "wp_t_end"):
-        if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0 for v in rs[key]):
-            raise ValueError(f"rare.{key} must be a list of positive numbers, got {rs[key]!r}")
-    if any(mu <= 4.0 for mu in rs["simplified_mu"]):
-        raise ValueError(f"rare.simplified_mu must lie above the pitchfork mu = 4, got {rs['simplified_mu']!r}")
-    return rs
+    "simplified_N": Field("list", [50, 100, 200, 400], "N of the simplified model's points", item=_COUNT),
+    "simplified_mu": Field("list", [5.0, 6.0, 8.0], "mu of the simplified model's points (above the pitchfork)",
+                           item=Field("float", lo=4.0, lo_open=True)),
+    "hydro_N": Field("list", [90, 180, 360], "N of the hydrodynamic points (width N / hydro_nbar)", item=_COUNT),
+    "hydro_nbar": positive_float(225.0, "Nbar = N / W of the hydrodynamic points"),
+    "h": positive_float(0.9, "slit height of the hydrodynamic points"),
+    "n_replicas": Field("int", 16, "independent FFS replicas per point", lo=2, hi=100_000),
+    "n_trials": Field("int", 0, "trials per interface; 0: chosen from the pilot", lo=0),
+    "p_target": Field("float", 0.2, "target conditional probability per interface", lo=0.0, lo_open=True, hi=0.9),
+    "langevin": Field("bool", True, "also run FFS on the Langevin equation"),
+    "langevin_lambda_dt": Field("float", 0.005, "Langevin step in units of the relaxation time at eps*", lo=0.0,
+                                lo_open=True, hi=0.5),
+    "langevin_max_N": Field("int", 200, "largest N given to the Langevin FFS", lo=0),
+    "langevin_max_mu": Field("float", 6.5, "largest mu given to the Langevin FFS", lo=0.0),
+    "wp_N": Field("int", 30, "N of the error-against-time comparison", lo=4),
+    "wp_mu": Field("float", 6.0, "mu of the error-against-time comparison", lo=4.0, lo_open=True),
+    "wp_replicas": Field("int", 8, "FFS replicas of each error-against-time point", lo=2),
+    "wp_trials": Field("list", [50, 100, 200, 400, 800, 1600], "FFS trials per interface, one point each", item=_COUNT),
+    "wp_t_end": Field("list", [3e4, 1e5, 3e5, 1e6, 3e6], "brute-force SSA run lengths, one point each",
+                      item=positive_float(None)),
+    "seed": seed_field(7),
+}, "forward flux sampling of rare switching against exact values")
 
 
 def _models(settings, rs):
@@ -99,9 +96,9 @@ def _point_task(args):
             "trajectories": r.trajectories, "work": r.work, "cpu_time": r.cpu_time}
 
 
-@stage("rare_mfpt", reads=("system", "rare"), version=3)
+@stage("rare_mfpt", reads=("system", "rare"))
 def _rare_mfpt(settings, deps, ctx):
-    rs = rare_settings(settings)
+    rs = settings["rare"]
     tasks = []
     for label, model, mu in _models(settings, rs):
         tasks.append((label, model, mu, "chain"))
@@ -134,9 +131,9 @@ def _wp_task(args):
     return fp.mean, fp.stderr, g.cpu_time, int(g.events.sum())
 
 
-@stage("rare_error_vs_time", reads=("rare",), version=2)
+@stage("rare_error_vs_time", reads=("rare",))
 def _rare_error_vs_time(settings, deps, ctx):
-    rs = rare_settings(settings)
+    rs = settings["rare"]
     m = SimplifiedFlux(rs["wp_N"], float(rs["wp_mu"]))
     e = stable_asymmetry(m)
     nB = int(round(m.N * (0.5 + e)))
@@ -153,83 +150,28 @@ def _rare_error_vs_time(settings, deps, ctx):
     return {"table": pd.DataFrame(rows), "N": m.N, "mu": m.mu, "nA": nA, "nB": nB, "exact": ref}
 
 
-def _figure(tab, wp):
-    fig = Figure(figsize=(12.0, 3.6), layout="constrained")
-    a, b, c = fig.subplots(1, 3)
-    for (model, dyn), g in tab.groupby(["model", "dynamics"]):
-        ref = g.log10_exact_chain if dyn == "chain" else g.log10_exact_fp
-        a.plot(ref, g.z, "o" if dyn == "chain" else "s", ms=4, label=f"{model}, {dyn}")
-    for y in (-3, 3):
-        a.axhline(y, color="0.6", lw=0.8, ls=":")
-    a.axhline(0.0, color="0.5", lw=0.8)
-    a.set_xlabel("log10 exact MFPT (chain, or Fokker-Planck for Langevin)")
-    a.set_ylabel("z = (T / T_exact - 1) / SE")
-    a.legend(fontsize=7)
-    ch = tab[tab.dynamics == "chain"].sort_values("log10_exact_chain")
-    b.plot(ch.log10_exact_chain, ch.log10_T - ch.log10_exact_chain, "o", ms=4, label="FFS, chain")
-    b.plot(ch.log10_exact_chain, ch.log10_exact_fp - ch.log10_exact_chain, "k+", ms=7,
-           label="Fokker-Planck (exact)")
-    lv = tab[tab.dynamics == "langevin"]
-    b.plot(lv.log10_exact_chain, lv.log10_T - lv.log10_exact_chain, "s", mfc="none", ms=6, label="FFS, Langevin")
-    b.axhline(0.0, color="0.5", lw=0.8)
-    b.set_xlabel("log10 exact chain MFPT")
-    b.set_ylabel("log10 (T / T_chain)")
-    b.legend(fontsize=7)
-    t = wp["table"]
-    for k, g in t.groupby("method"):
-        g = g[np.isfinite(g.mfpt)].sort_values("cpu_time")
-        line, = c.loglog(g.cpu_time, g.rel_error, "o", label=f"{k}: |error|")
-        c.loglog(g.cpu_time, g.rel_se, "--", color=line.get_color(), label=f"{k}: reported SE")
-    c.set_xlabel("CPU time (s)")
-    c.set_ylabel("relative error of the MFPT")
-    c.set_title(f"simplified N = {wp['N']}, mu = {wp['mu']:g}: T = {wp['exact']:.3g}", fontsize=9)
-    c.legend(fontsize=7)
-    return fig
-
-
-@output("rare_switching", needs=("rare_mfpt", "rare_error_vs_time"),
-        doc="splitting (FFS) mean first-passage times against the exact chain and Fokker-Planck values, "
-            "and error against run time beside brute-force SSA")
-def _write_rare(values, out, settings):
-    tab = values["rare_mfpt"]
-    wp = values["rare_error_vs_time"]
-    tab.to_csv(out / "rare_mfpt.csv", index=False)
-    wp["table"].to_csv(out / "rare_error_vs_time.csv", index=False)
-    files = ["rare_mfpt.csv", "rare_error_vs_time.csv"] + [p.name for p in save_figure(_figure(tab, wp), out, "rare_switching")]
-    ch = tab[tab.dynamics == "chain"]
-    lv = tab[tab.dynamics == "langevin"]
-    text = (f"Forward flux sampling of the chain at {len(ch)} state points, exact MFPT from "
-            f"1e{ch.log10_exact_chain.min():.1f} to 1e{ch.log10_exact_chain.max():.1f}: largest |z| = "
-            f"{np.nanmax(np.abs(ch.z)):.2f} (z = (T/T_exact - 1)/SE), relative SE "
-            f"{ch.rel_se.min():.3f}-{ch.rel_se.max():.3f}, CPU {ch.cpu_time.sum():.1f} s in all "
-            f"(largest {ch.cpu_time.max():.1f} s).")
-    gap = ch.log10_exact_fp - ch.log10_exact_chain
-    if len(lv):
-        text += (f" Langevin equation (weak order 2) at {len(lv)} points against its Fokker-Planck value: largest "
-                 f"|z| = {np.nanmax(np.abs(lv.z)):.2f}.")
-    text += (f" The exact Fokker-Planck MFPT differs from the chain's by {gap.max():+.1f} to {gap.min():+.1f} "
-             f"decades over the grid (the Langevin equation's wrong barrier, NOTES.md).")
-    t = wp["table"]
-    text += (f" Error against run time at N = {wp['N']}, mu = {wp['mu']:g} (T = {wp['exact']:.3g}): "
-             + "; ".join(f"{k} best {g.rel_error.min():.3f} in {g.loc[g.rel_error.idxmin(), 'cpu_time']:.2f} s"
-                         for k, g in t[np.isfinite(t.mfpt)].groupby("method")) + ".")
-    return files, text
-
-
 # ----------------------------------------------------------------------------------
 # the disc simulation: splitting on the event-driven engine against the hopping chain
 # fed by the flux measured in the same engine
 # ----------------------------------------------------------------------------------
 
-P_DEFAULTS = dict(enabled=True, N=40, W=0.2, h=1.16, t_warm=200.0, t_measure=200000.0, sample_dt=0.2,
-                  check_dt=0.2, decorrelation=10.0, perturbation=1e-9, n_trials=50, n_pilot=50,
-                  n_replicas=16, p_target=0.2, seed=11)
 register_section("rare_particles", {
-    "enabled": Field("bool"), "N": Field("int", lo=8), "W": Field("float", **POS), "h": Field("float", **POS),
-    "t_warm": Field("float", lo=0.0), "t_measure": Field("float", **POS), "sample_dt": Field("float", **POS),
-    "check_dt": Field("float", **POS), "decorrelation": Field("float", **POS), "perturbation": Field("float", lo=0.0),
-    "n_trials": Field("int", lo=2), "n_pilot": Field("int", lo=10), "n_replicas": Field("int", lo=2),
-    "p_target": Field("float", lo=0.0, lo_open=True, hi=0.9), "seed": SEED})
+    "enabled": Field("bool", True, "run this part (it needs minutes of disc simulation)"),
+    "N": Field("int", 40, "discs", lo=8),
+    "W": positive_float(0.2, "compartment width"),
+    "h": positive_float(1.16, "slit height"),
+    "t_warm": Field("float", 200.0, "simulated warm-up time", lo=0.0),
+    "t_measure": positive_float(200000.0, "simulated time of the direct run"),
+    "sample_dt": positive_float(0.2, "sampling interval of the direct run"),
+    "check_dt": positive_float(0.2, "longest stretch an FFS trial runs between looks"),
+    "decorrelation": positive_float(10.0, "simulated time between start states taken from the template"),
+    "perturbation": Field("float", 1e-9, "relative velocity kick at every branching", lo=0.0),
+    "n_trials": Field("int", 50, "FFS trials per interface", lo=2),
+    "n_pilot": Field("int", 50, "pilot trials per interface", lo=10),
+    "n_replicas": Field("int", 16, "FFS replicas", lo=2),
+    "p_target": Field("float", 0.2, "target conditional probability per interface", lo=0.0, lo_open=True, hi=0.9),
+    "seed": seed_field(11),
+}, "forward flux sampling on the disc simulation near the transition")
 
 
 def _disc_system(settings, ps):
@@ -292,11 +234,11 @@ def _ffs_disc_task(args):
             "replicas": r.n_replicas}
 
 
-@stage("rare_particles", reads=("system", "rare_particles"), version=4)  # 4: trials stop on the crossing event
+@stage("rare_particles", reads=("system", "rare_particles"))
 def _rare_particles(settings, deps, ctx):
     from reduced.switching import switching_times
 
-    ps = P_DEFAULTS | settings.get("rare_particles", {})
+    ps = settings["rare_particles"]
     if not ps["enabled"]:
         return None
     system = _disc_system(settings, ps)
@@ -330,54 +272,3 @@ def _run_disc_task(job):
     return _direct_disc_task(args) if kind == "direct" else _ffs_disc_task(args)
 
 
-@output("rare_particles", needs=("rare_particles",),
-        doc="splitting on the event-driven disc simulation near the transition, against the hopping chain "
-            "fed by the flux measured in the same simulation")
-def _write_rare_particles(values, out, settings):
-    v = values["rare_particles"]
-    if v is None:
-        return [], "Disabled (rare_particles.enabled = false)."
-    f = v["ffs"]
-    rows = [{"estimate": "FFS on the disc simulation", "mfpt": f["mfpt"], "stderr": f["stderr"], "cpu_time": f["cpu_time"]},
-            {"estimate": "direct disc simulation", "mfpt": v["direct_mfpt"], "stderr": v["direct_stderr"],
-             "cpu_time": v["direct_cpu"]},
-            {"estimate": "exact chain, measured flux", "mfpt": v["T_chain_measured"], "stderr": math.nan, "cpu_time": math.nan},
-            {"estimate": "exact chain, hydrodynamic flux", "mfpt": v["T_chain_hydro"], "stderr": math.nan, "cpu_time": math.nan}]
-    pd.DataFrame(rows).to_csv(out / "rare_particles.csv", index=False)
-    v["measured"].to_csv(out / "rare_particles_flux.csv", index=False)
-    N = v["N"]
-    fig = Figure(figsize=(9.0, 3.4), layout="constrained")
-    a, b = fig.subplots(1, 2)
-    m = v["measured"]
-    a.errorbar(m.N_side, m.F, yerr=m.F_err, fmt=".", ms=3, label="measured (disc simulation)")
-    n = np.arange(N + 1)
-    a.semilogy(n[1:], np.exp(v["hydro_logF"][1:]), "k-", lw=0.8, label="hydrodynamic theory")
-    a.set_xlabel("N_side")
-    a.set_ylabel("slit flux F")
-    a.legend(fontsize=7)
-    b.bar(n / N - 0.5, v["hist"] / v["hist"].sum(), width=1.0 / N)
-    for k in (v["nA"], v["nB"]):
-        b.axvline(k / N - 0.5, color="r", lw=0.8)
-    b.set_xlabel("eps")
-    b.set_ylabel("fraction of samples")
-    b.set_title(f"N = {N}, W = {v['W']}, h = {v['h']}: A, B at n = {v['nA']}, {v['nB']}", fontsize=9)
-    files = ["rare_particles.csv", "rare_particles_flux.csv"] + [p.name for p in save_figure(fig, out, "rare_particles")]
-    d = (f"{v['direct_mfpt']:.4g} +- {v['direct_stderr']:.2g} from {v['direct_passages']} passages"
-         if v["direct_mfpt"] is not None else f"not measurable ({v['direct_passages']} passages in t = {v['direct_time']:g})")
-    if v["direct_mfpt"] is not None:
-        gap = f["mfpt"] - v["direct_mfpt"]
-        err = math.hypot(f["stderr"], v["direct_stderr"])
-        d += f"; FFS minus direct = {gap:.3g} +- {err:.2g} ({gap / err:+.1f} SE)"
-    text = (f"N = {N} discs, W = {v['W']}, h = {v['h']} (simplified mu = {v['mu']:.2f}); first passage from n = {v['nA']} "
-            f"to n = {v['nB']} (the hydrodynamic eps* = {v['eps_star_hydro']:.3f}). FFS on the disc simulation: "
-            f"{f['mfpt']:.4g} +- {f['stderr']:.2g} ({f['replicas']} replicas, {f['trajectories']} trials, "
-            f"{f['pairs']:.3g} pair collisions, {f['cpu_time']:.0f} s CPU; interfaces at n = "
-            f"{', '.join(str(int(x)) for x in f['interfaces'])}). Direct disc simulation: {d} "
-            f"({v['direct_cpu']:.0f} s CPU). Exact chain with the flux measured in the direct run: "
-            f"{v['T_chain_measured']:.4g}; with the hydrodynamic flux: {v['T_chain_hydro']:.4g}. "
-            f"The two simulation estimates measure the same engine; the chains are Markov in n, which the "
-            f"disc system is not (its occupation histogram here has a central hump besides the two states, "
-            f"and quick back-and-forth recrossings of the slit inflate the measured F), so their distance "
-            f"from the simulation is the reduced model's error. Branching perturbs velocities by a relative "
-            f"1e-9 at constant energy; siblings decorrelate within ~2 time units (reduced/splitting_particles.py).")
-    return files, text

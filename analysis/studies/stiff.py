@@ -33,21 +33,28 @@ from reduced.flux import HydroFlux, log_slit_flux
 from reduced.hydro import constant_temperature_profile, solve_profile
 from reduced.models import SimplifiedFlux
 
-from ..scene import SEED, Field, register_section
-from ..stages import output, stage
+from ..scene import Field, register_section, seed_field
+from ..stages import stage
 from .common import relaxation_time
 
 REFUSALS = (ValueError, FloatingPointError)
 CELLS = []
-DEFAULTS = dict(quick=True, seed=10)
-register_section("stiff", {"quick": Field("bool"), "seed": SEED})
+register_section("stiff", {
+    "quick": Field("bool", True, "skip the slow cells"),
+    "seed": seed_field(10, "seed of the cells' random streams (one child per cell)"),
+}, "every component on extreme inputs")
 
 
-def cell(component, case, *, slow=False):
+def cell(component, case, *, slow=False, expect="accurate"):
     """Register a cell function ``f(rng) -> (error, tolerance, reference)``; ``slow``
-    cells run only in the full variant (``stiff.quick = false``)."""
+    cells run only in the full variant (``stiff.quick = false``); ``expect`` is the status
+    the cell must have ("accurate" or "refused"), so that a cell which starts refusing,
+    or starts answering where it should refuse, shows."""
+    if expect not in ("accurate", "refused"):
+        raise ValueError(f"expect must be 'accurate' or 'refused', got {expect!r}")
+
     def deco(func):
-        CELLS.append((component, case, slow, func))
+        CELLS.append((component, case, slow, expect, func))
         return func
     return deco
 
@@ -101,7 +108,7 @@ def _p4(rng):
     return _profile_cell(0.95, 2)
 
 
-@cell("profile solver", "e = 0.95, N = 1e6 (dense)")
+@cell("profile solver", "e = 0.95, N = 1e6 (dense)", expect="refused")
 def _p5(rng):
     return _profile_cell(0.95, 10 ** 6)
 
@@ -245,7 +252,7 @@ def _e3(rng):
     return _log_mfpt_against_wkb(10 ** 6, 6.0), 1e-5, "WKB asymptotics (well to saddle), exact as N -> inf"
 
 
-@cell("exact formulas", "N = 1e4, mu = 20: MFPT overflows double")
+@cell("exact formulas", "N = 1e4, mu = 20: MFPT overflows double", expect="refused")
 def _e4(rng):
     m = SimplifiedFlux(10 ** 4, 20.0)
     T = exact.mfpt(m, 9900, 100)
@@ -309,7 +316,7 @@ def _g2(rng):
     return abs(est / ex - 1.0), 0.03 / 4 * 2 + 4 * se / ex, "exact chain std; tolerance documented bias + 4 SE"
 
 
-@cell("Gillespie", "N = 1e6, t_end beyond double range")
+@cell("Gillespie", "N = 1e6, t_end beyond double range", expect="refused")
 def _g3(rng):
     gillespie.simulate(SimplifiedFlux(10 ** 6, 6.0), 1e300, 1e299, rng=rng)
     return np.inf, 0.0, "must refuse"
@@ -338,12 +345,12 @@ def _langevin_std(model, frac, rng, method="weak2", n_relax=400, n_grid=2 ** 14)
     return abs(est / ex - 1.0), bias + 4 * se / ex, "Fokker-Planck std; tolerance discretization bias + 4 SE"
 
 
-@cell("Langevin", "dt = 10 relaxation times (EM)")
+@cell("Langevin", "dt = 10 relaxation times (EM)", expect="refused")
 def _l1(rng):
     return _langevin_std(SimplifiedFlux(200, 6.0), 10.0, rng, method="em")
 
 
-@cell("Langevin", "dt = 2 relaxation times (weak2)")
+@cell("Langevin", "dt = 2 relaxation times (weak2)", expect="refused")
 def _l2(rng):
     return _langevin_std(SimplifiedFlux(200, 6.0), 2.0, rng)
 
@@ -353,12 +360,12 @@ def _l3(rng):
     return _langevin_std(SimplifiedFlux(10 ** 6, 6.0), 0.1, rng)
 
 
-@cell("Langevin", "N = 200, mu = 20 (EM, dt = 0.02 tau at the well, far beyond the stiff middle)")
+@cell("Langevin", "N = 200, mu = 20 (EM, dt = 0.02 tau at the well, far beyond the stiff middle)", expect="refused")
 def _l4(rng):
     return _langevin_std(SimplifiedFlux(200, 20.0), 0.02, rng, method="em")
 
 
-@cell("Langevin", "N = 1e6, mu = 20, default drift table")
+@cell("Langevin", "N = 1e6, mu = 20, default drift table", expect="refused")
 def _l4b(rng):
     return _langevin_std(SimplifiedFlux(10 ** 6, 20.0), 0.05, rng)
 
@@ -432,7 +439,7 @@ def _d2(rng):
         f"effusion S n(h) sqrt(T/2pi), barometric n; tolerance 4 Poisson SE + 3% density corrections ({crossings} crossings)"
 
 
-@cell("disc simulation", "slit at the floor, h = S/2")
+@cell("disc simulation", "slit at the floor, h = S/2", expect="refused")
 def _d3(rng):
     from particles import Simulation
     Simulation(System(), 100, System().S / 2, rng=rng)
@@ -456,7 +463,7 @@ def _d6(rng):
 
 # ---------------------------------------------------------------- the table
 
-def run_cell(component, case, func, rng):
+def run_cell(component, case, func, rng, expected="accurate"):
     t0 = time.perf_counter()
     try:
         err, tol, ref = func(rng)
@@ -464,28 +471,14 @@ def run_cell(component, case, func, rng):
         msg = ""
     except REFUSALS as exc:
         status, err, tol, ref, msg = "refused", np.nan, np.nan, "", f"{type(exc).__name__}: {exc}"
-    return dict(component=component, case=case, status=status, error=err, tolerance=tol, reference=ref,
-                message=msg, run_time=time.perf_counter() - t0)
+    return dict(component=component, case=case, status=status, expected=expected, error=err, tolerance=tol,
+                reference=ref, message=msg, run_time=time.perf_counter() - t0)
 
 
 @stage("stiff", reads=("stiff",))
 def _stiff(settings, deps, ctx):
-    v = DEFAULTS | settings.get("stiff", {})
+    v = settings["stiff"]
     seeds = np.random.SeedSequence(v["seed"]).spawn(len(CELLS))
-    rows = [run_cell(c, case, f, ss) for (c, case, slow, f), ss in zip(CELLS, seeds) if not (slow and v["quick"])]
+    rows = [run_cell(c, case, f, ss, expect) for (c, case, slow, expect, f), ss in zip(CELLS, seeds)
+            if not (slow and v["quick"])]
     return pd.DataFrame(rows)
-
-
-@output("stiff", needs=("stiff",), doc="every component on extreme inputs: accurate (error measured) or refused")
-def _write_stiff(values, out, settings):
-    t = values["stiff"]
-    t.to_csv(out / "stiff.csv", index=False)
-    lines = [f"{len(t)} cells: {int((t.status == 'accurate').sum())} accurate, {int((t.status == 'refused').sum())} "
-             f"refused, {int((t.status == 'WRONG').sum())} silent wrong answers (`stiff.csv`).", "",
-             "| component | case | status | error / tolerance | run time | reference or message |",
-             "|---|---|---|---|---|---|"]
-    for r in t.itertuples():
-        et = "" if r.status == "refused" else f"{r.error:.2g} / {r.tolerance:.2g}"
-        note = (r.message if r.status == "refused" else r.reference).replace("|", "\\|")
-        lines.append(f"| {r.component} | {r.case} | {r.status} | {et} | {r.run_time:.2f} s | {note} |")
-    return ["stiff.csv"], "\n".join(lines)

@@ -26,51 +26,36 @@ import math
 
 import numpy as np
 import pandas as pd
-from matplotlib.figure import Figure
 from scipy import stats
 
 from reduced import exact, gillespie, langevin
 from reduced.estimators import mfpt_estimate
 from reduced.models import SimplifiedFlux
-from reduced.switching import hysteresis_threshold, residence_times, survival_function
+from reduced.switching import hysteresis_threshold, residence_times, threshold_states
 
-from ..report import save_figure
-from ..scene import POS, SEED, Field, register_section
-from ..stages import output, stage
-from .common import list_of, relaxation_time
+from ..scene import Field, positive_float, register_section, seed_field
+from ..stages import stage
+from .common import relaxation_time
 
-DEFAULTS = dict(N=[10, 20, 30, 40, 60, 80, 120, 160, 240, 320], mu=[4.5, 5.0, 6.0], fraction=0.5,
-                target_switches=400, min_switches=50, max_events=4e8, max_steps=4e8, n_replicas=1,
-                dt_relax=0.025, seed=7)
 register_section("switching", {
-    "N": Field("list"), "mu": Field("list"), "fraction": Field("float", **POS, hi=0.95),
-    "target_switches": Field("int", lo=2), "min_switches": Field("int", lo=2),
-    "max_events": Field("float", **POS), "max_steps": Field("float", **POS), "n_replicas": Field("int", lo=1),
-    "dt_relax": Field("float", **POS, hi=0.5), "seed": SEED})
-
-
-def switching_settings(settings):
-    v = DEFAULTS | settings.get("switching", {})
-    v["N"] = list_of("switching", "N", v["N"], int, lo=4)
-    v["mu"] = list_of("switching", "mu", v["mu"], float, lo=4.0, lo_open=True)
-    return v
-
-
-def _section(settings):
-    return switching_settings({"switching": {k.split(".")[1]: val for k, val in settings.items()}})
-
-
-def thresholds(N, eps_in):
-    """Particle numbers of the hysteresis thresholds (as in ``reduced.estimators``)."""
-    n_hi = int(math.ceil(N * (0.5 + eps_in) - 1e-9))
-    return N - n_hi, n_hi
+    "N": Field("list", [10, 20, 30, 40, 60, 80, 120, 160, 240, 320], "N of the table", item=Field("int", lo=4, hi=10**7)),
+    "mu": Field("list", [4.5, 5.0, 6.0], "mu of the table (above the pitchfork)", item=Field("float", lo=4.0, lo_open=True)),
+    "fraction": positive_float(0.5, "hysteresis thresholds at +-fraction * eps*", hi=0.95),
+    "target_switches": Field("int", 400, "switches a simulation aims at", lo=2),
+    "min_switches": Field("int", 50, "fewest switches for a simulated estimate", lo=2),
+    "max_events": positive_float(4e8, "event budget of one Gillespie estimate"),
+    "max_steps": positive_float(4e8, "step budget of one Langevin estimate"),
+    "n_replicas": Field("int", 1, "replicas per simulated point", lo=1, hi=1000),
+    "dt_relax": positive_float(0.025, "Langevin time step, in relaxation times", hi=0.5),
+    "seed": seed_field(7),
+}, "mean switching times against N: exact chain, Fokker-Planck, Kramers, WKB, simulations")
 
 
 def exact_row(N, mu, fraction):
     """All reference switching times at one point, as logs (they overflow quickly)."""
     m = SimplifiedFlux(N, mu)
     eps_in = hysteresis_threshold(m, fraction)
-    lo, hi = thresholds(N, eps_in)
+    lo, hi = threshold_states(N, eps_in)
     dS, dS_fp = exact.wkb_barrier(m), exact.fp_barrier(m)
     log_k = exact.log_kramers_mfpt(m, "other_well")
     row = dict(N=N, mu=mu, eps_in=eps_in, dS=dS, dS_fp=dS_fp,
@@ -82,7 +67,7 @@ def exact_row(N, mu, fraction):
 
 @stage("switching_exact", reads=("switching.N", "switching.mu", "switching.fraction"))
 def _switching_exact(settings, deps, ctx):
-    v = _section(settings)
+    v = settings["switching"]
     return pd.DataFrame([exact_row(N, mu, v["fraction"]) for mu in v["mu"] for N in v["N"]])
 
 
@@ -106,7 +91,7 @@ def _budget(model, T, tau, v):
        reads=("switching.target_switches", "switching.min_switches", "switching.max_events",
               "switching.max_steps", "switching.n_replicas", "switching.dt_relax", "switching.seed"))
 def _switching_sim(settings, deps, ctx):
-    v = _section(settings)
+    v = settings["switching"]
     R = v["n_replicas"]
     rows, residences = [], {}
     for k, ex in enumerate(deps["switching_exact"].itertuples()):
@@ -150,76 +135,6 @@ def miss_growth(table):
     return pd.DataFrame(rows)
 
 
-@output("switching", needs=("switching_exact", "switching_sim"),
-        doc="mean first-passage times between the states: exact chain, Fokker-Planck, Kramers, WKB, simulations")
-def _write_switching(values, out, settings):
-    ex = values["switching_exact"]
-    sim, res = values["switching_sim"]["table"], values["switching_sim"]["residences"]
-    growth = miss_growth(ex)
-    ex.to_csv(out / "switching_exact.csv", index=False)
-    sim.to_csv(out / "switching_sim.csv", index=False)
-    growth.to_csv(out / "switching_miss_growth.csv", index=False)
-
-    fig = Figure(figsize=(11.0, 3.8), layout="constrained")
-    a, b, c = fig.subplots(1, 3)
-    for mu, g in ex.groupby("mu"):
-        (line,) = a.semilogy(g.N, np.exp(g.log_T_chain), lw=1.4, label=f"mu = {mu:g} chain")
-        col = line.get_color()
-        a.semilogy(g.N, np.exp(g.log_T_fp), "--", color=col, lw=1.0)
-        a.semilogy(g.N, np.exp(g.log_T_kramers), ":", color=col, lw=1.0)
-        a.semilogy(g.N, np.exp(g.log_T_wkb), "-.", color=col, lw=1.0)
-        s = sim[sim.mu == mu]
-        for meth, mk in (("gillespie", "o"), ("langevin-weak2", "s")):
-            q = s[s.method == meth]
-            a.errorbar(q.N, q.estimate, yerr=q.se, fmt=mk, mfc="none", color=col, ms=4, lw=0.8)
-        b.semilogy(g.N, np.exp(g.log_miss), "o-", color=col, ms=3, label=f"mu = {mu:g}")
-    a.set_xlabel("N")
-    a.set_ylabel("MFPT (1/F0)")
-    a.set_title("solid chain, -- Fokker-Planck, : Kramers, -. WKB;\no SSA, s Langevin", fontsize=8)
-    a.legend(fontsize=7)
-    b.set_xlabel("N")
-    b.set_ylabel("T_chain / T_FP")
-    b.set_title("how much the Langevin equation misses", fontsize=8)
-    b.legend(fontsize=7)
-    if res:
-        key = max((k for k in res if k[2] == "gillespie"), key=lambda k: res[k].size, default=next(iter(res)))
-        times = res[key]
-        t, S = survival_function(times)
-        row = sim[(sim.N == key[0]) & (sim.mu == key[1]) & (sim.method == key[2])].iloc[0]
-        c.semilogy(t, S, ".", ms=2, label=f"{key[2]}, N = {key[0]}, mu = {key[1]:g} ({times.size} residences)")
-        tt = np.linspace(0, t.max(), 100)
-        c.semilogy(tt, np.exp(-tt / row.exact_own), "k-", lw=1, label="exp(-t / exact MFPT)")
-        c.set_ylim(max(0.5 / times.size, 1e-4), 1.1)
-        c.set_xlabel("residence time")
-        c.set_ylabel("P(T > t)")
-        c.legend(fontsize=7)
-        pd.DataFrame({"t": t, "survival": S, "exponential": np.exp(-t / row.exact_own)}).to_csv(
-            out / "switching_survival.csv", index=False)
-    files = ["switching_exact.csv", "switching_sim.csv", "switching_miss_growth.csv"]
-    files += (["switching_survival.csv"] if res else []) + [p.name for p in save_figure(fig, out, "switching")]
-
-    lines = [f"Mean first-passage time between the hysteresis thresholds +-eps_in (half way to the stable "
-             f"states) for N in {sorted(map(int, ex.N.unique()))} and mu in {sorted(map(float, ex.mu.unique()))} (`switching_exact.csv`, "
-             "logs: the times overflow quickly)."]
-    if len(sim):
-        zs = {m: sim[sim.method == m].z.abs() for m in ("gillespie", "langevin-weak2")}
-        lines.append(f"Simulated where >= {switching_settings(settings)['min_switches']} switches fit the budget "
-                     f"({len(sim)} estimates, N up to {sim.N.max()}). |estimate - exact| / SE: Gillespie against the "
-                     f"chain median {zs['gillespie'].median():.2f}, max {zs['gillespie'].max():.2f}; Langevin against "
-                     f"the Fokker-Planck MFPT median {zs['langevin-weak2'].median():.2f}, max "
-                     f"{zs['langevin-weak2'].max():.2f}. The Langevin passage times carry the O(dt^1/2) bias of "
-                     "discretely monitored thresholds and reflected walls, largest at small N near mu = 4 where "
-                     "a few steps' noise spans the distance between threshold, saddle and wall (dt = "
-                     f"{switching_settings(settings)['dt_relax']:g} relaxation times here). Kolmogorov-Smirnov "
-                     f"against exp(-t/T_exact): smallest p-value {sim.ks_pvalue.min():.3g} (the residence time "
-                     "includes a relaxation into the well, so the law is exponential only for rare switching).")
-    for r in growth.itertuples():
-        lines.append(f"- mu = {r.mu:g}: the Langevin equation underestimates the switching time by a factor "
-                     f"{r.miss_at_largest_N:.3g} at N = {r.largest_N}; ln(T_chain/T_FP) grows with slope "
-                     f"{r.slope:.4g} per disc, against dS - dS_FP = {r.dS_minus_dS_fp:.4g} predicted.")
-    last = ex.groupby("mu").tail(1)
-    kw = ", ".join(f"mu = {r.mu:g}: Kramers/FP = {math.exp(r.log_T_kramers - r.log_T_fp):.3f}, "
-                   f"WKB/chain = {math.exp(r.log_T_wkb - r.log_T_chain):.3f}" for r in last.itertuples())
-    lines.append(f"Asymptotics at the largest N ({kw}): WKB = Kramers x exp(N (dS - dS_FP)), see the module "
-                 "docstring.")
-    return files, "\n".join(lines)
+@stage("switching_growth", needs=("switching_exact",))
+def _switching_growth(settings, deps, ctx):
+    return miss_growth(deps["switching_exact"])

@@ -27,37 +27,39 @@ import math
 
 import numpy as np
 import pandas as pd
-from matplotlib.figure import Figure
 
 from reduced import exact, gillespie, langevin
 from reduced.estimators import batch_means, exact_value
 from reduced.models import SimplifiedFlux
 
-from ..report import save_figure
-from ..scene import POS, SEED, Field, register_section
-from ..stages import output, stage
-from .common import list_of, relaxation_time
+from ..scene import Field, positive_float, register_section, seed_field
+from ..stages import stage
+from .common import relaxation_time
 
-DEFAULTS = dict(N=[50, 100, 200, 500, 1000, 2000, 5000, 10000], mu_min=4.001, mu_max=8.0, n_mu=48,
-                sim_N=[100, 1000, 10000], sim_mu=[4.2, 4.5, 5.0, 6.0, 8.0], n_relax=20000.0,
-                n_replicas=2, dt_relax=0.05, tolerance=0.05, seed=6)
+
+def _mu_rule(v):
+    if not v["mu_max"] > v["mu_min"]:
+        return f"mu_max must exceed mu_min, got mu_min = {v['mu_min']!r}, mu_max = {v['mu_max']!r}"
+    return None
+
+
+_ABOVE_4 = dict(lo=4.0, lo_open=True)
 register_section("variance", {
-    "N": Field("list"), "mu_min": Field("float", lo=4.0, lo_open=True), "mu_max": Field("float", lo=4.0, lo_open=True),
-    "n_mu": Field("int", lo=2), "sim_N": Field("list"), "sim_mu": Field("list"),
-    "n_relax": Field("float", lo=20.0), "n_replicas": Field("int", lo=1), "dt_relax": Field("float", **POS, hi=0.5),
-    "tolerance": Field("float", **POS), "seed": SEED})
+    "N": Field("list", [50, 100, 200, 500, 1000, 2000, 5000, 10000], "N of the exact table",
+               item=Field("int", lo=2, hi=10**8)),
+    "mu_min": Field("float", 4.001, "smallest mu of the exact table", **_ABOVE_4),
+    "mu_max": Field("float", 8.0, "largest mu of the exact table", **_ABOVE_4),
+    "n_mu": Field("int", 48, "mu values, spaced geometrically in mu - 4", lo=2, hi=100_000),
+    "sim_N": Field("list", [100, 1000, 10000], "N of the simulated points", item=Field("int", lo=2, hi=10**8)),
+    "sim_mu": Field("list", [4.2, 4.5, 5.0, 6.0, 8.0], "mu of the simulated points", item=Field("float", **_ABOVE_4)),
+    "n_relax": Field("float", 20000.0, "length of each simulated run, in linear relaxation times", lo=20.0),
+    "n_replicas": Field("int", 2, "replicas per simulated point", lo=1, hi=1000),
+    "dt_relax": positive_float(0.05, "Langevin time step, in relaxation times", hi=0.5),
+    "tolerance": positive_float(0.05, "relative distance from the formula that counts as 'holds'"),
+    "seed": seed_field(6),
+}, "the paper's std(eps) = [4N(mu-4)]^(-1/2) against the exact chain and simulations", rules=[_mu_rule])
 
 QUARTIC = 8.0 / 3.0  # p(x) ~ exp(s x^2 - QUARTIC x^4), x = N^(1/4) eps
-
-
-def variance_settings(settings):
-    v = DEFAULTS | settings.get("variance", {})
-    v["N"] = list_of("variance", "N", v["N"], int, lo=2)
-    v["sim_N"] = list_of("variance", "sim_N", v["sim_N"], int, lo=2)
-    v["sim_mu"] = list_of("variance", "sim_mu", v["sim_mu"], float, lo=4.0, lo_open=True)
-    if v["mu_max"] <= v["mu_min"]:
-        raise ValueError("variance.mu_max must exceed variance.mu_min")
-    return v
 
 
 def mu_grid(v):
@@ -96,7 +98,7 @@ def _exact_row(N, mu):
 
 @stage("variance_exact", reads=("variance.N", "variance.mu_min", "variance.mu_max", "variance.n_mu"))
 def _variance_exact(settings, deps, ctx):
-    v = variance_settings({"variance": {k.split(".")[1]: val for k, val in settings.items()}})
+    v = settings["variance"]
     rows = [_exact_row(N, mu) for N in v["N"] for mu in mu_grid(v)]
     table = pd.DataFrame(rows)
     s = np.geomspace(table.s.min(), table.s.max(), 200)
@@ -134,7 +136,7 @@ def _sim_point(N, mu, v, seed):
 @stage("variance_sim", reads=("variance.sim_N", "variance.sim_mu", "variance.n_relax", "variance.n_replicas",
                               "variance.dt_relax", "variance.seed"))
 def _variance_sim(settings, deps, ctx):
-    v = variance_settings({"variance": {k.split(".")[1]: val for k, val in settings.items()}})
+    v = settings["variance"]
     rows = [row for N in v["sim_N"] for mu in v["sim_mu"] for row in _sim_point(N, mu, v, v["seed"])]
     return pd.DataFrame(rows)
 
@@ -167,71 +169,6 @@ def validity_window(table, tolerance):
     return pd.DataFrame(rows)
 
 
-@output("variance", needs=("variance_exact", "variance_sim"),
-        doc="within-state std of eps against the paper's [4N(mu-4)]^(-1/2): exact chain, Fokker-Planck, "
-            "linear noise, Gillespie and Langevin")
-def _write_variance(values, out, settings):
-    v = variance_settings(settings)
-    table, limit = values["variance_exact"]["table"], values["variance_exact"]["limit"]
-    sim = values["variance_sim"]
-    win = validity_window(table, v["tolerance"])
-    table.to_csv(out / "variance_exact.csv", index=False)
-    limit.to_csv(out / "variance_scaling_limit.csv", index=False)
-    sim.to_csv(out / "variance_sim.csv", index=False)
-    win.to_csv(out / "variance_window.csv", index=False)
-
-    fig = Figure(figsize=(8.5, 4.2), layout="constrained")
-    ax = fig.subplots()
-    ax.axhspan(1 - v["tolerance"], 1 + v["tolerance"], color="0.9", label=f"within {v['tolerance']:.0%}")
-    colors = {}
-    for N, g in table.groupby("N"):
-        (line,) = ax.plot(g.s, g.R_chain, lw=1.2, label=f"N = {N} exact chain")
-        colors[N] = line.get_color()
-        ax.plot(g.s, g.R_fp, ls="--", lw=0.8, color=line.get_color())
-    big = table[table.N == table.N.max()]
-    ax.plot(big.s, big.R_lna, ls=":", color="k", lw=1.0, label=f"linear noise, N = {table.N.max()}")
-    ax.plot(limit.s, limit.R_limit, color="k", lw=1.8, alpha=0.6, label="N -> inf, quartic scaling law")
-    for meth, mk in (("gillespie", "o"), ("langevin-weak2", "s")):
-        g = sim[sim.method == meth]
-        ax.errorbar(g.s, g.estimate / g.std_paper, yerr=g.se / g.std_paper, fmt=mk, ms=4, mfc="none",
-                    color="k", lw=0.8, label=meth)
-    ax.set_xscale("log")
-    ax.set_xlabel("sqrt(N) (mu - 4)")
-    ax.set_ylabel("std(eps) * sqrt(4 N (mu - 4))")
-    ax.set_ylim(0.0, 1.6)
-    ax.legend(fontsize=7, ncol=2)
-    ax.set_title("dashed: Fokker-Planck; paper's formula = 1", fontsize=9)
-    files = ["variance_exact.csv", "variance_scaling_limit.csv", "variance_sim.csv", "variance_window.csv"]
-    files += [p.name for p in save_figure(fig, out, "variance")]
-
-    lines = [f"Ratio R = std(eps) / [4N(mu-4)]^(-1/2) of the exact within-state std (chain, halves) over "
-             f"{table.N.nunique()} values of N and {table.mu.nunique()} of mu in [{table.mu.min():.4g}, "
-             f"{table.mu.max():.4g}]. The paper's formula is within {v['tolerance']:.0%} of the exact std in "
-             "(computed on the grid, `variance_window.csv`):", ""]
-    for r in win.itertuples():
-        head = f"- N = {r.N}: R peaks at {r.R_max:.3f} (sqrt(N)(mu-4) = {r.s_at_R_max:.3g}); "
-        if np.isnan(r.mu_lo):
-            lines.append(head + "the formula is within the tolerance nowhere past the peak on the grid")
-        else:
-            lines.append(head + f"within {v['tolerance']:.0%} for {r.mu_lo:.4g} <= mu <= {r.mu_hi:.4g}, i.e. "
-                         f"{r.s_lo:.3g} <= sqrt(N)(mu-4) <= {r.s_hi:.3g} ({r.n_points} grid points"
-                         + (": R only crosses the band)" if r.n_points == 1 else ")"))
-    last = win.iloc[-1]
-    if not np.isnan(last.mu_lo):
-        lines += ["", f"At the largest N = {int(last.N)} the window is {last.s_lo:.3g} <= sqrt(N)(mu-4) (below: the "
-                      f"critical region mu - 4 ~ N^(-1/2), where R overshoots and then falls towards 0) and "
-                      f"mu - 4 <= {last.mu_hi - 4:.3g} (above: the nonlinearity of the drift, where the exact "
-                      "linear-noise variance departs from its leading order)."]
-    inside = np.abs(limit.R_limit.to_numpy() - 1) <= v["tolerance"]
-    stays = np.flip(np.logical_and.accumulate(np.flip(inside)))  # within from here on
-    if stays.any():
-        lines.append(f"In the N -> infinity scaling limit p(x) ~ exp(s x^2 - (8/3) x^4) the ratio stays within "
-                     f"{v['tolerance']:.0%} for s >= {limit.s[stays].min():.3g}; below, it first overshoots "
-                     f"(max R = {limit.R_limit.max():.3f} at s = {limit.s[limit.R_limit.idxmax()]:.3g}: the two "
-                     "states merge and the half-distribution broadens) and then falls to 0 as s -> 0.")
-    z = sim.z_own.abs()
-    lines += ["", f"Simulations ({len(sim)} estimates, {sim.N.nunique()} N x {sim.mu.nunique()} mu, "
-                  f"{v['n_relax']:g} relaxation times x {v['n_replicas']} replicas each): |estimate - exact of "
-                  f"their own model| / SE has median {z.median():.2f} and maximum {z.max():.2f} (Gillespie against "
-                  "the chain, Langevin against the Fokker-Planck density)."]
-    return files, "\n".join(lines)
+@stage("variance_window", reads=("variance.tolerance",), needs=("variance_exact",))
+def _variance_window(settings, deps, ctx):
+    return validity_window(deps["variance_exact"]["table"], settings["variance"]["tolerance"])

@@ -33,17 +33,14 @@ import time
 
 import numpy as np
 import pandas as pd
-from matplotlib.figure import Figure
-from matplotlib.ticker import NullFormatter
 
 from reduced import gillespie, langevin
 from reduced.estimators import batch_means, exact_value, mfpt_estimate
 from reduced.models import SimplifiedFlux
 from reduced.switching import hysteresis_threshold
 
-from ..report import save_figure
-from ..scene import SEED, Field, register_section
-from ..stages import output, stage
+from ..scene import Field, positive_float, register_section, seed_field
+from ..stages import stage
 from ..work_precision import error_vs_time
 from .common import relaxation_time
 
@@ -55,21 +52,18 @@ REGIMES = {
 # Langevin steps per sampling interval (dt_sample = 0.8 tau): dt = 0.2, 0.05, 0.0125 tau
 # for Euler-Maruyama, 0.8, 0.2, 0.05 tau for the weak order 2 scheme
 STEPS = {"em": (4, 16, 64), "weak2": (1, 4, 16)}
-DEFAULTS = dict(budget=20000.0, n_budgets=3, sdeint_budget=100.0, mfpt_switches=400.0, n_replicas=2,
-                weak_order_relax=1e6, targets=[0.1, 0.03, 0.01, 0.003], seed=9)
-register_section("work-precision", {
-    "budget": Field("float", lo=100.0), "n_budgets": Field("int", lo=1, hi=6), "sdeint_budget": Field("float", lo=50.0),
-    "mfpt_switches": Field("float", lo=30.0), "n_replicas": Field("int", lo=1),
-    "weak_order_relax": Field("float", lo=1e4), "targets": Field("list"), "seed": SEED})
 SECTION = "work-precision"
-
-
-def wp_settings(settings):
-    return DEFAULTS | settings.get(SECTION, {})
-
-
-def _section(settings):
-    return wp_settings({SECTION: {k.split(".", 1)[1]: v for k, v in settings.items()}})
+register_section(SECTION, {
+    "budget": Field("float", 20000.0, "simulated time of the largest run, in relaxation times", lo=100.0),
+    "n_budgets": Field("int", 3, "run lengths per method, each 4 times the last", lo=1, hi=6),
+    "sdeint_budget": Field("float", 100.0, "simulated time of the sdeint runs, in relaxation times", lo=50.0),
+    "mfpt_switches": Field("float", 400.0, "switching regime: expected switches of the largest run", lo=30.0),
+    "n_replicas": Field("int", 2, "replicas per run", lo=1, hi=1000),
+    "weak_order_relax": Field("float", 1e6, "length of the weak-order runs, in relaxation times", lo=1e4),
+    "targets": Field("list", [0.1, 0.03, 0.01, 0.003], "relative accuracies for the cheapest-method table",
+                     item=positive_float(None)),
+    "seed": seed_field(9),
+}, "error against CPU time for every method and estimator")
 
 
 def _runs(regime, tau, T_switch, v):
@@ -102,7 +96,7 @@ def _exact_cost(model, estimator, eps_in):
 @stage("work_precision", reads=(f"{SECTION}.budget", f"{SECTION}.n_budgets", f"{SECTION}.sdeint_budget",
                                 f"{SECTION}.mfpt_switches", f"{SECTION}.n_replicas", f"{SECTION}.seed"))
 def _work_precision(settings, deps, ctx):
-    v = _section(settings)
+    v = settings[SECTION]
     tables, exact_rows = [], []
     for j, (name, reg) in enumerate(REGIMES.items()):
         m = SimplifiedFlux(reg["N"], reg["mu"])
@@ -157,7 +151,7 @@ def _tau_leap_rows(model, est, runs, tau_error, seed, kw):
 
 @stage("weak_order", reads=(f"{SECTION}.weak_order_relax", f"{SECTION}.n_replicas", f"{SECTION}.seed"))
 def _weak_order(settings, deps, ctx):
-    v = _section(settings)
+    v = settings[SECTION]
     m = SimplifiedFlux(200, 6.0)
     tau, _ = relaxation_time(m)
     var_fp = exact_value(m, "well_std", of="diffusion") ** 2
@@ -205,77 +199,7 @@ def cheapest(table, exact, targets):
     return pd.DataFrame(rows)
 
 
-def _label(r):
-    if r.method in ("ssa", "exact-chain", "exact-diffusion"):
-        return r.method
-    if r.method == "tau-leap":
-        return f"tau-leap {r.tau_error:g}"
-    return f"{r.method} dt={r.dt_over_tau:.3g}tau"
-
-
-@output("work-precision", needs=("work_precision", "weak_order"),
-        doc="error against CPU time for every method and estimator, the cheapest method per accuracy, weak orders")
-def _write_wp(values, out, settings):
-    v = wp_settings(settings)
-    table, exact = values["work_precision"]["table"], values["work_precision"]["exact"]
-    wo, orders = values["weak_order"]["table"], values["weak_order"]["orders"]
-    targets = [float(a) for a in v["targets"]]
-    best = cheapest(table, exact, targets)
-    table.to_csv(out / "work_precision.csv", index=False)
-    exact.to_csv(out / "work_precision_exact_cost.csv", index=False)
-    best.to_csv(out / "work_precision_cheapest.csv", index=False)
-    wo.to_csv(out / "weak_order.csv", index=False)
-    orders.to_csv(out / "weak_order_fit.csv", index=False)
-
-    fig = Figure(figsize=(13.0, 4.2), layout="constrained")
-    axs = fig.subplots(1, 4)
-    for ax, (regime, g) in zip(axs, table.groupby("regime", sort=False)):
-        g = g.dropna(subset=["se"])
-        ref = g.exact_chain.abs().iloc[0]
-        g = g.assign(label=[_label(r) for r in g.itertuples()])
-        for lab, q in g.groupby("label", sort=False):
-            q = q.sort_values("cpu_time")
-            ax.loglog(q.cpu_time, (q.error_chain.abs() / ref).clip(lower=1e-6), "o-", ms=3, lw=0.8, label=lab)
-        # sampling floor: the smallest SE * sqrt(cpu) of any method (SE ~ cpu^-1/2 at fixed setting)
-        k = (g.se / ref * np.sqrt(g.cpu_time)).min()
-        c = np.geomspace(g.cpu_time.min() / 3, g.cpu_time.max() * 10, 20)
-        ax.loglog(c, k / np.sqrt(c), "k--", lw=1.0, label="sampling floor (best SE)")
-        fp = g[g.method.isin(["em", "weak2"])].exact_own
-        if len(fp):
-            ax.axhline(abs(fp.iloc[0] - g.exact_chain.iloc[0]) / ref, color="r", lw=0.8, ls=":",
-                       label="diffusion approx. error")
-        for r in exact[exact.regime == regime].itertuples():
-            ax.axvline(r.cpu_time, color="0.5", lw=0.8, ls="-." if r.method.endswith("chain") else ":")
-        ax.set_title(f"{regime}: {g.estimator.iloc[0]}, N = {g.N.iloc[0]}, mu = {g.mu.iloc[0]:g}", fontsize=8)
-        ax.set_xlabel("CPU time (s)")
-        ax.set_ylabel("|error| / exact (chain)")
-        ax.legend(fontsize=5, ncol=2)
-    ax = axs[-1]
-    for meth, g in wo.groupby("method", sort=False):
-        ax.errorbar(g.dt_over_tau, g.rel_bias.abs(), yerr=2 * g.rel_se, fmt="o-", ms=3, label=meth)
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.xaxis.set_minor_formatter(NullFormatter())
-    ax.yaxis.set_minor_formatter(NullFormatter())
-    ax.set_xlabel("dt / tau")
-    ax.set_ylabel("|bias| of var(eps) / var_FP")
-    ax.set_title("weak order, N = 200, mu = 6", fontsize=8)
-    ax.legend(fontsize=7)
-    files = ["work_precision.csv", "work_precision_exact_cost.csv", "work_precision_cheapest.csv", "weak_order.csv",
-             "weak_order_fit.csv"] + [p.name for p in save_figure(fig, out, "work_precision")]
-
-    lines = ["Cheapest simulation that reached an accuracy a, i.e. |error| + 2 SE <= a relative to the chain's "
-             "exact value, in this run (`work_precision_cheapest.csv`); the exact formula's own cost at the end:", ""]
-    for regime, g in best.groupby("regime", sort=False):
-        parts = []
-        for r in g.itertuples():
-            if r.method == "none":
-                parts.append(f"a = {r.target:g}: not reached within the budget (best bound {r.bound:.2g})")
-            else:
-                parts.append(f"a = {r.target:g}: {_label(r)} ({r.cpu_time:.3g} s)")
-        lines.append(f"- {regime}: " + "; ".join(parts) + f". Exact chain: {g.exact_chain_cpu.iloc[0]:.2g} s.")
-    lines += ["", "Weak order on the stationary variance (slope of log|bias| against log dt):"]
-    for r in orders.itertuples():
-        lines.append(f"- {r.method}: {r.measured_order:.2f} (nominal {r.nominal_order}; smallest |bias|/SE "
-                     f"{r.min_bias_over_se:.1f})")
-    return files, "\n".join(lines)
+@stage("work_precision_cheapest", reads=(f"{SECTION}.targets",), needs=("work_precision",))
+def _cheapest(settings, deps, ctx):
+    wp = deps["work_precision"]
+    return cheapest(wp["table"], wp["exact"], [float(a) for a in settings[SECTION]["targets"]])

@@ -1,0 +1,114 @@
+"""Estimators on disc runs: moments of eps with batch-means errors, the integrated
+autocorrelation time, the measured slit flux, the chain fed by it, and the finite-N
+critical height from the Binder cumulant.
+
+**Critical heights at finite N.** The theories' h_c is where the symmetric state loses
+stability. For finite N we use the height at which the Binder cumulant
+``U = 1 - <eps^4> / (3 <eps^2>^2)`` of eps crosses ``U* = 1 - Gamma(1/4)^2 / (12
+Gamma(3/4)^2) = 0.2705``, its value for the critical law ``p ~ exp(-c x^4)`` of the
+simplified model at mu = 4 (any c; docs/physics.md, 'The critical point'): U rises from
+about 0 (one Gaussian peak) to about 2/3 (two sharp peaks). It needs no switching: runs
+that stay in one state give the same moments of eps^2 and eps^4.
+"""
+
+import math
+
+import numpy as np
+import pandas as pd
+from scipy.special import gamma
+
+from reduced import exact
+from reduced.estimators import batch_means
+from reduced.flux import flux_table
+from reduced.models import TabulatedFlux
+
+U_STAR = 1.0 - gamma(0.25) ** 2 / (12.0 * gamma(0.75) ** 2)
+
+
+def eps_statistics(runs):
+    """Pooled statistics of eps after the warm-up, with batch-means standard errors."""
+    eps = np.array([r["eps"][r["t"] >= r["t_warmup"]] for r in runs])
+    n_b = max(4, min(20, eps.shape[1] // 10))
+    mean_abs, se_abs = batch_means(eps, "mean_abs", n_batches=n_b)
+    m2, se2 = batch_means(eps, "second_moment", n_batches=n_b)
+    blocks = np.array_split(eps, n_b, axis=1)
+    U = [1.0 - np.mean(b**4) / (3.0 * np.mean(b**2) ** 2) for b in blocks]
+    e2 = np.mean(eps**2)
+    binder = 1.0 - np.mean(eps**4) / (3.0 * e2 * e2)
+    a = np.abs(eps)
+    folded = mean_abs > 3.0 * a.std()  # two separated states: fold them onto one
+    within = batch_means(a if folded else eps, "well_std", n_batches=n_b)
+    # integrated autocorrelation time of the same observable from the batch means:
+    # SE(mean)^2 = 2 tau Var / (total time)
+    obs = a if folded else eps
+    dt = float(np.median(np.diff(runs[0]["t"])))
+    bm = np.array([b.mean() for b in np.array_split(obs, n_b, axis=1)])
+    tau = (bm.var(ddof=1) / n_b) * obs.size * dt / (2.0 * obs.var())
+    return dict(mean_abs=mean_abs, mean_abs_se=se_abs, second=m2, second_se=se2, binder=binder,
+                binder_se=float(np.std(U, ddof=1) / math.sqrt(n_b)), std_within=within[0],
+                std_within_se=within[1], folded=bool(folded), samples=int(eps.size),
+                tau_int=float(tau), tau_int_rel_se=math.sqrt(2.0 / (n_b - 1)),
+                cpu_time=float(sum(r["cpu_time"] for r in runs)),
+                pair_collisions=int(sum(r["counts"]["pair"] for r in runs)))
+
+
+def measured_flux(runs, min_crossings=20):
+    """Pooled measured F(N_side) (both sides) with Poisson errors, states with at least
+    ``min_crossings`` crossings."""
+    df = pd.concat([r["crossings"] for r in runs])
+    df = df[df.side == "both"].groupby("N_side", as_index=False)[["crossings", "time"]].sum()
+    df = df[df.crossings >= min_crossings]
+    df["F"] = df.crossings / df.time
+    df["F_err"] = np.sqrt(df.crossings) / df.time
+    return df
+
+
+def window_chain_statistics(flux, N):
+    """Stationary <|eps|> and within-state std of the hopping chain fed by a measured
+    flux, restricted to the window of states whose rates were both measured (reflecting
+    at its ends): detailed balance pi(n+1)/pi(n) = F(N-n)/F(n+1) needs F at n+1 and N-n."""
+    F = dict(zip(flux.N_side.astype(int), flux.F))
+    n_ok = [n for n in range(N) if (n + 1) in F and (N - n) in F and F[n + 1] > 0 and F[N - n] > 0]
+    if len(n_ok) < 3:
+        return dict(mean_abs=np.nan, std_abs=np.nan, rms=np.nan, states=0, tau_abs=np.nan, tau_eps=np.nan)
+    # the longest run of consecutive states around the most visited region
+    runs, cur = [], [n_ok[0]]
+    for n in n_ok[1:]:
+        if n == cur[-1] + 1:
+            cur.append(n)
+        else:
+            runs.append(cur)
+            cur = [n]
+    runs.append(cur)
+    win = max(runs, key=len)
+    n = np.arange(win[0], win[-1] + 2)
+    lp = np.concatenate([[0.0], np.cumsum([math.log(F[N - k]) - math.log(F[k + 1]) for k in n[:-1]])])
+    p = np.exp(lp - lp.max())
+    p /= p.sum()
+    eps = n / N - 0.5
+    a = np.abs(eps)
+    mean_abs = float(p @ a)
+    log_up = np.array([math.log(F[N - k]) for k in n[:-1]] + [0.0])
+    tau = {obs: exact.birth_death_autocorrelation_time(lp, log_up, f) for obs, f in (("abs", a), ("eps", eps))}
+    return dict(mean_abs=mean_abs, std_abs=float(np.sqrt(p @ (a - mean_abs) ** 2)),
+                rms=float(np.sqrt(p @ eps**2)), states=int(n.size), tau_abs=tau["abs"], tau_eps=tau["eps"])
+
+
+def hydro_models(s, N, hs):
+    """Hydrodynamic flux models at each h, from ONE cached flux table over (n, h): a
+    profile gives the flux at every height, so each n is solved once for all h."""
+    n = np.arange(1, N + 1, dtype=float)
+    grid = np.unique(np.asarray(hs, dtype=float))  # the table wants increasing heights
+    tab = flux_table(s, n / s.W, grid)
+    models = {float(h): TabulatedFlux(N, n, np.exp(tab.log_flux[:, j])) for j, h in enumerate(grid)}
+    return [models[float(h)] for h in hs]
+
+
+def binder_crossing(h, U, target=U_STAR):
+    """First h where U crosses ``target`` upwards (linear interpolation), or NaN."""
+    h, U = np.asarray(h), np.asarray(U)
+    k = np.nonzero((U[:-1] < target) & (U[1:] >= target))[0]
+    if k.size == 0:
+        return np.nan
+    i = k[0]
+    return float(h[i] + (target - U[i]) * (h[i + 1] - h[i]) / (U[i + 1] - U[i]))
