@@ -126,8 +126,9 @@ def executor(scheduler=None, max_workers=None, timeout=CONNECT_TIMEOUT):
         yield pool
     except BaseException:
         # Ctrl-C or a failed task: drop what has not started and stop what runs now
+        running = list((getattr(pool, "_processes", None) or {}).values())
         pool.shutdown(wait=False, cancel_futures=True)
-        for proc in list(getattr(pool, "_processes", {}).values()):
+        for proc in running:
             proc.terminate()
         raise
     else:

@@ -73,8 +73,11 @@ class OutputFolder:
         return name
 
     def begin(self, what):
-        """Mark the folder as being written."""
+        """Mark the folder as being written (and sweep temporary files an interrupted
+        run left behind)."""
         self.path.mkdir(parents=True, exist_ok=True)
+        for stale in self.path.glob(".*.tmp"):
+            stale.unlink(missing_ok=True)
         atomic_write(self.path / MARKER, lambda tmp: Path(tmp).write_text(
             f"{what} is writing this folder or was interrupted while writing it; its files may mix two runs. "
             "Rerun it: stages that finished come from the cache.\n", encoding="utf-8"))

@@ -43,3 +43,61 @@ def test_dask_cluster_agrees_with_local_processes(tmp_path):
     (tmp_path / "scene.toml").write_text(other)
     rec = run_mod.run_scene(tmp_path / "scene.toml", tmp_path / "other", cache=False, max_workers=1)
     assert (tmp_path / "other" / "hopping_eps.csv").read_text() != local
+
+
+# -- a scheduler address that is not a Dask scheduler: one clear error, quickly ------------
+
+import socket  # noqa: E402
+import threading  # noqa: E402
+import time  # noqa: E402
+
+from analysis.executors import executor, probe_scheduler  # noqa: E402
+
+
+def _free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_a_refused_connection_is_one_error_naming_the_address():
+    port = _free_port()
+    t = time.monotonic()
+    with pytest.raises(ValueError, match=f"127.0.0.1:{port}.*refused"):
+        with executor(f"tcp://127.0.0.1:{port}", timeout=5.0):
+            pass
+    assert time.monotonic() - t < 5.0
+
+
+def test_a_port_that_never_answers_times_out():
+    with socket.socket() as server:
+        server.bind(("127.0.0.1", 0))
+        server.listen(1)  # the kernel completes the connection; nobody ever writes
+        addr = "tcp://127.0.0.1:%d" % server.getsockname()[1]
+        t = time.monotonic()
+        with pytest.raises(ValueError, match="no Dask scheduler answered at .* within 0.5 s"):
+            probe_scheduler(addr, timeout=0.5)
+        assert time.monotonic() - t < 3.0
+
+
+def test_a_service_that_speaks_another_protocol_is_refused_without_reading_its_length():
+    with socket.socket() as server:
+        server.bind(("127.0.0.1", 0))
+        server.listen(1)
+
+        def banner():
+            conn, _ = server.accept()
+            with conn:
+                conn.sendall(b"SSH-2.0-OpenSSH_9.2\r\n")  # what a server that speaks first sends
+                time.sleep(0.5)
+
+        th = threading.Thread(target=banner, daemon=True)
+        th.start()
+        with pytest.raises(ValueError, match="does not speak the Dask protocol"):
+            probe_scheduler("127.0.0.1:%d" % server.getsockname()[1], timeout=2.0)
+        th.join()
+
+
+def test_a_malformed_address_is_refused():
+    with pytest.raises(ValueError, match="not an address"):
+        probe_scheduler("tcp://localhost:notaport")

@@ -122,3 +122,85 @@ def test_hydrodynamic_rates_are_solved_once_and_reused(tmp_path, monkeypatch):
     rec = run_mod.run_scene(_write(tmp_path, HYDRO_HOPPING.replace("seed = 1", "seed = 2"), "s2.toml"),
                             tmp_path / "o2", **kw)
     assert rec.ran == ["hopping"]
+
+
+# -- the cache contract: keys cover defaults and code; entries are checksummed -------------
+
+from dataclasses import replace  # noqa: E402
+
+from analysis import scene as scene_mod  # noqa: E402
+from analysis import stages  # noqa: E402
+
+TWO = """
+name = "t-two"
+outputs = ["bifurcation_simplified", "hopping"]
+[bifurcation]
+N = 200
+n_h = 6
+[hopping]
+N = 20
+t_end = 50.0
+n_replicas = 1
+"""
+
+
+def test_changing_a_default_recomputes_the_stages_that_read_it(tmp_path, monkeypatch):
+    scene = _write(tmp_path, TWO)
+    kw = dict(cache=tmp_path / "c", max_workers=1, progress=False)
+    run_mod.run_scene(scene, tmp_path / "o1", **kw)
+    sec = scene_mod.SCHEMA["hopping"]
+    fields = dict(sec.fields, dt_sample=replace(sec.fields["dt_sample"], default=0.5))
+    monkeypatch.setitem(scene_mod.SCHEMA, "hopping", replace(sec, fields=fields))
+    rec = run_mod.run_scene(scene, tmp_path / "o2", **kw)
+    assert rec.ran == ["hopping"] and rec.cached == ["bifurcation_simplified"]
+    assert len((tmp_path / "o2" / "hopping_eps.csv").read_text()) > len((tmp_path / "o1" / "hopping_eps.csv").read_text())
+
+
+def test_changing_one_line_of_a_kernel_recomputes_the_stages_that_import_it(tmp_path, monkeypatch):
+    scene = _write(tmp_path, TWO)
+    kw = dict(cache=tmp_path / "c", max_workers=1, progress=False)
+    run_mod.run_scene(scene, tmp_path / "o1", **kw)
+    assert "reduced._gillespie" in stages.code_modules("analysis.studies.hopping")
+    assert "reduced._gillespie" not in stages.code_modules("analysis.studies.theory")
+    original = stages._source
+
+    def edited(module):
+        src = original(module)
+        return src.replace(b"HOLD_MAX = 1e300", b"HOLD_MAX = 1e300  # one line changed") if module == "reduced._gillespie" else src
+
+    monkeypatch.setattr(stages, "_source", edited)
+    rec = run_mod.run_scene(scene, tmp_path / "o2", **kw)
+    assert rec.ran == ["hopping"] and rec.cached == ["bifurcation_simplified"]
+
+
+def test_a_flipped_byte_in_a_stage_entry_is_caught_and_recomputed(tmp_path):
+    scene = _write(tmp_path, TWO)
+    kw = dict(cache=tmp_path / "c", max_workers=1, progress=False)
+    run_mod.run_scene(scene, tmp_path / "o1", **kw)
+    (entry,) = (tmp_path / "c" / "stages").glob("hopping-*.pkl")
+    blob = bytearray(entry.read_bytes())
+    k = blob.index(b"\x00\x00\x00", len(blob) // 2)  # inside the pickled arrays
+    blob[k] ^= 0x01
+    entry.write_bytes(bytes(blob))
+    rec = run_mod.run_scene(scene, tmp_path / "o2", **kw)
+    assert rec.ran == ["hopping"]
+    assert (tmp_path / "o2" / "hopping_eps.csv").read_text() == (tmp_path / "o1" / "hopping_eps.csv").read_text()
+
+
+def test_an_unwritable_cache_runs_uncached_with_one_warning(tmp_path):
+    blocker = tmp_path / "not-a-folder"
+    blocker.write_text("x")
+    with pytest.warns(RuntimeWarning, match="cannot be written") as caught:
+        rec = run_mod.run_scene(_write(tmp_path, TWO), tmp_path / "o", cache=blocker, max_workers=1, progress=False)
+    assert len([w for w in caught if "cannot be written" in str(w.message)]) == 1
+    assert sorted(rec.ran) == ["bifurcation_simplified", "hopping"] and rec.cache is None
+    assert (tmp_path / "o" / "hopping_eps.csv").exists() and "Caching was off" in (tmp_path / "o" / "report.md").read_text()
+
+
+def test_every_setting_a_stage_reads_is_declared_with_a_default():
+    resolved = scene_mod.resolve({})
+    for st in stages.STAGES.values():
+        for path in st.reads:
+            section, _, key = path.partition(".")
+            assert section in resolved, (st.name, path)
+            assert not key or key in resolved[section], (st.name, path)
