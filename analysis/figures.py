@@ -18,14 +18,14 @@ def profiles_figure(full, const, *, title="", simulation=None):
     full theory and eq. const); ``simulation``: an optional measured table z, n, T."""
     fig = Figure(figsize=(8.0, 3.4), layout="constrained")
     ax_n, ax_T = fig.subplots(1, 2)
-    for ax, col, label in ((ax_n, "n", "n(z)"), (ax_T, "T", "T(z)")):
+    for ax, col, label in ((ax_n, "n", "density n(z)  [discs / L^2]"), (ax_T, "T", "temperature T(z)  [L g]")):
         ax.plot(full.z, full[col], "-", color="C0", label="full theory (eqs. equ-bound)")
         ax.plot(const.z, const[col], "--", color="C1", label="constant T (eq. const)")
         if simulation is not None:
-            ax.plot(simulation["z"], simulation[col], "o", ms=3, color="k", label="simulation")
-        ax.set_xlabel("z")
+            ax.plot(simulation["z"], simulation[col], "o", ms=3, color="k", label="disc simulation")
+        ax.set_xlabel("height z  [L]")
         ax.set_ylabel(label)
-    ax_n.legend(fontsize=8)
+    ax_n.legend(loc="upper right")
     if title:
         fig.suptitle(title, fontsize=10)
     return fig
@@ -49,11 +49,13 @@ def bifurcation_figure(full, simplified, leading_order, critical, *, title=""):
     ax.plot(leading_order.h, leading_order.eps, ":", color="C3", label="leading order sqrt(3(mu-4)/16)")
     ax.plot(leading_order.h, -leading_order.eps, ":", color="C3")
     for theory, h_c in critical.items():
-        ax.axvline(h_c, color=colors.get(theory, "k"), lw=0.6, alpha=0.6)
-    ax.set_xlabel("h")
-    ax.set_ylabel("eps = N_l/N - 1/2")
+        ax.axvline(h_c, color=colors.get(theory, "k"), lw=0.6, ls=":")
+        ax.annotate(f"h_c {theory}", (h_c, -0.53), rotation=90, fontsize=6, va="bottom", ha="right",
+                    color=colors.get(theory, "k"))
+    ax.set_xlabel("slit height h  [L]")
+    ax.set_ylabel("eps = N_left/N - 1/2")
     ax.set_ylim(-0.55, 0.55)
-    ax.legend(fontsize=7, loc="upper left")
+    ax.legend(loc="upper left")
     if title:
         ax.set_title(title, fontsize=10)
     return fig

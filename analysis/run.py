@@ -13,6 +13,7 @@ from . import outputs, studies  # noqa: F401  (register outputs and stages)
 from .executors import executor
 from .report import OutputFolder, report_text
 from .stages import OUTPUTS, STAGES, Context, plan, run_stages, writable
+from .style import styled
 
 
 def load_scene(name_or_path):
@@ -43,9 +44,12 @@ def read_settings(names, settings):
 
 
 def run_scene(name_or_path, out=None, *, quick=False, scheduler=None, max_workers=None, cache=None,
-              progress=True):
+              progress=True, outputs=None):
     """Run a scene (built-in name or TOML path). Returns the :class:`RunRecord` with the
     stages that ran and those loaded from the cache, ``files`` and ``out``.
+
+    ``outputs``: write these outputs instead of the scene's own (its settings still apply;
+    the default folder is then ``results/SCENE-OUTPUT``).
 
     ``cache``: the cache folder (default ``$SANDDEMON_CACHE`` or ``~/.cache/sanddemon``),
     or False for none. ``max_workers``: local worker processes (>= 1; 1 runs everything
@@ -54,18 +58,25 @@ def run_scene(name_or_path, out=None, *, quick=False, scheduler=None, max_worker
     if max_workers is not None:
         max_workers = validation.integer("max_workers", max_workers, lo=1)
     sc = load_scene(name_or_path)
+    if outputs is not None:
+        for item in outputs:
+            if item not in OUTPUTS:
+                raise ValueError(f"outputs: unknown output {item!r}; known: {sorted(OUTPUTS)}")
+        sc = dict(sc, outputs=list(outputs))
     settings = scene_mod.settings(sc, quick=quick)
     ex = settings["executor"]
-    folder = _output_folder(Path(out) if out else Path("results") / sc["name"])
+    default = sc["name"] if outputs is None else f"{sc['name']}-{outputs[-1]}"
+    folder = _output_folder(Path(out) if out else Path("results") / default)
     names = plan(sc["outputs"])
     t0 = time.perf_counter()
     with executor(scheduler or ex["scheduler"] or None, max_workers or ex["max_workers"] or None) as pool:
         rec = run_stages(names, settings, Context(executor=pool, quick=quick, progress=progress), cache=cache)
     folder.begin(f"sanddemon run {sc['name']}")
     sections = []
-    for name in sc["outputs"]:
-        o = OUTPUTS[name]
-        sections.append((f"{name}: {o.doc}", o.writer(rec.values, folder, settings)))
+    with styled():
+        for name in sc["outputs"]:
+            o = OUTPUTS[name]
+            sections.append((f"{name}: {o.doc}", o.writer(rec.values, folder, settings)))
     timings = {f"stage {k}": v for k, v in rec.timings.items()}
     timings["total"] = time.perf_counter() - t0
     sections.append(("Stages", f"computed: {', '.join(rec.ran) or 'none'}; from the cache: "

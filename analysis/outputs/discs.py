@@ -9,6 +9,7 @@ from matplotlib.figure import Figure
 
 from ..figures import profiles_figure
 from ..stages import output
+from ..style import MARKERS, time_label
 from ..studies.disc_statistics import U_STAR
 from ..studies.theory import profile_nbar, system_of
 
@@ -52,20 +53,22 @@ def _write_fig3(values, out, settings):
     out.table(crit, "fig3_critical.csv")
     fig = Figure(figsize=(5.8, 4.2), layout="constrained")
     ax = fig.subplots()
-    for df, color, name in ((full["table"], "C0", "full theory"), (simp["table"], "C2", "simplified theory")):
+    for df, color, ls, name in ((full["table"], "C0", "-", "full theory"), (simp["table"], "C2", ":", "simplified theory")):
         st = df[(df.eps >= 0) & df.stable].sort_values("h")
-        ax.plot(st.h, st.eps, "-", color=color, label=f"{name} (stable eps >= 0)")
+        ax.plot(st.h, st.eps, ls, color=color, label=f"{name}: stable eps* >= 0")
     ht = hop["table"]
-    ax.plot(ht.h, ht.mean_abs, "--", color="C1", label=f"hopping model, exact <|eps|> (N = {disc['N']})")
+    ax.plot(ht.h, ht.mean_abs, "--", color="C1", label=f"hopping chain (hydrodynamic rates), exact <|eps|>")
     ax.errorbar(dt.h, dt.mean_abs, yerr=2 * dt.mean_abs_se, fmt="o", color="k", ms=4, capsize=2,
-                label="discs, time-averaged |eps| (2 SE)")
+                label=f"discs, time-averaged |eps| (2 SE), N = {disc['N']}")
     for h_c, color in ((full["h_c"], "C0"), (simp["h_c"], "C2"), (hop["h_c"], "C1"), (disc["h_c"], "k")):
         if np.isfinite(h_c):
-            ax.axvline(h_c, color=color, lw=0.6, alpha=0.6)
-    ax.set_xlabel("h")
-    ax.set_ylabel("|eps|")
+            ax.axvline(h_c, color=color, lw=0.6, ls=":")
+    ax.set_xlabel("slit height h  [L]")
+    ax.set_ylabel("<|eps|>")
     ax.set_xlim(min(ht.h.min(), dt.h.min()), max(ht.h.max(), dt.h.max()))
-    ax.legend(fontsize=7, loc="upper left")
+    ax.set_ylim(0.0, 0.52)
+    ax.legend(loc="upper left")
+    ax.set_title("asymmetry against slit height; dotted: critical heights")
     out.figure(fig, "fig3_eps_vs_h")
     return ("Critical heights: " + "; ".join(f"{r.source}: {r.h_c:.4f}" for r in crit.itertuples()) +
             f". Disc runs: {int(dt.pair_collisions.sum())} pair collisions in {dt.cpu_time.sum():.1f} s CPU "
@@ -81,12 +84,12 @@ def _write_fig4(values, out, settings):
               "fig4_eps.csv")
     fig = Figure(figsize=(7.0, 5.0), layout="constrained")
     axes = fig.subplots(3, 1, sharex=True)
-    for ax, (name, t, e) in zip(axes, rows):
-        ax.plot(t, e, lw=0.6)
+    for k, (ax, (name, t, e)) in enumerate(zip(axes, rows)):
+        ax.plot(t, e, lw=0.6, color=f"C{k}")
         ax.set_ylabel("eps")
         ax.set_ylim(-0.5, 0.5)
-        ax.set_title(name, fontsize=9)
-    axes[-1].set_xlabel("t")
+        ax.set_title(name)
+    axes[-1].set_xlabel(time_label())
     out.figure(fig, "fig4_eps_t")
     return (f"N = {v['N']} discs at h = {v['h']} in compartments of width W = {v['W']}: the paper lowers N "
             f"for this figure; keeping Nbar = N/W = {v['N'] / v['W']:g} keeps mu = {v['mu']:.3f} and the "
@@ -123,16 +126,18 @@ def _write_crosscheck(values, out, settings):
     a.errorbar(first.h, first.disc_mean_abs, yerr=2 * first.disc_mean_abs_se, fmt="ko", ms=4, capsize=2,
                label="discs (2 SE)")
     for k, (m, g) in enumerate(df.groupby("model", sort=False)):
-        a.plot(g.h, g.model_mean_abs, "s--"[k % 2] if k < 2 else "^:", color=f"C{k}", ms=4, label=m)
+        a.plot(g.h, g.model_mean_abs, MARKERS[k + 1] + "--", color=f"C{k}", ms=4, label=m)
         if np.isfinite(g.tau_ratio).any():
             b.errorbar(g.h, g.tau_ratio, yerr=g.tau_ratio * g.tau_ratio_rel_se, fmt="o", color=f"C{k}",
                        capsize=2, label=m)
     b.axhline(1.0, color="k", lw=0.6)
-    a.set_xlabel("h")
+    a.set_xlabel("slit height h  [L]")
     a.set_ylabel("<|eps|>")
-    a.legend(fontsize=6)
-    b.set_xlabel("h")
-    b.set_ylabel("tau_int(discs) / tau_int(chain)")
-    b.legend(fontsize=6)
+    a.set_title("time-averaged asymmetry")
+    a.legend(loc="best", fontsize=6)
+    b.set_xlabel("slit height h  [L]")
+    b.set_ylabel("tau_int(discs) / tau_int(model)")
+    b.set_title("integrated autocorrelation time, ratio")
+    b.legend(loc="best", fontsize=6)
     out.figure(fig, "crosscheck")
     return text

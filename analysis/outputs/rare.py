@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
+from matplotlib.ticker import NullFormatter
 
 from ..stages import output
 
@@ -19,7 +20,7 @@ def _figure(tab, wp):
     for y in (-3, 3):
         a.axhline(y, color="0.6", lw=0.8, ls=":")
     a.axhline(0.0, color="0.5", lw=0.8)
-    a.set_xlabel("log10 exact MFPT (chain, or Fokker-Planck for Langevin)")
+    a.set_xlabel("log10 exact MFPT (chain; Fokker-Planck for Langevin)")
     a.set_ylabel("z = (T / T_exact - 1) / SE")
     a.legend(fontsize=7)
     ch = tab[tab.dynamics == "chain"].sort_values("log10_exact_chain")
@@ -37,7 +38,9 @@ def _figure(tab, wp):
         g = g[np.isfinite(g.mfpt)].sort_values("cpu_time")
         line, = c.loglog(g.cpu_time, g.rel_error, "o", label=f"{k}: |error|")
         c.loglog(g.cpu_time, g.rel_se, "--", color=line.get_color(), label=f"{k}: reported SE")
-    c.set_xlabel("CPU time (s)")
+    c.xaxis.set_minor_formatter(NullFormatter())
+    c.yaxis.set_minor_formatter(NullFormatter())
+    c.set_xlabel("CPU time  [s]")
     c.set_ylabel("relative error of the MFPT")
     c.set_title(f"simplified N = {wp['N']}, mu = {wp['mu']:g}: T = {wp['exact']:.3g}", fontsize=9)
     c.legend(fontsize=7)
@@ -95,13 +98,13 @@ def _write_rare_particles(values, out, settings):
     a.errorbar(m.N_side, m.F, yerr=m.F_err, fmt=".", ms=3, label="measured (disc simulation)")
     n = np.arange(N + 1)
     a.semilogy(n[1:], np.exp(v["hydro_logF"][1:]), "k-", lw=0.8, label="hydrodynamic theory")
-    a.set_xlabel("N_side")
-    a.set_ylabel("slit flux F")
+    a.set_xlabel("N_side (discs on the emitting side)")
+    a.set_ylabel("slit flux F  [discs per (L/g)^1/2]")
     a.legend(fontsize=7)
     b.bar(n / N - 0.5, v["hist"] / v["hist"].sum(), width=1.0 / N)
     for k in (v["nA"], v["nB"]):
         b.axvline(k / N - 0.5, color="r", lw=0.8)
-    b.set_xlabel("eps")
+    b.set_xlabel("eps = N_left/N - 1/2")
     b.set_ylabel("fraction of samples")
     b.set_title(f"N = {N}, W = {v['W']}, h = {v['h']}: A, B at n = {v['nA']}, {v['nB']}", fontsize=9)
     out.figure(fig, "rare_particles")

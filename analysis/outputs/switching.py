@@ -34,14 +34,19 @@ def _write_switching(values, out, settings):
             q = s[s.method == meth]
             a.errorbar(q.N, q.estimate, yerr=q.se, fmt=mk, mfc="none", color=col, ms=4, lw=0.8)
         b.semilogy(g.N, np.exp(g.log_miss), "o-", color=col, ms=3, label=f"mu = {mu:g}")
-    a.set_xlabel("N")
-    a.set_ylabel("MFPT (1/F0)")
-    a.set_title("solid chain, -- Fokker-Planck, : Kramers, -. WKB;\no SSA, s Langevin", fontsize=8)
-    a.legend(fontsize=7)
-    b.set_xlabel("N")
+    a.set_xlabel("N (discs)")
+    a.set_ylabel("mean switching time  [1/F0]")
+    a.set_title("exact switching times and simulations")
+    from matplotlib.lines import Line2D
+    proxies = [Line2D([], [], color="0.3", ls=ls, marker=mk, mfc="none", label=lab) for ls, mk, lab in
+               (("-", "", "exact chain"), ("--", "", "Fokker-Planck"), (":", "", "Kramers"), ("-.", "", "WKB"),
+                ("", "o", "Gillespie (SE)"), ("", "s", "Langevin weak2 (SE)"))]
+    colours = [Line2D([], [], color=f"C{k}", lw=3, label=f"mu = {mu:g}") for k, mu in enumerate(sorted(ex.mu.unique()))]
+    a.legend(handles=colours + proxies, loc="upper left", fontsize=6)
+    b.set_xlabel("N (discs)")
     b.set_ylabel("T_chain / T_FP")
-    b.set_title("how much the Langevin equation misses", fontsize=8)
-    b.legend(fontsize=7)
+    b.set_title("how much the Langevin equation misses")
+    b.legend(loc="upper left")
     if res:
         key = max((k for k in res if k[2] == "gillespie"), key=lambda k: res[k].size, default=next(iter(res)))
         times = res[key]
@@ -51,7 +56,7 @@ def _write_switching(values, out, settings):
         tt = np.linspace(0, t.max(), 100)
         c.semilogy(tt, np.exp(-tt / row.exact_own), "k-", lw=1, label="exp(-t / exact MFPT)")
         c.set_ylim(max(0.5 / times.size, 1e-4), 1.1)
-        c.set_xlabel("residence time")
+        c.set_xlabel("residence time  [1/F0]")
         c.set_ylabel("P(T > t)")
         c.legend(fontsize=7)
         out.table(pd.DataFrame({"t": t, "survival": S, "exponential": np.exp(-t / row.exact_own)}),

@@ -45,11 +45,12 @@ def _write_bif_simplified(values, out, settings):
             ax.plot(g.h, g.eps, style, color="C2", label=("stable" if stable else "unstable") if sign == 1 else None)
     lead = v["leading_order"]
     ax.plot(lead.h, lead.eps, ":", color="C3", label="leading order sqrt(3(mu-4)/16)")
-    ax.axvline(v["h_c"], color="k", lw=0.6)
-    ax.set_xlabel("h")
-    ax.set_ylabel("eps")
+    ax.axvline(v["h_c"], color="k", lw=0.6, ls=":")
+    ax.annotate("h_c (mu = 4)", (v["h_c"], -0.53), rotation=90, fontsize=6, va="bottom", ha="right")
+    ax.set_xlabel("slit height h  [L]")
+    ax.set_ylabel("eps = N_left/N - 1/2")
     ax.set_ylim(-0.55, 0.55)
-    ax.legend(fontsize=7)
+    ax.legend(loc="upper left")
     out.figure(fig, "bifurcation_simplified")
     return f"Nbar = {v['nbar']:g}. Critical height: " + _critical_text(s, [("simplified", v)]) + "."
 

@@ -19,7 +19,7 @@ def _write_variance(values, out, settings):
                      (win, "variance_window.csv")):
         out.table(df, name)
 
-    fig = Figure(figsize=(8.5, 4.2), layout="constrained")
+    fig = Figure(figsize=(9.5, 4.2), layout="constrained")
     ax = fig.subplots()
     ax.axhspan(1 - v["tolerance"], 1 + v["tolerance"], color="0.9", label=f"within {v['tolerance']:.0%}")
     colors = {}
@@ -38,8 +38,8 @@ def _write_variance(values, out, settings):
     ax.set_xlabel("sqrt(N) (mu - 4)")
     ax.set_ylabel("std(eps) * sqrt(4 N (mu - 4))")
     ax.set_ylim(0.0, 1.6)
-    ax.legend(fontsize=7, ncol=2)
-    ax.set_title("dashed: Fokker-Planck; paper's formula = 1", fontsize=9)
+    ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5))
+    ax.set_title("within-state std over the paper's formula (1 = the formula holds); dashed: Fokker-Planck")
     out.figure(fig, "variance")
 
     lines = [f"Ratio R = std(eps) / [4N(mu-4)]^(-1/2) of the exact within-state std (chain, halves) over "

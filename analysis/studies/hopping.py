@@ -8,6 +8,7 @@ import numpy as np
 from reduced import exact, gillespie, validation
 from reduced.flux import HydroFlux
 from reduced.models import SimplifiedFlux
+from reduced.switching import stable_asymmetry
 
 from ..executors import replica_seeds
 from ..scene import Field, positive_float, register_section, seed_field
@@ -73,5 +74,6 @@ def _hopping(settings, deps, ctx):
     pi = exact.stationary_distribution(model)
     return {"t": t, "eps": eps, "events": np.array([r[1] for r in res]), "cpu_time": float(sum(r[2] for r in res)),
             "N": model.N, "seed": hp["seed"], "histogram": folded_histogram(eps, model.N, pi),
+            "eps_star": stable_asymmetry(model), "time_units": "1/F0" if hp["model"] == "simplified" else "sim",
             "mean_abs": float(np.abs(eps[:, eps.shape[1] // 10:]).mean()),
             "exact_mean_abs": exact.stationary_moments(model).mean_abs}
