@@ -48,6 +48,21 @@ def _cmd_run(args):
     return 0
 
 
+def _cmd_movie(args):
+    """A snapshot and a GIF of a scene's first disc run (its [discs] and [movie] settings)."""
+    from .run import run_scene
+    try:
+        rec = run_scene(args.scene, args.out, quick=args.quick, max_workers=1, outputs=["disc_snapshot", "movie"])
+    except ValueError as err:
+        print(f"sanddemon movie: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("sanddemon movie: interrupted", file=sys.stderr)
+        return 130
+    print(f"{rec.out / 'disc_movie.gif'} and {rec.out / 'disc_snapshot.png'} written")
+    return 0
+
+
 def _cmd_scenes(args):
     from .run import load_scene
     from .scene import builtin_names, builtin_path
@@ -74,6 +89,11 @@ def main(argv=None):
     run.add_argument("--scheduler", help="Dask scheduler address (default: local processes)")
     run.add_argument("--workers", type=_positive_int, help="local worker processes (>= 1)")
     run.set_defaults(func=_cmd_run)
+    mv = sub.add_parser("movie", help="a snapshot and a GIF movie of a scene's first disc run")
+    mv.add_argument("scene", nargs="?", default="fig4")
+    mv.add_argument("--out", help="output folder (default results/SCENE-movie)")
+    mv.add_argument("--quick", action="store_true", help="the scene's quick variant")
+    mv.set_defaults(func=_cmd_movie)
     sc = sub.add_parser("scenes", help="list the built-in scenes")
     sc.set_defaults(func=_cmd_scenes)
     bench = sub.add_parser("bench", help="benchmarks: " + ", ".join(BENCHES))

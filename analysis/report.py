@@ -14,6 +14,8 @@ from pathlib import Path
 import platform
 import tempfile
 
+_UMASK = os.umask(0o022)
+os.umask(_UMASK)
 PACKAGES = ("sanddemon", "numpy", "scipy", "numba", "sdeint", "pandas", "matplotlib")
 MARKER = "INCOMPLETE"
 
@@ -28,13 +30,15 @@ def versions():
     return out
 
 
-def atomic_write(path, write, suffix=""):
-    """Call ``write(tmp_path)`` on a temporary file beside ``path``, then rename it."""
+def atomic_write(path, write):
+    """Call ``write(tmp_path)`` on a temporary file beside ``path`` (hidden, with the same
+    extension, so writers that go by the extension work), then rename it to ``path``."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=suffix + ".tmp")
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=f".tmp{path.suffix}")
     os.close(fd)
     try:
         write(tmp)
+        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600; outputs are ordinary files
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -66,6 +70,12 @@ class OutputFolder:
         self.files += names
         return names
 
+    def file(self, name, write):
+        """Write any file: ``write(path)`` writes it (atomically renamed into place)."""
+        atomic_write(self.path / name, write)
+        self.files.append(name)
+        return name
+
     def text(self, name, content):
         """Write a text file (UTF-8)."""
         atomic_write(self.path / name, lambda tmp: Path(tmp).write_text(content, encoding="utf-8"))
@@ -76,7 +86,7 @@ class OutputFolder:
         """Mark the folder as being written (and sweep temporary files an interrupted
         run left behind)."""
         self.path.mkdir(parents=True, exist_ok=True)
-        for stale in self.path.glob(".*.tmp"):
+        for stale in self.path.glob(".*.tmp*"):
             stale.unlink(missing_ok=True)
         atomic_write(self.path / MARKER, lambda tmp: Path(tmp).write_text(
             f"{what} is writing this folder or was interrupted while writing it; its files may mix two runs. "

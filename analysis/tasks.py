@@ -34,13 +34,21 @@ def _resume(ckpt):
         return None
 
 
+def new_disc_simulation(params, N, h, sample_dt, tc, v_elastic, seed):
+    """The two-compartment simulation every disc task starts from: Gaussian velocities at
+    the constant-temperature estimate T_inf of a half-full compartment (paper eq. const)."""
+    from particles import Simulation
+    from reduced import System
+
+    system = System(**params)
+    kw = {} if v_elastic is None else {"v_elastic": v_elastic}
+    return Simulation(system, N, h, rng=seed, tc=tc, sample_dt=sample_dt, T0=system.T_inf(N / system.W / 2), **kw)
+
+
 def disc_run(args):
     """Run one two-compartment simulation: a warm-up of ``t_warmup`` (then the averages
     are reset) and ``t_run`` of measurement, eps sampled every ``sample_dt``. Returns the
     eps series, the measured crossings, counts and run information."""
-    from particles import Simulation
-    from reduced import System
-
     params, N, h, t_warmup, t_run, sample_dt, tc, v_elastic, seed, cache = args
     desc = {"system": params, "N": N, "h": h, "t_warmup": t_warmup, "t_run": t_run, "sample_dt": sample_dt,
             "tc": tc, "v_elastic": v_elastic, "seed": [seed.entropy, list(seed.spawn_key)]}
@@ -48,12 +56,10 @@ def disc_run(args):
     hit = load_result(done)
     if hit is not None:
         return hit
-    system = System(**params)
     c0 = time.process_time()
     sim = _resume(ckpt)
     if sim is None:
-        kw = {} if v_elastic is None else {"v_elastic": v_elastic}
-        sim = Simulation(system, N, h, rng=seed, tc=tc, sample_dt=sample_dt, T0=system.T_inf(N / system.W / 2), **kw)
+        sim = new_disc_simulation(params, N, h, sample_dt, tc, v_elastic, seed)
     if sim.t < t_warmup:
         sim.run(until=t_warmup, progress=False, checkpoint=ckpt)
         sim.reset_averages()

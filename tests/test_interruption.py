@@ -43,15 +43,15 @@ SLOW_WRITER = """
 import os, pathlib, sys, time
 import analysis.report as report
 original, calls = report.atomic_write, [0]
-def atomic_write(path, write, suffix=""):
+def atomic_write(path, write):
     calls[0] += 1
     if calls[0] == 3:
         def stuck(tmp):
             write(tmp)
             pathlib.Path(os.environ["SANDDEMON_TEST_READY"]).write_text("writing")
             time.sleep(120)
-        return original(path, stuck, suffix)
-    return original(path, write, suffix)
+        return original(path, stuck)
+    return original(path, write)
 report.atomic_write = atomic_write
 from analysis.cli import main
 sys.exit(main(sys.argv[1:]))
@@ -161,5 +161,5 @@ def test_a_scene_killed_mid_write_leaves_no_partial_file_and_is_marked(tmp_path)
     for name, data in _tables(out).items():  # whatever stands under a final name is whole
         assert data == reference[name], name
     _finish(scene, out, tmp_path / "cache", tmp_path)
-    assert not (out / "INCOMPLETE").exists() and not list(out.glob(".*.tmp"))
+    assert not (out / "INCOMPLETE").exists() and not list(out.glob(".*.tmp*"))
     assert _tables(out) == reference
