@@ -85,9 +85,9 @@ class Field:
         """Type and range in words, for the reference."""
         text = self.kind if self.item is None else f"list of {self.item.describe()}"
         if self.lo is not None or self.hi is not None:
-            left = "(" if self.lo_open else "["
-            right = ")" if self.hi_open else "]"
-            text += f" in {left}{'-inf' if self.lo is None else self.lo}, {'inf' if self.hi is None else self.hi}{right}"
+            left = "(" if self.lo_open or self.lo is None else "["
+            right = ")" if self.hi_open or self.hi is None else "]"
+            text += f" in {left}{'-inf' if self.lo is None else f'{self.lo:g}'}, {'inf' if self.hi is None else f'{self.hi:g}'}{right}"
         if self.choices is not None:
             text += " (one of " + ", ".join(map(repr, self.choices)) + ")"
         return text
