@@ -25,7 +25,7 @@ import math
 import numpy as np
 
 from ..system import System
-from ..validation import flag, flux_model, instance, integer, integer_array, real, array
+from ..validation import array, check_memory, flag, flux_model, instance, integer, integer_array, real
 
 __all__ = ["Geometry", "Compartments", "compartments", "CASES"]
 
@@ -73,6 +73,7 @@ class Geometry:
         if ring and K < 3:
             raise ValueError(f"K must be >= 3 for a ring (two compartments in a ring would share two walls), got {K}")
         n_slits = K if ring else K - 1
+        check_memory(64.0 * K, "K")
         set_ = object.__setattr__
         set_(self, "K", K)
         set_(self, "ring", ring)
@@ -100,6 +101,7 @@ class Geometry:
         for slit s joining a and b, with weights c_s (default 1). The mean-field flow of
         one shared flux F is ``dN/dt = -L F(N)``."""
         c = np.ones(self.n_slits) if weights is None else np.asarray(weights, dtype=float)
+        check_memory(8.0 * self.K ** 2, "K")
         L = np.zeros((self.K, self.K))
         a, b = self.slits[:, 0], self.slits[:, 1]
         np.add.at(L, (a, a), c)

@@ -222,7 +222,7 @@ def _product_max_law(comp, law):
     out = np.full(N + 1, -np.inf)
     half = N // 2
     if half >= M_lo:
-        check_memory(8.0 * K * (N + 1) * 2, "N and K")
+        check_memory(8.0 * (K * (N + 1) * 2 + (K + 1) ** 2), "N and K")
         m0 = M_lo - 1
         trunc = lw[:m0 + 1]
         cut = _cut(N)
