@@ -12,8 +12,8 @@ from scipy.special import logsumexp
 
 from reduced import exact
 from reduced.models import SimplifiedFlux, TabulatedFlux
-from reduced.compartments import (Compartments, Geometry, cluster_fraction_distribution, cluster_law, compartments,
-                                  generator, lattice_law, stationary_law, time_stationary_law)
+from reduced.compartments import (cluster_fraction_distribution, cluster_law, compartments, generator, lattice_law,
+                                  stationary_law, time_stationary_law)
 from reduced.compartments.lattice import CompositionLattice, lattice_log_pi
 
 from . import naive_compartments as naive

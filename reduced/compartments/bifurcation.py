@@ -37,7 +37,7 @@ import pandas as pd
 from scipy.optimize import brentq, minimize_scalar
 
 from ..validation import array, flag, instance, integer, real
-from .geometry import Compartments, Geometry
+from .geometry import Geometry
 from .meanfield import _columns, _state_rows, shared_eigenvalues
 
 __all__ = ["Bifurcation", "bifurcation_mu", "bifurcation_h", "saddle_node_mu", "branch_mu",

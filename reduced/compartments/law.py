@@ -38,7 +38,7 @@ import time
 import numpy as np
 from scipy.special import gammaln, logsumexp
 
-from ..validation import check_memory, check_work, flux_model, integer, flag, instance
+from ..validation import check_memory, check_work, flag, flux_model, instance, integer, real
 from . import _convolve
 from .geometry import Compartments, compartments
 
@@ -129,8 +129,8 @@ def _product_parts(comp):
     # exp(theta N): the law not at all. This one gives the heavier of the uniform and the
     # all-in-one compositions weight ~1, so the logs that matter stay small (absolute
     # rounding error ~1e-16 of their size)
-    q, rem = divmod(N, K)
-    uniform = (K - rem) * lw[q] + rem * lw[min(q + 1, N)]
+    base, extra = divmod(N, K)
+    uniform = (K - extra) * lw[base] + extra * lw[min(base + 1, N)]
     theta = -max(uniform, lw[N]) / N
     lw = lw + theta * np.arange(N + 1)
     cut = _cut(N)
@@ -316,36 +316,37 @@ def cluster_fraction_distribution(model, K=None, *, ring=False):
 
 
 def time_stationary_law(K=5, N=10_000, mu=None, *, repeat=5):
-    """Time the product-form law: median wall seconds of :func:`stationary_law` and of
-    :func:`cluster_law` for the simplified flux in reduced units (a benchmark; prints
-    nothing, returns a dict).
+    """Time the product-form law for the simplified flux in reduced units (a benchmark:
+    prints nothing, returns a dict).
+
+    Reports the median and the fastest of ``repeat`` runs of :func:`stationary_law` and
+    of :func:`cluster_law` (which includes the law), in wall seconds and in CPU seconds
+    of this process (on a shared machine the CPU time is the steadier number).
 
     Parameters
     ----------
     K, N : int
     mu : float, optional
-        Default: between the one-peaked saddle-node and K^2, where both the clustered and
-        the uniform states carry weight.
+        Default: half way between the one-peaked saddle-node and K^2, where clustered
+        and uniform states coexist.
     repeat : int
     """
     from ..models import SimplifiedFlux
     from .bifurcation import saddle_node_mu
     K = integer("K", K, lo=2)
     N = integer("N", N, lo=1)
-    repeat = integer("repeat", repeat, lo=1)
-    if mu is None:
-        mu = 0.5 * (saddle_node_mu(K) + K * K)
+    repeat = integer("repeat", repeat, lo=1, hi=1000)
+    mu = 0.5 * (saddle_node_mu(K) + K * K) if mu is None else real("mu", mu, lo=0.0)
     comp = compartments(K, SimplifiedFlux(N, mu))
-    stationary_law(compartments(2, SimplifiedFlux(8, 5.0)))  # compile outside the timing
-    cluster_law(compartments(3, SimplifiedFlux(8, 5.0)))
-    t_law, t_cluster = [], []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        stationary_law(comp)
-        t_law.append(time.perf_counter() - t0)
-        t0 = time.perf_counter()
-        cluster_law(comp)
-        t_cluster.append(time.perf_counter() - t0)
-    return {"K": K, "N": N, "mu": float(mu), "repeat": repeat,
-            "law_seconds": float(np.median(t_law)), "cluster_seconds": float(np.median(t_cluster)),
-            "law_min": float(np.min(t_law)), "cluster_min": float(np.min(t_cluster))}
+    cluster_law(compartments(3, SimplifiedFlux(8, 5.0)))  # compile outside the timing
+    out = {"K": K, "N": N, "mu": float(mu), "repeat": repeat}
+    for name, f in (("law", stationary_law), ("cluster", cluster_law)):
+        wall, cpu = [], []
+        for _ in range(repeat):
+            w0, c0 = time.perf_counter(), time.process_time()
+            f(comp)
+            wall.append(time.perf_counter() - w0)
+            cpu.append(time.process_time() - c0)
+        out.update({f"{name}_seconds": float(np.median(wall)), f"{name}_min": float(np.min(wall)),
+                    f"{name}_cpu_seconds": float(np.median(cpu))})
+    return out

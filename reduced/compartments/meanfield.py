@@ -36,7 +36,6 @@ from itertools import combinations
 import math
 
 import numpy as np
-import pandas as pd
 
 from ..validation import check_work, instance, integer
 from .geometry import Compartments
