@@ -9,8 +9,9 @@ from reduced import System
 from reduced.flux import HydroFlux
 from reduced.models import SimplifiedFlux
 from reduced.compartments import (CompositionLattice, Compartments, Geometry, bifurcation_h, bifurcation_mu,
-                                  cluster_fraction_distribution, cluster_passage, compartments, eigenvalues, flow,
-                                  mfpt, saddle_node_mu, stationary_law, stationary_states)
+                                  cluster_fraction_distribution, cluster_law, cluster_passage, compartments,
+                                  eigenvalues, flow, generator, jacobian, lattice_law, mfpt, saddle_node_mu,
+                                  stationary_law, stationary_states)
 
 from . import naive_compartments as naive
 from .hostile import HOSTILE, hostile_values, meets_contract, small_limits
@@ -104,6 +105,15 @@ CALLS = {
     "K  ": lambda v: saddle_node_mu(v),
     "mus": lambda v: bifurcation_mu(3, v),
     "compartments": lambda v: stationary_law(v),
+    "compartments ": lambda v: cluster_law(v),
+    "compartments  ": lambda v: lattice_law(v),
+    "compartments   ": lambda v: generator(v),
+    "compartments    ": lambda v: stationary_states(v),
+    "lattice": lambda v: mfpt(C3, [4, 4, 4], [12, 0, 0], lattice=v),
+    "destination": lambda v: cluster_passage(C3, destination=v),
+    "n  ": lambda v: jacobian(C3, v),
+    "K   ": lambda v: bifurcation_mu(v, [5.0]),
+    "ring ": lambda v: bifurcation_mu(3, [5.0], ring=v),
     "start": lambda v: mfpt(C3, v, [12, 0, 0]),
     "target": lambda v: mfpt(C3, [4, 4, 4], v),
     "n": lambda v: flow(C3, v),

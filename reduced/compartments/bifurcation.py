@@ -36,7 +36,7 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import brentq, minimize_scalar
 
-from ..validation import array, flag, instance, integer, real
+from ..validation import array, check_work, flag, instance, integer, real
 from .geometry import Geometry
 from .meanfield import _columns, _state_rows, shared_eigenvalues
 
@@ -190,7 +190,7 @@ def _saddle_row(geom, weights, j, u, p, d_of_x, name):
     for du in (-1e-4, 1e-4):  # outer (smaller x_lo), inner
         uu = u * (1.0 - du)
         ah, bl = _levels(K, j, uu)
-        ev = shared_eigenvalues(geom.laplacian(weights), np.where(np.arange(K) < j, d_of_x(ah), d_of_x(bl)))
+        ev = shared_eigenvalues(geom, weights, np.where(np.arange(K) < j, d_of_x(ah), d_of_x(bl)))
         counts.append(int(np.sum(ev > 0.0)))
     return {name: float(p), "peaks": j, "x_hi": float(a), "x_lo": float(b), "unstable_outer": counts[0],
             "unstable_inner": counts[1]}
@@ -229,6 +229,7 @@ def bifurcation_mu(K, mus, *, ring=False):
     geom = _geometry(K, ring)
     K = geom.K
     mus = np.atleast_1d(array("mus", mus, lo=0.0, ndim_max=1))
+    check_work(100.0 * K ** 4 * (1 + mus.size), "K and mus", hint="each branch's states and saddle-nodes")
     w = np.ones(geom.n_slits)
     rows = []
     for mu in mus:
@@ -433,6 +434,8 @@ def bifurcation_h(K, flux, N, hs, *, ring=False, h_range=None, x_lo_min=1e-6, n_
         flux = table_log_flux(flux, name="flux")
     elif not callable(flux):
         raise ValueError(f"flux must be a reduced.flux.FluxTable or a function log_flux(n, h), got {flux!r:.60}")
+    if getattr(flux, "n_max", math.inf) < N * (1.0 - 1e-12):
+        raise ValueError(f"flux must reach n = N = {N} discs (its table ends at n = {flux.n_max:g})")
     if h_range is None:
         h_range = getattr(flux, "h_range", (float(hs.min()), float(hs.max())))
     h_lo, h_hi = (float(v) for v in array("h_range", h_range, shape=(2,)))
@@ -442,6 +445,8 @@ def bifurcation_h(K, flux, N, hs, *, ring=False, h_range=None, x_lo_min=1e-6, n_
         raise ValueError(f"hs must lie in h_range = [{h_lo:g}, {h_hi:g}]")
     x_lo_min = real("x_lo_min", x_lo_min, lo=0.0, hi=1.0 / K, lo_open=True, hi_open=True)
     n_grid = integer("n_grid", n_grid, lo=10, hi=100_000)
+    # ~80 Python-level evaluations of log_flux per branch point, counted as 100 steps each
+    check_work(100.0 * (80.0 * K * n_grid + K ** 4 * (1 + hs.size)), "K, hs and n_grid")
     fam = _HFamily(flux, N, K, h_lo, h_hi)
     w = np.ones(geom.n_slits)
     rows = []

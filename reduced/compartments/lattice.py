@@ -14,7 +14,7 @@ every probability and every mean first-passage time keeps its relative accuracy 
 metastable the chain (an LU solve of pi Q = 0 loses the far well once the spectral gap
 is below ~1e-16 of the rates; the mean first-passage times of rare transitions likewise).
 The rank order has a band of half-width ~C(N+K-2, K-2) (N + 1 for K = 3), so the cost
-is ~S w^2 / 2: about 1e9 operations for K = 3, N = 300; K = 4 and 5 are for N of a few
+is ~sum over states of (its envelope)^2: ~N^4 / 4 = 2e9 for K = 3, N = 300 (about 1 s); K = 4 and 5 are for N of a few
 tens. Both are checked up front.
 """
 

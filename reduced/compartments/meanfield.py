@@ -32,13 +32,14 @@ for the simplified flux in reduced units, F(n) = N^2 g(n/N) with g(x) = x^2 exp(
 (paper eqs. (const), (dte), (mu)), that is mu < K^2.
 """
 
+from functools import lru_cache
 from itertools import combinations
 import math
 
 import numpy as np
 
 from ..validation import check_work, instance, integer
-from .geometry import Compartments
+from .geometry import Compartments, Geometry
 
 __all__ = ["flow", "jacobian", "eigenvalues", "stationary_states", "arrangements", "STATE_COLUMNS"]
 
@@ -144,13 +145,22 @@ def eigenvalues(compartments, n):
     return _restricted_eigenvalues(jacobian(compartments, n))
 
 
-def shared_eigenvalues(L, d):
-    """Eigenvalues of ``J = -L diag(d)`` on sum dN = 0 for a weighted graph Laplacian L,
-    via the symmetric ``L^(1/2) diag(d) L^(1/2)`` (exactly real), sorted decreasing."""
-    lam, U = np.linalg.eigh(L)
+@lru_cache(maxsize=64)
+def _root_laplacian(K, ring, weights):
+    """``U_+ Lambda_+^(1/2)``: L^(1/2) on the range of the slits' Laplacian (K x K-1)."""
+    lam, U = np.linalg.eigh(Geometry(K, ring).laplacian(np.array(weights)))
     keep = lam > 1e-12 * max(1.0, lam.max())
-    Up = U[:, keep] * np.sqrt(lam[keep])
-    ev = -np.linalg.eigvalsh(Up.T @ (np.asarray(d)[:, None] * Up))
+    R = U[:, keep] * np.sqrt(lam[keep])
+    R.setflags(write=False)  # shared by the cache
+    return R
+
+
+def shared_eigenvalues(geometry, weights, d):
+    """Eigenvalues of ``J = -L diag(d)`` on sum dN = 0 for the slits' Laplacian L (slit
+    weights c_s), via the symmetric ``L^(1/2) diag(d) L^(1/2)`` (exactly real), sorted
+    decreasing."""
+    R = _root_laplacian(geometry.K, geometry.ring, tuple(float(c) for c in weights))
+    ev = -np.linalg.eigvalsh(R.T @ (np.asarray(d, dtype=float)[:, None] * R))
     return np.sort(ev)[::-1]
 
 
@@ -204,14 +214,13 @@ def _state_rows(geom, weights, j, x_hi, x_lo, d_hi, d_lo, extra=None):
     """DataFrame rows for the j-peaked state (x_hi, x_lo) in each arrangement, with the
     eigenvalues of J = -L diag(d) (d = F' at the two levels, in the caller's units)."""
     K = geom.K
-    L = geom.laplacian(weights)
     rows = []
     pats = [("0" * K, 1)] if j == 0 else arrangements(geom, j, weights)
     for pat, mult in pats:
         high = np.array([c == "1" for c in pat])
         x = np.where(high, x_hi, x_lo)
         d = np.where(high, d_hi, d_lo)
-        ev = shared_eigenvalues(L, d)
+        ev = shared_eigenvalues(geom, weights, d)
         row = dict(extra or {})
         row.update(peaks=j, type=_type(j), arrangement=pat, multiplicity=mult, x_hi=float(x_hi),
                    x_lo=float(x_lo), stable=bool(ev[0] < 0.0), unstable_directions=int(np.sum(ev > 0.0)),
