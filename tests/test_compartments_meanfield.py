@@ -301,3 +301,38 @@ def test_arrangements_are_the_symmetry_orbits(K, j, ring):
     assert sum(m for _, m in arr) == math.comb(K, j)
     assert len(arr) == _orbits_by_hand(K, j, ring)
     assert all(p.count("1") == j for p, _ in arr)
+
+
+def test_full_theory_saddle_node_against_a_bisection_on_existence():
+    # K = 3, N = 540 (the issue's disc case) with the paper's hydrodynamic flux: the fold in h
+    # of the one-peaked branch, against a bisection in h on "log F(a) = log F((N-a)/2) has
+    # a root a > N/3", the roots found by a scan in a refined by Brent's method
+    s, N, K = System(), 540, 3
+    nbar = N / s.W
+    hs = np.linspace(0.3, 0.8, 6)
+    x = np.unique(np.concatenate([np.geomspace(1e-4, 0.5, 60), 1 - np.geomspace(1e-4, 0.5, 60), [1.0]]))
+    tab = flux_table(s, nbar * x, hs)
+    b = bifurcation_h(K, tab, N, hs)
+    folds = b.saddle_nodes[b.saddle_nodes.peaks == 1]
+    assert len(folds) == 1
+    h_sn = float(folds.h.iloc[0])
+    W = s.W
+
+    def gap(a, h):  # log F(N_hi) - log F(N_lo) with the table (all n here lie inside it)
+        return tab.log(np.asarray(a) / W, h) - tab.log((N - np.asarray(a)) / (K - 1) / W, h)
+
+    def exists(h):
+        a = np.linspace(N / K + 1.0, N * (1 - 1e-3), 4000)
+        g = gap(a, h)
+        i = int(np.argmin(g))
+        res = minimize_scalar(lambda t: float(gap(t, h)), bounds=(a[max(i - 1, 0)], a[min(i + 1, a.size - 1)]),
+                              method="bounded", options={"xatol": 1e-10})
+        return min(g.min(), res.fun) < 0
+
+    lo, hi = 0.3, 0.8
+    assert not exists(lo) and exists(hi)
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if exists(mid) else (mid, hi)
+    assert h_sn == pytest.approx(0.5 * (lo + hi), abs=1e-8)
+    assert b.uniform_instability is not None and b.uniform_instability > h_sn  # hysteresis

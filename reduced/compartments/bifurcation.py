@@ -312,13 +312,16 @@ class _HFamily:
                       xtol=1e-14 * max(1.0, abs(self.h_hi)), rtol=1e-15)
 
     def dlog(self, n, h):
-        """d log F / dn at (n, h), fourth-order central difference."""
+        """d log F / dn at (n, h): fourth-order central difference, one-sided second
+        order within a step of 0 or N."""
         N = self.N
         e = 1e-3 * max(min(n, N - n), 1e-3 * N)
         f = lambda t: float(np.asarray(self.lf(np.array([t]), np.array([h])), dtype=float)[0])  # noqa: E731
-        if n - 2 * e > 0 and n + 2 * e <= max(N, getattr(self.lf, "n_max", N)):
+        if n - 2 * e > 0 and n + 2 * e <= N:
             return (8.0 * (f(n + e) - f(n - e)) - (f(n + 2 * e) - f(n - 2 * e))) / (12.0 * e)
-        return (f(n + e) - f(n)) / e
+        if n + 2 * e <= N:
+            return (-3.0 * f(n) + 4.0 * f(n + e) - f(n + 2 * e)) / (2.0 * e)
+        return (3.0 * f(n) - 4.0 * f(n - e) + f(n - 2 * e)) / (2.0 * e)
 
     def F_prime(self, n, h):
         return math.exp(float(np.asarray(self.lf(np.array([n]), np.array([h])))[0])) * self.dlog(n, h)
@@ -379,24 +382,29 @@ def _h_branch(fam, j, u_grid):
 
 
 def _h_states(fam, j, pieces, h):
+    """The u on branch j where the state is stationary at height h: one per monotone
+    piece whose range of h_j holds h."""
     us = []
+    tol = 1e-12 * max(1.0, abs(fam.h_hi))
     for ua, ub, pa, pb in pieces:
-        if min(pa, pb) <= h <= max(pa, pb) and pa != pb:
+        if not (min(pa, pb) - tol <= h <= max(pa, pb) + tol) or pa == pb:
+            continue
+        if abs(h - pa) <= tol:  # at a piece's end (a fold, or where h_j leaves the range)
+            u = ua
+        elif abs(h - pb) <= tol:
+            u = ub
+        else:
             fa, fb = float(fam.phi(j, ua, h)), float(fam.phi(j, ub, h))
-            if fa == 0.0:
-                u = ua
-            elif fb == 0.0:
-                u = ub
-            elif fa * fb < 0:
+            if fa * fb < 0:
                 u = brentq(lambda t: float(fam.phi(j, t, h)), ua, ub, xtol=1e-14)
-            else:
+            else:  # log F(N x_hi) - log F(N x_lo) changes sign in h along the piece
                 u = brentq(lambda t: fam.p(j, t) - h, ua, ub, xtol=1e-14)
-            if not any(abs(u - v) < 1e-9 for v in us):
-                us.append(u)
+        if not any(abs(u - v) < 1e-9 for v in us):
+            us.append(u)
     return us
 
 
-def bifurcation_h(K, flux, N, hs, *, ring=False, h_range=None, x_lo_min=1e-6, n_grid=300):
+def bifurcation_h(K, flux, N, hs, *, ring=False, h_range=None, x_lo_min=1e-9, n_grid=300):
     """Bifurcation diagram against the slit height h for any flux route.
 
     Parameters
@@ -416,7 +424,10 @@ def bifurcation_h(K, flux, N, hs, *, ring=False, h_range=None, x_lo_min=1e-6, n_
         Range searched for saddle-nodes and for the uniform instability (default: the
         table's heights, or [min hs, max hs]).
     x_lo_min : float
-        Branches are followed down to x_lo = N_lo/N = x_lo_min.
+        Branches are followed from the uniform state (to within x_lo = (1 - 1e-4)/K)
+        down to x_lo = N_lo/N = x_lo_min: a clustered state whose low compartments hold
+        fewer than ``x_lo_min N`` discs each is not listed (with a flux table, log F
+        there is the F ~ n^2 continuation below the table's smallest Nbar_side).
     n_grid : int
         Points along each branch that bracket its folds and pieces.
 
