@@ -72,3 +72,11 @@ def test_times_are_zero_on_the_target_and_positive_off_it():
     assert r.times[lat.index(np.array([15, 0, 0]))] == 0.0
     assert np.all(np.delete(r.times, lat.index(np.array([15, 0, 0]))) > 0)
     assert isinstance(lat, CompositionLattice) and lat.size == 136
+
+
+def test_cluster_passage_fraction_sets_the_target():
+    comp = compartments(3, SimplifiedFlux(20, 8.0))
+    r = cluster_passage(comp, fraction=0.5)
+    assert r.n_target == sum(1 for c in naive.compositions(20, 3) if c[2] >= 10)
+    full = cluster_passage(comp)
+    assert r.mfpt < full.mfpt  # half a cluster arrives before a whole one

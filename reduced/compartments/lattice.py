@@ -19,13 +19,13 @@ tens. Both are checked up front.
 """
 
 from dataclasses import dataclass, field
-import math
 import time
 
 import numpy as np
 import scipy.sparse as sp
 from scipy.special import comb, logsumexp
 
+from ..system import count_at_least
 from ..validation import check_memory, check_work, instance, integer, integer_array, real
 from . import _gth
 from ._convolve import compensated_cumsum
@@ -382,5 +382,6 @@ def cluster_passage(compartments, *, source=0, destination=None, fraction=None, 
     if fraction is None:
         need = int(start[source])
     else:
-        need = math.ceil(real("fraction", fraction, lo=0.0, hi=1.0, lo_open=True) * N - 1e-9)
+        # the smallest count with count / N >= fraction (on-grid tolerance of reduced.system)
+        need = count_at_least(N, real("fraction", fraction, lo=0.0, hi=1.0, lo_open=True) - 0.5)
     return mfpt(comp, start, lambda states: states[:, destination] >= need, lattice=lat)
