@@ -130,6 +130,16 @@ def integrate(u_breaks, y0, prm, rtol, scale, h_max, store, U, Yout, DY, max_nod
         lid = mid < prm[U_E]
         rhs(u, y, prm, k0, src, lid)
         nfev += 1
+        if store and m > 0 and seg > 0:
+            # the break again, with this segment's derivative: the interpolant is cubic
+            # Hermite per segment, continuous in value, not in slope
+            if m >= max_nodes:
+                return 3, m, nfev, y
+            U[m] = u
+            for i in range(3):
+                Yout[m, i] = y[i]
+                DY[m, i] = k0[i]
+            m += 1
         while u < u_end:
             steps += 1
             if steps > 200000:

@@ -55,7 +55,7 @@ import math
 import time
 
 import numpy as np
-from scipy.interpolate import CubicHermiteSpline
+from scipy.interpolate import CubicHermiteSpline, PPoly
 from scipy.optimize import brentq
 
 from ..hydro import ProfileError
@@ -306,7 +306,7 @@ class GranularProfile:
     dissipated: float = 0.0
     top: str = "exobase"
     z_exobase: float = math.inf
-    _spline: CubicHermiteSpline = field(default=None, repr=False, compare=False)
+    _spline: PPoly = field(default=None, repr=False, compare=False)
     _top: tuple = field(default=None, repr=False, compare=False)
 
     # -- representation ----------------------------------------------------------------
@@ -428,6 +428,19 @@ def _check_system(system, coefficients):
                          "the first Sonine heat-flux coefficients fail at strong dissipation")
 
 
+def _check_nbar(system, name, nbar):
+    """Refuse a column beyond double precision or the theory, naming the parameter."""
+    lam = system.column_parameter(nbar)
+    if lam > 1e4:
+        raise ValueError(
+            f"{name} = {nbar:.6g} discs per unit width gives lambda = 4 pi r^2 (1-e) nbar^2 = "
+            f"{lam:.3g} > 1e4: the column would be a cold lid far denser than a fluid of discs")
+    if system.T_inf(nbar) > 1e100:
+        raise ValueError(f"{name} = {nbar:.6g} discs per unit width is too few: the column's "
+                         "temperature and height would leave double precision")
+    return nbar
+
+
 def _local_nbar(system, nbar, walls):
     if not walls:
         return nbar
@@ -444,14 +457,26 @@ def _build(col, run, nodes, z_floor, nbar, coefficients, floor, walls, runs, nfe
     z = z_floor + Y[-1, 2] - Y[:, 2]
     z[-1] = z_floor
     zr, Ur, Yr, DYr = z[::-1], U[::-1], Y[::-1], DY[::-1]
-    if np.any(np.diff(zr) <= 1e-12 * np.maximum(zr[1:], 1.0)):
-        raise GranularProfileError(
-            f"heights of the column (nbar = {nbar:.6g}, e = {system.e}) are not resolvable in "
-            "double precision (a cold, dense lid): far outside the granular theory")
     dzdu = -DYr[:, 2]
     vals = np.column_stack([Ur, Yr[:, 0], Yr[:, 1]])
     der = np.column_stack([1.0 / dzdu, DYr[:, 0] / dzdu, DYr[:, 1] / dzdu])
-    spline = CubicHermiteSpline(zr, vals, der, extrapolate=False)
+    # segments between breaks (a break is stored twice, once with each side's slope)
+    cuts = np.flatnonzero(np.diff(Ur) == 0.0) + 1
+    starts = np.concatenate([[0], cuts])
+    ends = np.concatenate([cuts, [Ur.size]])
+    xs, cs = [], []
+    for a, b in zip(starts, ends):
+        za = zr[a:b]
+        if za.size < 2 or np.any(np.diff(za) <= 1e-12 * np.maximum(za[1:], 1.0)):
+            raise GranularProfileError(
+                f"heights of the column (nbar = {nbar:.6g}, e = {system.e}) are not resolvable "
+                "in double precision (a cold, dense lid): far outside the granular theory")
+        piece = CubicHermiteSpline(za, vals[a:b], der[a:b], extrapolate=False)
+        xs.append(piece.x if not xs else piece.x[1:])
+        cs.append(piece.c)
+    spline = PPoly(np.concatenate(cs, axis=1), np.concatenate(xs), extrapolate=False)
+    keep = np.concatenate([[True], np.diff(Ur) != 0.0])
+    zr, Ur, Yr = zr[keep], Ur[keep], Yr[keep]
     top = (float(Ur[-1]), float(Yr[-1, 0]), float(Yr[-1, 1]))
     A = math.exp(run.theta)
     nb = col.nbar
@@ -535,8 +560,8 @@ def solve_granular_profile(system, nbar, *, coefficients="granular", floor="impu
         The column is a compartment of width ``system.W`` between hard walls (centres reach
         ``W - 2 r``); False for a laterally unbounded column.
     z_floor : float, optional
-        Centre height at which the floor acts (default ``system.r``; 0 is the paper's
-        convention).
+        Centre height at which the floor acts, in [0, r] (default ``system.r``, where disc
+        centres touch it; 0 is the paper's convention).
     check : bool
         Raise if the mass or energy balance fails by more than 1e-6 (relative).
 
@@ -563,12 +588,8 @@ def solve_granular_profile(system, nbar, *, coefficients="granular", floor="impu
     check = flag("check", check)
     _check_system(system, coefficients)
     nbar = positive("nbar", nbar)
-    z_floor = system.r if z_floor is None else nonnegative("z_floor", z_floor)
-    lam = system.column_parameter(nbar)
-    if lam > 1e4:
-        raise GranularProfileError(
-            f"nbar = {nbar:.6g} gives lambda = 4 pi r^2 (1-e) nbar^2 = {lam:.3g} > 1e4: the "
-            "column would be a cold lid far denser than a fluid of discs (lower nbar or raise e)")
+    z_floor = system.r if z_floor is None else real("z_floor", z_floor, lo=0.0, hi=system.r)
+    _check_nbar(system, "nbar", nbar)
     return _solve(system, nbar, coefficients, floor, top, walls, z_floor, check=check)
 
 

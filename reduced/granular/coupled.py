@@ -33,7 +33,7 @@ import numpy as np
 from ..system import System
 from ..validation import choice, flag, instance, nonnegative, positive, real, integer
 from .column import (COEFFICIENTS, FLOORS, TOPS, GranularProfile, GranularProfileError,
-                     _check_system, _solve)
+                     _check_nbar, _check_system, _solve)
 
 _GAUSS = np.polynomial.legendre.leggauss(8)
 _RELAX = 0.5
@@ -168,6 +168,9 @@ def solve_pair(system, n_left, n_right, h, *, coefficients="granular", floor="im
     max_iter = integer("max_iter", max_iter, lo=1, hi=10000)
     if nl + nr <= 0:
         raise ValueError("n_left + n_right must be > 0")
+    for name, n in (("n_left", nl), ("n_right", nr)):
+        if n > 0:
+            _check_nbar(system, name, n / system.W)
     W_c = system.W - 2.0 * system.r if walls else system.W
     S = system.S
     args = (coefficients, floor, top, walls, system.r)

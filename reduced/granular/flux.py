@@ -17,7 +17,7 @@ from scipy.interpolate import CubicSpline
 from .. import _cache
 from ..models import FluxModel, _check_N
 from ..system import System
-from ..validation import array, choice, flag, instance, positive
+from ..validation import array, check_work, choice, flag, instance, positive
 from .column import COEFFICIENTS, FLOORS, TOPS, _check_system
 from .coupled import _check_h, solve_pair
 
@@ -39,6 +39,8 @@ def granular_flux_table(system, N, h, *, coefficients="granular", floor="impulse
     """
     instance("system", system, System)
     N = _check_N(N)
+    # about 2e5 right-hand-side evaluations per coupled solve, N/2 + 1 solves
+    check_work(2e5 * (N // 2 + 1), f"N = {N} (a granular flux table of N/2 + 1 coupled solves)")
     h = _check_h(system, h, system.r)
     coefficients = choice("coefficients", coefficients, tuple(COEFFICIENTS))
     floor = choice("floor", floor, FLOORS)

@@ -1,0 +1,138 @@
+"""One granular column: the paper's theory as a limit, balances, the top asymptote, and
+the disc reference (tests/validation/column_profiles.csv, made by make_reference.py)."""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy.integrate import quad
+
+from reduced import System
+from reduced.hydro import solve_profile
+from reduced.granular import GranularProfileError, exobase_mass, solve_granular_profile
+from reduced.granular.transport import conductivity, density_coefficient
+
+REF = Path(__file__).parent / "validation" / "column_profiles.csv"
+PAPER = dict(coefficients="paper", floor="maxwellian", walls=False, z_floor=0.0, top="infinity")
+
+
+@pytest.mark.parametrize("nbar", [30.0, 100.0, 225.0, 300.0])
+def test_paper_theory_recovered_with_the_new_terms_off(nbar):
+    s = System()
+    ref = solve_profile(s, nbar)
+    g = solve_granular_profile(s, nbar, **PAPER)
+    z = np.concatenate([np.linspace(0.0, 3.0, 61), [5.0, 10.0]])
+    for f in ("n", "T", "p", "q"):
+        assert np.allclose(getattr(g, f)(z), getattr(ref, f)(z), rtol=1e-8, atol=0), f
+    for a in ("T0", "n0", "Q"):
+        assert getattr(g, a) == pytest.approx(getattr(ref, a), rel=1e-8), a
+    assert g.T_top == pytest.approx(ref.T_top, rel=1e-8)
+
+
+@pytest.mark.parametrize("nbar", [20.0, 100.0, 250.0])
+@pytest.mark.parametrize("top", ["infinity", "exobase"])
+def test_mass_and_energy_balances(nbar, top):
+    s = System(W=0.8)
+    p = solve_granular_profile(s, nbar, top=top)
+    nb = nbar * s.W / (s.W - 2 * s.r)          # centres reach W - 2r
+    assert p.nbar_local == pytest.approx(nb, rel=1e-15)
+    assert p.Q == pytest.approx(s.v_b * s.g * nb, rel=1e-15)   # the floor's exact power
+    z_top = p.z_range[1]
+    pts = list(np.linspace(p.z_floor, min(z_top, 5.0), 40))
+    if math.isfinite(p.z_exobase):
+        pts.append(p.z_exobase)        # the lid's kink
+    mass = quad(lambda z: float(p.n(z)), p.z_floor, z_top, points=pts, limit=400, epsabs=0)[0]
+    mass += nb * float(p.mass_above(z_top))
+    assert mass == pytest.approx(nb, rel=1e-7)
+    loss = quad(lambda z: float(p.dissipation(z)), p.z_floor, z_top, points=pts, limit=400, epsabs=0)[0]
+    loss += float(p.q(z_top))            # heat entering the dilute tail is dissipated there
+    assert loss == pytest.approx(p.Q, rel=1e-6)
+    # pressure is g times the mass above, and p = n T (1 + (1+e) phi chi)
+    z = np.linspace(p.z_floor, 1.0, 7)
+    assert np.allclose(p.p(z), s.g * nb * p.mass_above(z), rtol=1e-12)
+
+
+def test_temperature_minimum_and_the_top_asymptote():
+    # q -> 0 at the top with mu > 0 forces dT/dz -> g mu*/(kappa* - mu*) (dilute top)
+    s = System()
+    p = solve_granular_profile(s, 200.0)
+    k, m = conductivity(0.0, s.e), density_coefficient(0.0, s.e)
+    z = p.z_range[1] + 5.0
+    slope = (p.T(z + 1e-3) - p.T(z - 1e-3)) / 2e-3
+    assert slope == pytest.approx(s.g * m / (k - m), rel=1e-6)
+    assert p.z_floor < p.z_min < 1.0 and p.T_min < p.T0
+    # the paper's theory has no minimum: T falls monotonically to T_top
+    q = solve_granular_profile(s, 200.0, **PAPER)
+    zz = np.linspace(0, 3, 100)
+    assert np.all(np.diff(q.T(zz)) < 1e-14)
+
+
+def test_exobase_lid_is_isothermal():
+    s = System()
+    p = solve_granular_profile(s, 200.0, top="exobase")
+    z_e = p.z_exobase
+    assert float(p.mass_above(z_e)) * p.nbar_local == pytest.approx(exobase_mass(s), rel=1e-9)
+    z = np.linspace(z_e + 0.01, z_e + 2.0, 9)
+    assert np.allclose(p.T(z), p.T(z_e + 0.01), rtol=1e-9)
+
+
+def test_refuses_columns_beyond_the_theory():
+    s = System()
+    with pytest.raises(GranularProfileError, match="area fraction"):
+        solve_granular_profile(s, 600.0)
+    with pytest.raises(ValueError, match="system.e"):
+        solve_granular_profile(System(e=0.3), 100.0)
+    with pytest.raises(ValueError, match="e must be < 1"):
+        solve_granular_profile(System(e=1.0), 100.0)
+
+
+# -- against the disc simulation ------------------------------------------------------
+
+def column_residuals(top="infinity"):
+    """Relative deviations theory/discs of n and T in every bin 0.02 < z <= 1 (the first
+    bin, the floor's Knudsen layer, is reported apart)."""
+    df = pd.read_csv(REF, comment="#")
+    W = 1.6
+    x, w = np.polynomial.legendre.leggauss(8)
+    out = {}
+    for nbar, d in df.groupby("Nbar"):
+        s = System(W=W)
+        p = solve_granular_profile(s, float(nbar), top=top)
+        lo, hi = np.maximum(d.z_lo.values, s.r), d.z_hi.values
+        zz = 0.5 * (lo + hi)[:, None] + 0.5 * (hi - lo)[:, None] * x[None, :]
+        n, T = p.n(zz), p.T(zz)
+        mass = (n * w).sum(1) * 0.5 * (hi - lo)
+        n_th = mass / (d.z_hi.values - d.z_lo.values) * (W - 2 * s.r) / W   # per box width
+        T_th = (n * T * w).sum(1) * 0.5 * (hi - lo) / mass
+        keep = d.z_hi.values <= 1.0 + 1e-9
+        out[nbar] = (0.5 * (lo + hi)[keep], n_th[keep] / d.n.values[keep] - 1,
+                     T_th[keep] / d["T"].values[keep] - 1)
+    return out
+
+
+def test_column_against_discs_measured_residual():
+    """The residual the theory has today (issue 13 goal: 5%); the disc data are
+    independent of the theory, so this guards against regressions of the physics."""
+    res = column_residuals()
+    # measured max |theory/discs - 1| for 0.1 < z <= 1 (above the floor's Knudsen layer,
+    # about two mean free paths), n and T, plus 0.03
+    bounds = {50: (0.66, 0.35), 100: (0.38, 0.28), 150: (0.25, 0.22), 200: (0.29, 0.22),
+              250: (0.36, 0.35), 300: (0.44, 0.62)}
+    for nbar, (z, dn, dT) in res.items():
+        inner = z > 0.1
+        assert np.max(np.abs(dn[inner])) < bounds[nbar][0], nbar
+        assert np.max(np.abs(dT[inner])) < bounds[nbar][1], nbar
+    # the temperature at the slit heights of the dense compartments, Nbar 150..250
+    for nbar in (150, 200, 250):
+        z, dn, dT = res[nbar]
+        sel = (z > 0.3) & (z < 0.7)
+        assert np.max(np.abs(dT[sel])) < 0.13, nbar
+
+
+@pytest.mark.xfail(strict=True, reason="issue 13 goal not reached: the floor's Knudsen layer "
+                   "and the rarefied top are beyond Navier-Stokes (see the report)")
+def test_column_within_five_percent_of_discs():
+    for nbar, (z, dn, dT) in column_residuals().items():
+        assert np.max(np.abs(dn)) < 0.05 and np.max(np.abs(dT)) < 0.05, nbar
