@@ -335,9 +335,9 @@ class GranularProfile:
         return z.shape, u, ln_n, X
 
     def _T(self, u, ln_n):
-        n = np.exp(ln_n)
-        ps = self._pstar(n)
-        return self.system.g * self.nbar_local * np.exp(u) / (n * ps)
+        # in logs: far up n underflows long before T does
+        ps = self._pstar(np.exp(ln_n))
+        return np.exp(math.log(self.system.g * self.nbar_local) + u - ln_n) / ps
 
     def _pstar(self, n):
         if self.coefficients != "granular":
@@ -430,14 +430,16 @@ def _check_system(system, coefficients):
 
 def _check_nbar(system, name, nbar):
     """Refuse a column beyond double precision or the theory, naming the parameter."""
-    lam = system.column_parameter(nbar)
-    if lam > 1e4:
+    coef = 4.0 * math.pi * system.r**2 * (1.0 - system.e)
+    if nbar > math.sqrt(1e4 / coef):
+        lam = coef * nbar * nbar if nbar < 1e150 else math.inf
         raise ValueError(
             f"{name} = {nbar:.6g} discs per unit width gives lambda = 4 pi r^2 (1-e) nbar^2 = "
             f"{lam:.3g} > 1e4: the column would be a cold lid far denser than a fluid of discs")
-    if system.T_inf(nbar) > 1e100:
-        raise ValueError(f"{name} = {nbar:.6g} discs per unit width is too few: the column's "
-                         "temperature and height would leave double precision")
+    if nbar < 2.0 * system.v_b / (system.D * 1e3):   # T_inf = (2 v_b / (D nbar))^2 > 1e6
+        raise ValueError(f"{name} = {nbar:.6g} discs per unit width is too few: the column would "
+                         "be a ballistic gas a million times hotter than v_b^2, whose heights "
+                         "double precision cannot resolve at the floor")
     return nbar
 
 

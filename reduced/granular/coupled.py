@@ -178,7 +178,11 @@ def solve_pair(system, n_left, n_right, h, *, coefficients="granular", floor="im
     def column(n, strip=None, guess=None):
         if n <= 0:
             return None
-        return _solve(system, n / system.W, *args, strip=strip, theta_guess=guess)
+        try:
+            return _solve(system, n / system.W, *args, strip=strip, theta_guess=guess)
+        except GranularProfileError as err:
+            name = "n_left" if n is nl else "n_right"
+            raise GranularProfileError(f"{name} = {n!r} (h = {h!r}): {err}") from None
 
     def emission(p):
         return (0.0, 0.0) if p is None else slit_emission(p, h, S)

@@ -15,9 +15,9 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from .. import _cache
-from ..models import FluxModel, _check_N
+from ..models import FluxModel
 from ..system import System
-from ..validation import array, check_work, choice, flag, instance, positive
+from ..validation import array, check_work, choice, flag, instance, integer, positive
 from .column import COEFFICIENTS, FLOORS, TOPS, _check_system
 from .coupled import _check_h, solve_pair
 
@@ -38,7 +38,7 @@ def granular_flux_table(system, N, h, *, coefficients="granular", floor="impulse
         :class:`PairSolution`; only nearly empty compartments).
     """
     instance("system", system, System)
-    N = _check_N(N)
+    N = integer("N", N, lo=4)
     # about 2e5 right-hand-side evaluations per coupled solve, N/2 + 1 solves
     check_work(2e5 * (N // 2 + 1), f"N = {N} (a granular flux table of N/2 + 1 coupled solves)")
     h = _check_h(system, h, system.r)
@@ -118,10 +118,8 @@ class GranularFlux(FluxModel):
     _spline: object = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
-        N = _check_N(self.N)
-        if N < 4:
-            raise ValueError(f"N must be >= 4 for a granular flux table, got {N}")
-        object.__setattr__(self, "N", N)
+        object.__setattr__(self, "N", integer("N", self.N, lo=4))
+        N = self.N
         object.__setattr__(self, "h", positive("h", self.h))
         lf, info = granular_flux_table(self.system, N, self.h, coefficients=self.coefficients,
                                        floor=self.floor, top=self.top, walls=self.walls,

@@ -105,6 +105,7 @@ def _pair_run(h, ss, c):
     acc = np.zeros((BLOCKS, N + 1, 2, nz + 1, 3))
     cross = np.zeros((BLOCKS, 2, N + 1))   # crossings by emitting side and its N_side
     occ = np.zeros((BLOCKS, N + 1))        # time at each N_left
+    snaps = np.zeros((BLOCKS, N + 1))      # snapshots taken at each N_left
     sim = Simulation(system, N, h, rng=ss, sample_dt=0.0)
     sim.run(t=c["t_warm"], progress=False)
     steps = int(round(c["t_block"] / c["dt"]))
@@ -115,6 +116,7 @@ def _pair_run(h, ss, c):
             sim.run(t=c["dt"], progress=False)
             s = sim.snapshot()
             nl = sim.n_left
+            snaps[b, nl] += 1
             side = s.side.values
             z = s.z.values
             v2 = np.stack([s.vx.values**2, s.vz.values**2], axis=1)
@@ -134,7 +136,7 @@ def _pair_run(h, ss, c):
             cross[b, sd, nleft] = d.crossings.values
             if sd == 0:
                 occ[b, nleft] = d.time.values
-    return system, acc, cross, occ, sim
+    return system, acc, cross, occ, snaps, sim
 
 
 def _jackknife(num_blocks, den_blocks, fn):
@@ -153,7 +155,7 @@ def make_pair():
     N, W, dz = c["N"], c["W"], c["dz"]
     prof_rows, slit_rows = [], []
     for h, ss in zip(c["heights"], seeds):
-        system, acc, cross, occ, sim = _pair_run(h, ss, c)
+        system, acc, cross, occ, snaps, sim = _pair_run(h, ss, c)
         nz = acc.shape[3] - 1
         lo_edges = np.arange(0, N + 1, WINDOW)
         for lo in lo_edges:
@@ -163,8 +165,7 @@ def make_pair():
             if t_occ.sum() < MIN_TIME:                 # too rarely visited
                 continue
             nl_mean = float((t_occ.sum(0) * np.arange(sel.start, sel.stop)).sum() / t_occ.sum())
-            # snapshots in this window: every snapshot counts all N discs (below z_max)
-            n_snap = np.array([acc[b, sel, :, :nz, 0].sum() for b in range(BLOCKS)]) / N
+            n_snap = snaps[:, sel].sum(1)             # snapshots taken in this window
             if n_snap.sum() == 0:
                 continue
             for sd, name in enumerate(("left", "right")):
