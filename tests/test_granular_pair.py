@@ -107,12 +107,17 @@ def pair_residuals():
 
 
 def test_pair_against_discs_measured_residual():
+    """The residual the coupled theory has today at the slit (issue 13 goal: 5%), measured
+    over every occupation window the free disc runs visit (h = 0.7..1.0); the isolated
+    columns miss T(h) by up to a factor 11 on the dilute side."""
     res = pair_residuals()
-    assert res.dT.abs().max() < BOUND_T
-    assert res.dn.abs().max() < BOUND_N
-
-
-BOUND_T, BOUND_N = 1.0, 1.0   # set below from the measured residuals
+    assert res.dT.abs().max() < 0.32          # measured 0.293 (N_l = 170, h = 1.0)
+    assert res.dn.abs().max() < 0.31          # measured 0.283 (N_l = 159, h = 0.9)
+    assert res.dT.abs().median() < 0.07       # measured 0.052
+    assert res.dF.abs().median() < 0.16       # measured 0.13
+    # the theory's n(h) is low in every dense window: a systematic, not noise
+    dense = res[res.n_side > 100]
+    assert (dense.dn < 0).all()
 
 
 @pytest.mark.xfail(strict=True, reason="issue 13 goal not reached: n(h) and T(h) of the "
