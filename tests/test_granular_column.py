@@ -136,3 +136,34 @@ def test_column_against_discs_measured_residual():
 def test_column_within_five_percent_of_discs():
     for nbar, (z, dn, dT) in column_residuals().items():
         assert np.max(np.abs(dn)) < 0.05 and np.max(np.abs(dT)) < 0.05, nbar
+
+
+def knudsen_residuals():
+    """Max |theory/discs - 1| of n and T over 0.2 < k^2 z < 0.75 for the columns of
+    tests/validation/knudsen_profiles.csv (floor Knudsen number 0.18/k)."""
+    df = pd.read_csv(REF.parent / "knudsen_profiles.csv", comment="#")
+    out = {}
+    for k, d in df.groupby("k"):
+        s = System(r=float(d.r.iloc[0]), e=float(d.e.iloc[0]), v_b=float(d.v_b.iloc[0]), W=0.8)
+        p = solve_granular_profile(s, float(d.N.iloc[0]) / s.W)
+        z = 0.5 * (d.z_lo.values + d.z_hi.values)
+        sel = (z * k * k > 0.2) & (z * k * k < 0.75)
+        wc = (s.W - 2 * s.r) / s.W
+        dn = p.n(z[sel]) * wc / d.n.values[sel] - 1
+        dT = p.T(z[sel]) / d["T"].values[sel] - 1
+        out[k] = (p.knudsen_floor, np.max(np.abs(dn)), np.max(np.abs(dT)), np.median(dT))
+    return out
+
+
+def test_discs_approach_the_theory_as_the_knudsen_number_falls():
+    """At fixed shape parameter and temperature scale, the residual is a finite-Knudsen
+    effect: it shrinks with the floor Knudsen number, and at Kn = 0.045 the bulk of the
+    column (0.2 < z g/T_scale < 0.75) is within the 5% goal."""
+    res = knudsen_residuals()
+    kn = [res[k][0] for k in (1, 2, 4)]
+    assert kn[0] > kn[1] > kn[2]
+    for i in (1, 2):                      # n and T
+        assert res[1][i] > res[2][i] > res[4][i]
+    assert res[4][1] < 0.05 and res[4][2] < 0.05
+    # the temperature deficit of the bulk is about proportional to Kn
+    assert abs(res[2][3]) > 1.5 * abs(res[4][3])   # measured -6.3% and -2.9%

@@ -30,7 +30,18 @@ means dT/dz -> 0: the dilute gas at the top has ``q = kappa0 [mu* g + (kappa* - 
 / d(ln s)]`` per the equations above, so q -> 0 forces ``T ~ A s^(-beta)``,
 ``beta = mu*/(kappa* - mu*)``: T grows linearly, ``dT/dz -> g beta``, and goes through a
 minimum below (beta = 0.084 at e = 0.95). This is the solution the column is integrated
-along from its top.
+along from its top (``top="infinity"``, the default). Real columns are collisionless above
+their exobase, where the mean free path exceeds the scale height (mass above
+``1/(2 sqrt(2) r)`` per unit width, :func:`exobase_mass`); a collisionless gas filtered by
+gravity stays isothermal, and ``top="exobase"`` models that lid: isothermal above the
+exobase (dissipating what its collisions take), Navier-Stokes below.
+
+**Validity.** Navier-Stokes hydrodynamics needs the mean free path small against the
+scale height. At the floor this Knudsen number is about ``1 / (2 sqrt(2) r nbar)``
+(0.18 for the paper's Nbar = 200, 0.7 at Nbar = 50), whatever T is; the discs' floor layer
+(depleted, with ``<v_z^2> > <v_x^2>``) and the rarefied top are finite-Knudsen effects that
+this theory does not contain. ``tests/test_granular_column.py`` measures them: the
+residual against the discs shrinks in proportion to the Knudsen number.
 
 **Numerics.** In the mass coordinate ``u = ln s``, ``s = p / p(0)`` (the fraction of the
 mass above), the infinite column maps onto u in (-inf, 0] and the top condition becomes an
@@ -310,6 +321,16 @@ class GranularProfile:
     _top: tuple = field(default=None, repr=False, compare=False)
 
     # -- representation ----------------------------------------------------------------
+    @property
+    def lam(self):
+        """The paper's shape parameter ``4 pi r^2 (1 - e) nbar_local^2``."""
+        return self.system.column_parameter(self.nbar_local)
+
+    @property
+    def q_second_term(self):
+        """True for the paper's floor law (eq. Q with its second term)."""
+        return self.floor == "maxwellian"
+
     def _state(self, z):
         z = array("z", z, lo=self.z_floor, ndim_max=8)
         flat = z.ravel()

@@ -1,7 +1,7 @@
 """Make the disc reference data that tests/test_granular_*.py compare the granular
 hydrodynamics against (run once; the tests only read the CSVs).
 
-    cd <worktree> && python tests/validation/make_reference.py [column|pair|all]
+    cd <worktree> && python tests/validation/make_reference.py [column|knudsen|pair|all]
 
 Writes, beside this script:
 
@@ -11,6 +11,9 @@ Writes, beside this script:
   convention: ``int n dz = N / W``) and T = (<vx^2> + <vz^2>)/2 in bins of 0.02 in the
   CENTRE height z (the floor acts at z = r), with standard errors from the scatter of
   ``BLOCKS`` consecutive blocks.
+* ``knudsen_profiles.csv``: the Nbar = 200 column at floor Knudsen numbers 0.18, 0.09,
+  0.045 (same dilute shape parameter and temperature scale; ``make_knudsen``), which
+  separates Navier-Stokes errors from finite-Knudsen effects.
 * ``pair_profiles.csv`` and ``pair_slit.csv``: the two-compartment box of issue 13
   (N = 180, W = 0.8, S = 0.1) at h = 0.7..1.0. The free run visits many occupations;
   a snapshot of all discs every 0.1 time units is booked to the occupation N_left of
@@ -40,6 +43,7 @@ MIN_TIME = 100.0   # time units a window must be visited to be reported
 
 COLUMN = dict(W=1.6, e=0.95, nbars=(50, 100, 150, 200, 250, 300), t_warm=500.0,
               t_block=600.0, dz=0.02, z_max=2.0, seed=20240601)
+KNUDSEN = dict(ks=(1, 2, 4), t_warm=300.0, t_block=375.0, seed=20240603)
 PAIR = dict(N=180, W=0.8, heights=(0.7, 0.8, 0.9, 1.0), t_warm=300.0, t_block=750.0,
             dt=0.1, dz=0.05, z_max=1.5, seed=20240602)
 
@@ -95,6 +99,50 @@ def make_column():
         f"{r[0]},{r[1]},{r[2]:.4f},{r[3]:.4f},{r[4]},{r[5]},{r[6]},{r[7]}\n" for r in rows)
     (HERE / "column_profiles.csv").write_text(text)
     print(f"column_profiles.csv written, {time.perf_counter() - t_start:.1f} s")
+
+
+def make_knudsen():
+    """The Nbar = 200 column (W = 0.8) and two copies with the same dilute shape parameter
+    4 pi r^2 (1-e) nbar^2 and temperature scale (v_b / (r (1-e) nbar))^2 but a floor
+    Knudsen number 1/(2 sqrt(2) r nbar) smaller by k = 2 and 4: r/k, 1 - e over k^2,
+    v_b/k, k^2 as many discs. Heights scale as 1/k^2, times as 1/k."""
+    c = KNUDSEN
+    t_start = time.perf_counter()
+    rows = []
+    seeds = np.random.SeedSequence(c["seed"]).spawn(len(c["ks"]))
+    for k, ss in zip(c["ks"], seeds):
+        system = System(r=0.01 / k, e=1 - 0.05 / k**2, v_b=0.149 / k, W=0.8)
+        N = 160 * k * k
+        dz = 0.02 / k**2
+        sim = Simulation(system, N, 0.0, mode="column", rng=ss, T0=0.2 / k**2, profile_dz=dz,
+                         profile_height=1.0 / k**2)
+        sim.run(t=c["t_warm"] / k, progress=False)
+        blocks = []
+        for _ in range(BLOCKS // 2):
+            sim.reset_averages()
+            sim.run(t=c["t_block"] / k, progress=False)
+            df = sim.profiles()
+            blocks.append((df.n.values, df["T"].values))
+        n_b = np.array([b[0] for b in blocks])
+        T_b = np.array([b[1] for b in blocks])
+        se = math.sqrt(len(blocks))
+        for j, z in enumerate(df.z.values):
+            rows.append(f"{k},{system.r},{system.e},{system.v_b},{N},{z - dz / 2:.6g},{z + dz / 2:.6g},"
+                        f"{n_b[:, j].mean():.6g},{n_b[:, j].std(ddof=1) / se:.3g},"
+                        f"{T_b[:, j].mean():.6g},{T_b[:, j].std(ddof=1) / se:.3g}\n")
+        print(f"knudsen k = {k}: N = {N}, {sim.counts['pair']} collisions, "
+              f"{time.perf_counter() - t_start:.1f} s", flush=True)
+    head = _header([
+        "Disc reference: the Nbar = 200 column (W = 0.8) at floor Knudsen numbers 0.18/k, made by "
+        "tests/validation/make_reference.py (make_knudsen)",
+        f"r = 0.01/k, e = 1 - 0.05/k^2, v_b = 0.149/k, g = 1, N = 160 k^2; seed "
+        f"SeedSequence({c['seed']}).spawn per k; warm-up {c['t_warm']}/k, {BLOCKS // 2} blocks of "
+        f"{c['t_block']}/k",
+        "z_lo, z_hi: bin of disc CENTRE heights; n per unit area of the box (width W); "
+        "T = (<vx^2> + <vz^2>)/2; *_se: std of block means / sqrt(blocks)",
+    ])
+    (HERE / "knudsen_profiles.csv").write_text(head + "k,r,e,v_b,N,z_lo,z_hi,n,n_se,T,T_se\n" + "".join(rows))
+    print(f"knudsen_profiles.csv written, {time.perf_counter() - t_start:.1f} s")
 
 
 def _pair_run(h, ss, c):
@@ -222,6 +270,8 @@ if __name__ == "__main__":
     t0 = time.perf_counter()
     if what in ("column", "all"):
         make_column()
+    if what in ("knudsen", "all"):
+        make_knudsen()
     if what in ("pair", "all"):
         make_pair()
     print(f"total run time {time.perf_counter() - t0:.1f} s")
