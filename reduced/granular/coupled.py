@@ -130,7 +130,7 @@ def _check_h(system, h, z_floor):
 
 
 def solve_pair(system, n_left, n_right, h, *, coefficients="granular", floor="impulse",
-               top="infinity", walls=True, coupled=True, tol=1e-9, max_iter=200):
+               top="infinity", walls=True, coupled=True, tol=1e-9, max_iter=200, start=None):
     """Profiles and slit fluxes of two compartments holding ``n_left`` and ``n_right`` discs.
 
     Parameters
@@ -148,6 +148,9 @@ def solve_pair(system, n_left, n_right, h, *, coefficients="granular", floor="im
     tol : float
         Relative change of both fluxes at which the fixed point is accepted.
     max_iter : int
+    start : PairSolution, optional
+        A solution at nearby occupations and the same h and options to start from
+        (continuation along a flux table); the answer does not depend on it beyond ``tol``.
 
     Returns
     -------
@@ -187,7 +190,15 @@ def solve_pair(system, n_left, n_right, h, *, coefficients="granular", floor="im
     def emission(p):
         return (0.0, 0.0) if p is None else slit_emission(p, h, S)
 
-    left, right = column(nl), column(nr)
+    warm = (start is not None and coupled and nl > 0 and nr > 0)
+    if warm:
+        instance("start", start, PairSolution)
+        if start.h != h or start.left is None or start.right is None:
+            raise ValueError("start must be a coupled PairSolution at the same h with both "
+                             "compartments occupied")
+        left, right = start.left, start.right
+    else:
+        left, right = column(nl), column(nr)
     (Fl, Gl), (Fr, Gr) = emission(left), emission(right)
     El = Er = 0.0
     it = 0
@@ -200,8 +211,12 @@ def solve_pair(system, n_left, n_right, h, *, coefficients="granular", floor="im
         # profile, so the strips settle along with E)
         # a column cannot lose more than its floor power: keep E inside the bounds
         E_lo, E_hi = -_MAX_SINK * left.Q, _MAX_SINK * right.Q
-        E_prev, r_prev = 0.0, -(Gr - Gl) / W_c
-        E = min(E_hi, max(E_lo, _RELAX * (Gr - Gl) / W_c))
+        if warm:
+            E_prev, r_prev = None, None
+            E = min(E_hi, max(E_lo, start.E_left))
+        else:
+            E_prev, r_prev = 0.0, -(Gr - Gl) / W_c
+            E = min(E_hi, max(E_lo, _RELAX * (Gr - Gl) / W_c))
         Fl_last = Fr_last = math.nan
         while it < max_iter:
             it += 1
@@ -209,11 +224,12 @@ def solve_pair(system, n_left, n_right, h, *, coefficients="granular", floor="im
                 left_new = column(nl, _strip(left, h, S, E), math.log(left.A))
                 right_new = column(nr, _strip(right, h, S, -E), math.log(right.A))
             except GranularProfileError:
-                if it >= max_iter:
+                if it >= max_iter or E_prev is None:
                     raise
                 E = 0.5 * (E + E_prev)  # too far: back off towards the last good E
                 continue
             (Fl2, Gl2), (Fr2, Gr2) = emission(left_new), emission(right_new)
+            E_lo, E_hi = -_MAX_SINK * left_new.Q, _MAX_SINK * right_new.Q  # this pair's floors
             r = E - (Gr2 - Gl2) / W_c
             change = max(abs(Fl2 - Fl) / Fl2, abs(Fr2 - Fr) / Fr2,
                          abs(r) * W_c / (Gl2 + Gr2))
@@ -223,9 +239,12 @@ def solve_pair(system, n_left, n_right, h, *, coefficients="granular", floor="im
             if change < tol:
                 converged = True
                 break
-            den = r - r_prev
-            E_next = E - r * (E - E_prev) / den if den != 0.0 else E - _RELAX * r
             target = (Gr - Gl) / W_c
+            if r_prev is None:          # warm start: one full step, then the secant
+                E_next = E - r
+            else:
+                den = r - r_prev
+                E_next = E - r * (E - E_prev) / den if den != 0.0 else E - _RELAX * r
             if not math.isfinite(E_next) or abs(E_next - E) > 2.0 * abs(target - E) + 1e-300:
                 E_next = E + _RELAX * (target - E)   # secant wandered: relax instead
             E_next = min(E_hi, max(E_lo, E_next))

@@ -64,9 +64,14 @@ def granular_flux_table(system, N, h, *, coefficients="granular", floor="impulse
     pairs = 0
     max_it = 0
     clamped = 0
+    prev = None
     for n in ns:
+        # continuation: start each pair from its neighbour (the cold start from isolated
+        # columns is kept for the nearly empty compartments, where the sink bound may act)
         sol = solve_pair(system, n, N - n, h, coefficients=coefficients, floor=floor, top=top,
-                         walls=walls, tol=_TABLE_TOL)
+                         walls=walls, tol=_TABLE_TOL,
+                         start=prev if prev is not None and not prev.clamped else None)
+        prev = sol
         clamped += sol.clamped
         if not (sol.converged or sol.clamped):
             raise RuntimeError(f"coupled columns did not converge at n = {n}, N = {N}: {sol.message}")
