@@ -167,3 +167,16 @@ def test_discs_approach_the_theory_as_the_knudsen_number_falls():
     assert res[4][1] < 0.05 and res[4][2] < 0.05
     # the temperature deficit of the bulk is about proportional to Kn
     assert abs(res[2][3]) > 1.5 * abs(res[4][3])   # measured -6.3% and -2.9%
+
+
+def test_papers_theory_does_not_approach_the_discs_as_the_knudsen_number_falls():
+    """The paper's theory (p = n T, its floor law, no Enskog factors) stays off in the
+    hydrodynamic limit: at Kn = 0.045 its n is 50% off where the granular theory is within
+    4% (its better look at the paper's own parameters is a cancellation of errors)."""
+    df = pd.read_csv(REF.parent / "knudsen_profiles.csv", comment="#")
+    d = df[df.k == 4]
+    s = System(r=float(d.r.iloc[0]), e=float(d.e.iloc[0]), v_b=float(d.v_b.iloc[0]), W=0.8)
+    p = solve_profile(s, float(d.N.iloc[0]) / s.W)
+    z = 0.5 * (d.z_lo.values + d.z_hi.values)
+    sel = (z * 16 > 0.2) & (z * 16 < 0.75)
+    assert np.max(np.abs(p.n(z[sel]) / d.n.values[sel] - 1)) > 0.3

@@ -578,7 +578,9 @@ def solve_granular_profile(system, nbar, *, coefficients="granular", floor="impu
         ``"dilute"``: the same at phi = 0 (BDKS) with p = n T; ``"paper"``: the paper's
         kappa, D and p = n T (eq. equ), mu = 0.
     floor : {"impulse", "maxwellian"}
-        Floor power ``Q = v_b g nbar`` (exact) or the paper's eq. (Q).
+        Floor power ``Q = v_b g nbar`` (exact) or the paper's eq. (Q), evaluated with the
+        column's own n(0), T(0) (meant for the paper's p = n T; with the Enskog pressure it
+        under-counts the floor power by the factor p*(0)).
     walls : bool
         The column is a compartment of width ``system.W`` between hard walls (centres reach
         ``W - 2 r``); False for a laterally unbounded column.
