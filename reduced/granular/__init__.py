@@ -6,6 +6,17 @@ mu and zeta (:mod:`.transport`), one column with the sawtooth floor's exact powe
 vanishing heat flux at the top (:mod:`.column`), and two compartments coupled through the
 slit by the discs and the energy they carry (:mod:`.coupled`), whose flux F(N_l, N_r) is a
 flux model of the hopping chain (:mod:`.flux`).
+
+>>> from reduced import System
+>>> from reduced.granular import solve_granular_profile, solve_pair, GranularFlux
+>>> prof = solve_granular_profile(System(), 200.0)        # the paper's Fig. 2 column
+>>> pair = solve_pair(System(W=0.8), 143, 37, 0.9)        # F_left, F_right, both profiles
+>>> model = GranularFlux(System(W=0.8), 180, 0.9)  # ln F(n, N - n), ~10 s  # doctest: +SKIP
+
+Heights are disc-centre heights (the floor acts at z = r). The theory is Navier-Stokes
+hydrodynamics: it needs the floor Knudsen number ``1 / (2 sqrt(2) r nbar)`` small; at the
+paper's parameters (0.1-0.7) the discs' floor layer and rarefied top leave residuals of
+10-30%, which fall in proportion to the Knudsen number (``tests/test_granular_column.py``).
 """
 
 from .column import (COEFFICIENTS, FLOORS, TOPS, GranularProfile, GranularProfileError,
