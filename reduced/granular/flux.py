@@ -4,7 +4,7 @@ The flux out of a compartment depends on both occupations (:mod:`.coupled`), but
 two-compartment box ``N_r = N - N_l``, so the chain stays one-dimensional:
 ``log_rate(n) = log F(n, N - n)`` and ``log_rate_pair(n_from, n_to)`` for any pair. One
 coupled solve gives both directions, so a table over n = 0..N costs about N/2 solves; it
-is cached on disk by its inputs (``reduced._cache``).
+is cached on disk by its inputs (``reduced.cache``).
 """
 
 from dataclasses import dataclass, field
@@ -14,7 +14,7 @@ import time
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from .. import _cache
+from .. import cache as _cache
 from ..models import FluxModel
 from ..system import System
 from ..validation import array, check_work, choice, flag, instance, integer, positive
