@@ -36,7 +36,7 @@ import tempfile
 import time
 import warnings
 
-from reduced._cache import cache_dir, make_key
+from reduced.cache import cache_dir, make_key
 
 FIRST_PARTY = ("reduced", "particles", "analysis")
 _MAGIC = b"sanddemon-pickle-v1\n"

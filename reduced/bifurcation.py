@@ -9,12 +9,14 @@ Since ``d eps/dt = [F(Nbar_r) - F(Nbar_l)] / N``, a balanced state is stable whe
 i.e. when ``F'(Nbar_l) + F'(Nbar_r) > 0``; for the symmetric state, when
 ``dF/dNbar_side > 0`` at ``Nbar/2``. The symmetric state always balances.
 
-Theories:
-- ``"full"``: F from the hydrodynamic profiles (``reduced.hydro``);
+Theories (by name, from ``reduced.theories.THEORIES``):
 - ``"simplified"``: the constant-temperature flux, whose balance is the vanishing of the
   bracket of eq. (dte). Its roots are exact: with ``x = 2 eps`` the bracket vanishes when
   ``artanh(x) = mu x / 4``, i.e. ``x = tanh(mu x / 4)``; the pitchfork is at mu = 4 and
-  ``eps_leading_order(mu) = sqrt(3 (mu - 4) / 16)`` is only its leading order.
+  ``eps_leading_order(mu) = sqrt(3 (mu - 4) / 16)`` is only its leading order;
+- ``"full"`` and any other registered one-sided theory: F from that theory's profiles
+  through a cached flux table, roots by bracketing and Brent's method, polished on the
+  exact profiles.
 """
 
 import math
@@ -23,17 +25,25 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import brentq
 
-from .validation import array, positive, real
-from .flux import flux_table, log_slit_flux
-from .hydro import solve_profile
+from . import theories
+from .cache import cache_dir
+from .validation import array, check_work, flag, instance, integer, positive, real
+from .flux import _PROFILE_WORK, flux_table, log_slit_flux
+from .system import System
+from .theories import THEORIES
+from .hydro import ProfileError
 
-THEORIES = ("full", "simplified")
 COLUMNS = ["h", "mu", "eps", "stable", "branch", "slope", "residual"]
+_SIDE_MIN = 1e-4      # smallest Nbar_side / Nbar of the flux table (and 1/2 - eps of the scan)
+_EPS_NODES = 2001     # scan of Delta(eps)/eps on [0, 1/2 - _SIDE_MIN] for sign changes
+_POLISH_STEPS = 4     # Newton steps on the exact profiles ...
+_POLISH_TOL = 1e-12   # ... until |ln F_l - ln F_r| is below this
+_DIFF_STEP = 1e-3     # relative step of the Richardson differences of critical_height
+_H_SEARCH = 1e3       # critical_height looks up to this many simplified critical heights
 
 
 def _check_theory(theory):
-    if theory not in THEORIES:
-        raise ValueError(f"theory must be one of {THEORIES}, got {theory!r}")
+    theories.one_sided(theory)
 
 
 def eps_leading_order(mu):
@@ -49,32 +59,39 @@ def eps_leading_order(mu):
 def simplified_root(mu):
     """The asymmetric root ``eps* > 0`` of the bracket of eq. (dte) for ``mu > 4``
     (exact: ``2 eps*`` solves ``x = tanh(mu x / 4)``); 0 for ``mu <= 4``."""
-    mu = real("mu", mu)
-    if mu < 0:
-        raise ValueError(f"mu must be >= 0, got {mu!r}")
+    mu = real("mu", mu, lo=0.0)
     if mu <= 4.0:
         return 0.0
 
-    # artanh(x)/x rises monotonically from 1 at x = 0 to infinity at x = 1.
+    # artanh(x)/x rises monotonically from 1 at x = 0 to infinity at x = 1; below 1e-4
+    # its series 1 + x^2/3 is exact to double precision.
     def f(x):
         return (1.0 + x * x / 3.0 if x < 1e-4 else math.atanh(x) / x) - mu / 4.0
 
-    hi = 1.0 - 1e-16
+    hi = 1.0 - 1e-16  # the largest x whose artanh is finite, to a factor 2
     if f(hi) <= 0.0:  # mu so large that 1 - x* is below double resolution
         return 0.5 * hi
     return 0.5 * brentq(f, 0.0, hi, xtol=1e-15, rtol=1e-15)
+
+
+def _mu_of_heights(system, nbar, hs):
+    """mu at the highest slit, refused by name (hs, nbar) if it leaves double precision."""
+    try:
+        return system.mu(float(np.max(hs)), nbar)
+    except ValueError as err:
+        raise ValueError(f"hs up to {float(np.max(hs))!r} with nbar = {nbar!r}: {err}") from None
 
 
 def _simplified_rows(system, nbar, hs):
     rows = []
     for h in hs:
         mu = system.mu(h, nbar)
-        # Delta'(eps) for ln F = 2 ln x - mu x^2 (x = Nbar_side/Nbar): 4/(1 - 4 eps^2) - mu.
+        # Delta'(eps) for ln F = 2 ln x - mu x^2 (x = Nbar_side/Nbar): 8/(1 - 4 eps^2) - 2 mu.
         rows.append(dict(h=h, mu=mu, eps=0.0, stable=bool(mu <= 4.0), branch="symmetric",
-                         slope=4.0 - mu, residual=0.0))
+                         slope=2.0 * (4.0 - mu), residual=0.0))
         e = simplified_root(mu)
         if e > 0.0:
-            slope = 4.0 / (1.0 - 4.0 * e * e) - mu
+            slope = 2.0 * (4.0 / (1.0 - 4.0 * e * e) - mu)
             x = 2.0 * e
             res = abs(2.0 * math.log((1 + x) / (1 - x)) - mu * x)
             for sign in (1.0, -1.0):
@@ -84,15 +101,15 @@ def _simplified_rows(system, nbar, hs):
 
 
 def _side_grid(n_grid):
-    a = np.geomspace(1e-4, 0.5, n_grid // 2)
+    a = np.geomspace(_SIDE_MIN, 0.5, n_grid // 2)
     return np.unique(np.concatenate([a, 1.0 - a]))
 
 
-def _full_rows(system, nbar, hs, q_second_term, n_grid, cache, polish):
+def _table_rows(system, nbar, hs, theory, q_second_term, n_grid, cache, polish):
     x = _side_grid(n_grid)
     hs_sorted = np.unique(hs)
-    tab = flux_table(system, nbar * x, hs_sorted, q_second_term=q_second_term, cache=cache)
-    eps_f = np.linspace(0.0, 0.5 - 1e-4, 2001)[1:]
+    tab = flux_table(system, nbar * x, hs_sorted, theory=theory, q_second_term=q_second_term, cache=cache)
+    eps_f = np.linspace(0.0, 0.5 - _SIDE_MIN, _EPS_NODES)[1:]
     rows = []
     for j, h in enumerate(hs_sorted):
         col = tab.at_height(j)
@@ -114,10 +131,11 @@ def _full_rows(system, nbar, hs, q_second_term, n_grid, cache, polish):
             e = brentq(lambda t: float(delta(t) / t) if t > 0 else s0, lo, hi, xtol=1e-14)
             res = float(delta(e))
             if polish:  # Newton on the exact profiles, with the spline's slope
-                for _ in range(4):
-                    lf = log_slit_flux(system, nbar * np.array([0.5 + e, 0.5 - e]), h, q_second_term=q_second_term)
+                for _ in range(_POLISH_STEPS):
+                    lf = log_slit_flux(system, nbar * np.array([0.5 + e, 0.5 - e]), h, theory=theory,
+                                       q_second_term=q_second_term)
                     res = float(lf[0] - lf[1])
-                    if abs(res) < 1e-12:
+                    if abs(res) < _POLISH_TOL:
                         break
                     e -= res / float(slope(e))
             sl = float(slope(e))
@@ -138,13 +156,15 @@ def bifurcation_diagram(system, nbar, hs, *, theory="full", q_second_term=True, 
         ``N / W`` (> 0): discs per unit width of one compartment, both sides together.
     hs : array_like
         Slit heights (>= 0).
-    theory : {"full", "simplified"}
+    theory : str
+        A name in ``reduced.theories.THEORIES`` (``"full"``, ``"simplified"``, ...).
     q_second_term : bool
-        Full theory: keep the second term of Q.
+        Profile theories: keep the second term of Q.
     n_grid : int
-        Full theory: number of ``Nbar_side`` nodes of the flux table (cached on disk).
+        Profile theories: number of ``Nbar_side`` nodes of the flux table (cached on
+        disk).
     polish : bool
-        Full theory: refine each root with exact profiles so that the flux balance
+        Profile theories: refine each root with exact profiles so that the flux balance
         holds to ~1e-12 in ``ln F``.
 
     Returns
@@ -154,24 +174,36 @@ def bifurcation_diagram(system, nbar, hs, *, theory="full", q_second_term=True, 
         "asymmetric"; both signs of eps are listed), ``slope`` (``Delta'(eps)``, > 0 when
         stable) and ``residual`` (``|ln F_l - ln F_r|`` at the returned eps).
     """
+    instance("system", system, System)
     _check_theory(theory)
     nbar = positive("nbar", nbar)
-    hs = np.atleast_1d(array("hs", hs, lo=0.0, ndim_max=1))
+    hs = np.atleast_1d(array("hs", hs, lo=0.0, ndim_max=1, min_size=1))
+    q_second_term = flag("q_second_term", q_second_term)
+    polish = flag("polish", polish)
+    n_grid = integer("n_grid", n_grid, lo=8)
+    if cache is not False and cache is not True:
+        cache_dir(cache)  # a path, or ValueError naming cache
+    _mu_of_heights(system, nbar, hs)
     if theory == "simplified":
         rows = _simplified_rows(system, nbar, hs)
     else:
-        rows = _full_rows(system, nbar, hs, q_second_term, int(n_grid), cache, polish)
+        check_work(_PROFILE_WORK * n_grid, "n_grid (one profile per node of the flux table)")
+        try:
+            rows = _table_rows(system, nbar, hs, theory, q_second_term, n_grid, cache, polish)
+        except ProfileError as err:  # the columns are nbar_side = nbar (1/2 +- eps)
+            raise ProfileError(f"nbar = {nbar!r} (its columns hold up to nbar_side = nbar): {err}") from None
     df = pd.DataFrame(rows, columns=COLUMNS)
     df.insert(0, "theory", theory)
     return df.sort_values(["h", "eps"], ignore_index=True)
 
 
-def _symmetric_slope_full(system, nbar, q_second_term):
+def _symmetric_slope(system, nbar, theory, q_second_term):
     """``h -> d ln F / d ln Nbar_side`` at ``Nbar/2``, by Richardson-extrapolated central
     differences of exact profiles (error ~1e-9)."""
     half = 0.5 * nbar
-    d = 1e-3
-    profs = {k: solve_profile(system, half * (1.0 + k * d), q_second_term=q_second_term)
+    d = _DIFF_STEP
+    profile = theories.get(theory).profile
+    profs = {k: profile(system, half * (1.0 + k * d), q_second_term=q_second_term)
              for k in (-1.0, -0.5, 0.5, 1.0)}
 
     def lf(k, h):
@@ -197,20 +229,22 @@ def critical_height(system, nbar, *, theory="full", q_second_term=True):
     ValueError
         If no change of stability is found below 1e3 times the simplified value.
     """
+    instance("system", system, System)
     _check_theory(theory)
     nbar = positive("nbar", nbar)
+    q_second_term = flag("q_second_term", q_second_term)
     h_s = system.h_critical_simplified(nbar)
     if theory == "simplified":
         def g(h):
             return 2.0 - system.mu(h, nbar) / 2.0
     else:
-        g = _symmetric_slope_full(system, nbar, q_second_term)
+        g = _symmetric_slope(system, nbar, theory, q_second_term)
     if g(0.0) <= 0.0:
         raise ValueError("the symmetric state is unstable already at h = 0")
     hi = 0.5 * h_s
     while g(hi) > 0.0:
         hi *= 2.0
-        if hi > 1e3 * h_s:
+        if hi > _H_SEARCH * h_s:
             raise ValueError(f"no critical height below h = {hi!r}")
     return brentq(g, 0.0, hi, xtol=1e-13 * hi, rtol=1e-13)
 
