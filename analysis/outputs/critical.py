@@ -4,7 +4,7 @@ relaxation time against N with their limits."""
 from matplotlib.figure import Figure
 
 from ..stages import output
-from ..studies.critical import BINDER_LIMIT, X2_LIMIT
+from reduced.exact.critical import BINDER_LIMIT, X2_LIMIT
 
 
 @output("critical", needs=("critical_exact", "critical_sim", "critical_limits"),

@@ -7,10 +7,11 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from reduced.exact.critical import BINDER_LIMIT
+
 from ..figures import profiles_figure
 from ..stages import output
 from ..style import MARKERS, time_label
-from ..studies.disc_statistics import U_STAR
 from ..studies.theory import profile_nbar, system_of
 
 
@@ -72,7 +73,7 @@ def _write_fig3(values, out, settings):
     out.figure(fig, "fig3_eps_vs_h")
     return ("Critical heights: " + "; ".join(f"{r.source}: {r.h_c:.4f}" for r in crit.itertuples()) +
             f". Disc runs: {int(dt.pair_collisions.sum())} pair collisions in {dt.cpu_time.sum():.1f} s CPU "
-            f"(seed {disc['seed']}). The finite-N heights use the Binder cumulant crossing U* = {U_STAR:.4f}.")
+            f"(seed {disc['seed']}). The finite-N heights use the Binder cumulant crossing U* = {BINDER_LIMIT:.4f}.")
 
 
 @output("fig4", needs=("fig4_runs",),

@@ -68,7 +68,7 @@ def _write_rare(values, out, settings):
         text += (f" Langevin equation (weak order 2) at {len(lv)} points against its Fokker-Planck value: largest "
                  f"|z| = {np.nanmax(np.abs(lv.z)):.2f}.")
     text += (f" The exact Fokker-Planck MFPT differs from the chain's by {gap.max():+.1f} to {gap.min():+.1f} "
-             f"decades over the grid (the Langevin equation's wrong barrier, NOTES.md).")
+             f"decades over the grid (the Langevin equation's wrong barrier; docs/physics.md, 'Switching').")
     t = wp["table"]
     text += (f" Error against run time at N = {wp['N']}, mu = {wp['mu']:g} (T = {wp['exact']:.3g}): "
              + "; ".join(f"{k} best {g.rel_error.min():.3f} in {g.loc[g.rel_error.idxmin(), 'cpu_time']:.2f} s"

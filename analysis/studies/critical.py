@@ -48,9 +48,9 @@ import math
 import numpy as np
 import pandas as pd
 from scipy.linalg import eigh_tridiagonal
-from scipy.special import gamma
 
 from reduced import exact, gillespie
+from reduced.exact.critical import BINDER_LIMIT, C_QUARTIC, X2_LIMIT, X4_LIMIT
 from reduced.estimators import batch_means
 from reduced.models import SimplifiedFlux
 
@@ -58,10 +58,6 @@ from ..scene import Field, register_section, seed_field
 from ..stages import stage
 from .common import per_particle_hop_rate
 
-C_QUARTIC = 8.0 / 3.0
-X2_LIMIT = gamma(0.75) / (gamma(0.25) * math.sqrt(C_QUARTIC))      # lim sqrt(N) <eps^2>
-X4_LIMIT = 1.0 / (4.0 * C_QUARTIC)                                 # lim N <eps^4>
-BINDER_LIMIT = 1.0 - gamma(0.25) ** 2 / (12.0 * gamma(0.75) ** 2)  # = 1 - X4 / (3 X2^2)
 
 register_section("critical", {
     "N": Field("list", [16, 32, 64, 128, 256, 512, 1024, 4096, 16384, 65536, 262144, 1048576], "N of the exact table",

@@ -15,14 +15,13 @@ import math
 
 import numpy as np
 import pandas as pd
-from scipy.special import gamma
 
 from reduced import exact
+from reduced.exact.critical import BINDER_LIMIT
 from reduced.estimators import batch_means
 from reduced.flux import flux_table
 from reduced.models import TabulatedFlux
 
-U_STAR = 1.0 - gamma(0.25) ** 2 / (12.0 * gamma(0.75) ** 2)
 
 
 def eps_statistics(runs):
@@ -104,7 +103,7 @@ def hydro_models(s, N, hs):
     return [models[float(h)] for h in hs]
 
 
-def binder_crossing(h, U, target=U_STAR):
+def binder_crossing(h, U, target=BINDER_LIMIT):
     """First h where U crosses ``target`` upwards (linear interpolation), or NaN."""
     h, U = np.asarray(h), np.asarray(U)
     k = np.nonzero((U[:-1] < target) & (U[1:] >= target))[0]

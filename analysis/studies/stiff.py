@@ -63,7 +63,7 @@ def cell(component, case, *, slow=False, expect="accurate"):
 
 def _balances(system, nbar, prof):
     """Mass and energy balance of a profile by our own quadrature in z (not the
-    solver's): int n dz = nbar, int D n^2 T^(3/2) dz = Q (NOTES.md)."""
+    solver's): int n dz = nbar, int D n^2 T^(3/2) dz = Q (docs/physics.md, 'The column')."""
     H = prof.T_top / system.g
     z = np.concatenate([np.linspace(0.0, prof.z_range[1], 20001)[:-1],
                         prof.z_range[1] + np.linspace(0.0, 60.0 * H, 4001)])
@@ -387,7 +387,7 @@ def _l5(rng):
 # ---------------------------------------------------------------- disc simulation
 
 def _disc_ledger_error(sim, pz0):
-    """The event-driven run's exact balances, from its ledger (NOTES.md): energy change =
+    """The event-driven run's exact balances, from its ledger (docs/physics.md, 'The disc simulation'): energy change =
     floor input - collisional loss, and floor + slit-edge impulse - N m g t = change of
     the total vertical momentum (from snapshots). Relative to the floor's input."""
     L = sim.ledger
@@ -426,7 +426,7 @@ def _d2(rng):
         return np.inf, 0.0, "a centre crossed outside the slit"
     p = sim.profiles()
     # equilibrium with an elastic static floor: Maxwellian at T, barometric n(z);
-    # the effusion rate of each side is S n_side(h) sqrt(T / 2 pi) (NOTES.md)
+    # the effusion rate of each side is S n_side(h) sqrt(T / 2 pi) (docs/physics.md, 'The slit flux')
     F_ref, crossings = 0.0, int(sim.crossings().query("side == 'both'").crossings.sum())
     for side, d in p.groupby("side"):
         dz = d.z.iloc[1] - d.z.iloc[0]

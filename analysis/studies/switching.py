@@ -7,7 +7,7 @@ other well) and the master-equation WKB estimate. Simulations (Gillespie SSA for
 chain, the weak order 2 Langevin scheme for the diffusion) where enough switches fit into
 the scene's budget, with standard errors; the residence-time distribution against an
 exponential; the factor T_chain / T_FP by which the Langevin equation misses the exact
-switching time, and its growth exp(N (dS - dS_FP)) (NOTES.md, "WKB vs Fokker-Planck").
+switching time, and its growth exp(N (dS - dS_FP)) (docs/physics.md, 'Switching').
 
 WKB estimate (derived here; Laplace evaluation of the exact birth-death sum). The exact
 MFPT from the well n_m past the saddle n_s is ``sum_k (sum_{l<=k} pi(l)) / (pi(k) W+(k))``;

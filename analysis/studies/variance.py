@@ -1,7 +1,7 @@
 """The ``variance`` scene: where the paper's std(eps) = [4N(mu-4)]^(-1/2) holds.
 
 The paper (after eq. mu) gives the within-state std of eps as ``[4N(mu-4)]^(-1/2)``.
-NOTES.md ("Fluctuations"): it is the leading order near mu = 4 of the linear-noise
+docs/physics.md ('Fluctuations and the variance formula'): it is the leading order near mu = 4 of the linear-noise
 (Gaussian) approximation around the asymmetric fixed point. It fails on both sides:
 
 - towards mu = 4 at fixed N (the critical region mu - 4 ~ N^(-1/2)), where the two
@@ -29,6 +29,7 @@ import numpy as np
 import pandas as pd
 
 from reduced import exact, gillespie, langevin
+from reduced.exact.critical import C_QUARTIC
 from reduced.estimators import batch_means, exact_value
 from reduced.models import SimplifiedFlux
 
@@ -59,7 +60,6 @@ register_section("variance", {
     "seed": seed_field(6),
 }, "the paper's std(eps) = [4N(mu-4)]^(-1/2) against the exact chain and simulations", rules=[_mu_rule])
 
-QUARTIC = 8.0 / 3.0  # p(x) ~ exp(s x^2 - QUARTIC x^4), x = N^(1/4) eps
 
 
 def mu_grid(v):
@@ -77,7 +77,7 @@ def scaling_limit(s, n_x=8001):
         x_peak = math.sqrt(max(si, 0.0) * 3.0 / 16.0)
         sd = 1.0 / math.sqrt(4.0 * si + 1.0)  # width of the peak (1/sqrt(4s) for large s)
         x = np.linspace(max(0.0, x_peak - 15.0 * sd), x_peak + 15.0 * sd + 2.5, n_x)
-        lp = si * x * x - QUARTIC * x ** 4
+        lp = si * x * x - C_QUARTIC * x ** 4  # p(x) ~ exp(s x^2 - (8/3) x^4), x = N^(1/4) eps
         w = np.exp(lp - lp.max())
         w[0] *= 0.5  # trapezoid weights; x = 0 is the edge of the half line
         w /= w.sum()
