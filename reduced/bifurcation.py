@@ -16,7 +16,11 @@ Theories (by name, from ``reduced.theories.THEORIES``):
   ``eps_leading_order(mu) = sqrt(3 (mu - 4) / 16)`` is only its leading order;
 - ``"full"`` and any other registered one-sided theory: F from that theory's profiles
   through a cached flux table, roots by bracketing and Brent's method, polished on the
-  exact profiles.
+  exact profiles;
+- a coupled theory (``"granular"``), whose flux out of a compartment depends on both
+  loads: ``Delta(eps) = ln F(N_l, N_r) - ln F(N_r, N_l)`` from the theory's flux model of
+  the N = Nbar W discs at each height (one coupled table per height), roots polished on
+  exact coupled solves; stable when ``Delta'(eps) > 0`` as above.
 """
 
 import math
@@ -43,7 +47,16 @@ _H_SEARCH = 1e3       # critical_height looks up to this many simplified critica
 
 
 def _check_theory(theory):
-    theories.one_sided(theory)
+    return theories.get(theory)
+
+
+def _discs(system, nbar):
+    """N = nbar W, which a coupled theory needs as a whole number of discs."""
+    N = nbar * system.W
+    if abs(N - round(N)) > 1e-9 * max(1.0, N):
+        raise ValueError(f"nbar = {nbar!r} times W = {system.W!r} must be a whole number of discs for a coupled "
+                         f"theory, got {N!r}")
+    return integer("nbar * W", round(N), lo=4)
 
 
 def eps_leading_order(mu):
@@ -145,6 +158,43 @@ def _table_rows(system, nbar, hs, theory, q_second_term, n_grid, cache, polish):
     return rows
 
 
+def _coupled_rows(system, nbar, hs, entry, q_second_term, cache, polish):
+    N = _discs(system, nbar)
+    eps_f = np.linspace(0.0, 0.5 - 1.0 / N, _EPS_NODES)[1:]
+    d_eps = 1e-4
+    rows = []
+    for h in np.unique(hs):
+        model = entry.flux_model(system, N, h, cache=cache)
+
+        def delta(e):
+            return model.log_rate(N * (0.5 + e)) - model.log_rate(N * (0.5 - e))
+
+        def slope(e):
+            return float((delta(e + d_eps) - delta(e - d_eps)) / (2.0 * d_eps))
+
+        mu = system.mu(h, nbar)
+        s0 = slope(0.0)
+        rows.append(dict(h=h, mu=mu, eps=0.0, stable=bool(s0 > 0), branch="symmetric", slope=s0, residual=0.0))
+        r = np.concatenate([[s0], delta(eps_f) / eps_f])
+        e_all = np.concatenate([[0.0], eps_f])
+        for k in np.nonzero(np.sign(r[:-1]) * np.sign(r[1:]) < 0)[0]:
+            e = brentq(lambda t: float(delta(t) / t) if t > 0 else s0, e_all[k], e_all[k + 1], xtol=1e-14)
+            res = float(delta(e))
+            if polish:  # Newton on exact coupled solves, with the table's slope
+                for _ in range(_POLISH_STEPS):
+                    nl, nr = nbar * (0.5 + e), nbar * (0.5 - e)
+                    res = float(entry.log_flux_pair(system, nl, nr, h, q_second_term=q_second_term)
+                                - entry.log_flux_pair(system, nr, nl, h, q_second_term=q_second_term))
+                    if abs(res) < _POLISH_TOL:
+                        break
+                    e -= res / slope(e)
+            sl = slope(e)
+            for sign in (1.0, -1.0):
+                rows.append(dict(h=h, mu=mu, eps=sign * e, stable=bool(sl > 0), branch="asymmetric",
+                                 slope=sl, residual=abs(res)))
+    return rows
+
+
 def bifurcation_diagram(system, nbar, hs, *, theory="full", q_second_term=True, n_grid=400,
                         cache=True, polish=True):
     """All stationary states ``eps`` at each slit height (paper Fig. 3).
@@ -175,7 +225,7 @@ def bifurcation_diagram(system, nbar, hs, *, theory="full", q_second_term=True, 
         stable) and ``residual`` (``|ln F_l - ln F_r|`` at the returned eps).
     """
     instance("system", system, System)
-    _check_theory(theory)
+    entry = _check_theory(theory)
     nbar = positive("nbar", nbar)
     hs = np.atleast_1d(array("hs", hs, lo=0.0, ndim_max=1, min_size=1))
     q_second_term = flag("q_second_term", q_second_term)
@@ -186,6 +236,8 @@ def bifurcation_diagram(system, nbar, hs, *, theory="full", q_second_term=True, 
     _mu_of_heights(system, nbar, hs)
     if theory == "simplified":
         rows = _simplified_rows(system, nbar, hs)
+    elif entry.coupled:
+        rows = _coupled_rows(system, nbar, hs, entry, q_second_term, cache, polish)
     else:
         check_work(_PROFILE_WORK * n_grid, "n_grid (one profile per node of the flux table)")
         try:
@@ -199,16 +251,22 @@ def bifurcation_diagram(system, nbar, hs, *, theory="full", q_second_term=True, 
 
 def _symmetric_slope(system, nbar, theory, q_second_term):
     """``h -> d ln F / d ln Nbar_side`` at ``Nbar/2``, by Richardson-extrapolated central
-    differences of exact profiles (error ~1e-9)."""
+    differences of exact profiles (error ~1e-9); for a coupled theory along
+    ``N_l + N_r = N``, i.e. of ``ln F(Nbar/2 (1 + d), Nbar/2 (1 - d))``."""
     half = 0.5 * nbar
     d = _DIFF_STEP
-    profile = theories.get(theory).profile
-    profs = {k: profile(system, half * (1.0 + k * d), q_second_term=q_second_term)
-             for k in (-1.0, -0.5, 0.5, 1.0)}
+    entry = theories.get(theory)
+    if entry.coupled:
+        def lf(k, h):
+            return entry.log_flux_pair(system, half * (1.0 + k * d), half * (1.0 - k * d), h,
+                                       q_second_term=q_second_term)
+    else:
+        profs = {k: entry.profile(system, half * (1.0 + k * d), q_second_term=q_second_term)
+                 for k in (-1.0, -0.5, 0.5, 1.0)}
 
-    def lf(k, h):
-        p = profs[k]
-        return p.log_n(h) + 0.5 * math.log(float(p.T(h)))
+        def lf(k, h):
+            p = profs[k]
+            return p.log_n(h) + 0.5 * math.log(float(p.T(h)))
 
     def g(h):
         c1 = (lf(1.0, h) - lf(-1.0, h)) / (math.log1p(d) - math.log1p(-d))
@@ -222,7 +280,9 @@ def critical_height(system, nbar, *, theory="full", q_second_term=True):
     """Slit height at which the symmetric state loses stability.
 
     It is the root in h of ``d ln F / d ln Nbar_side`` at ``Nbar/2`` (for the simplified
-    theory, ``2 - mu(h)/2``, i.e. mu = 4).
+    theory, ``2 - mu(h)/2``, i.e. mu = 4; for a coupled theory the derivative is taken
+    with the other compartment holding the rest, ``Nbar - Nbar_side``, and the search
+    starts above the slit's lowest height S/2 + r).
 
     Raises
     ------
@@ -239,14 +299,17 @@ def critical_height(system, nbar, *, theory="full", q_second_term=True):
             return 2.0 - system.mu(h, nbar) / 2.0
     else:
         g = _symmetric_slope(system, nbar, theory, q_second_term)
-    if g(0.0) <= 0.0:
-        raise ValueError("the symmetric state is unstable already at h = 0")
-    hi = 0.5 * h_s
+    coupled = theories.get(theory).coupled
+    lo = system.S / 2 + system.r * 1.0001 if coupled else 0.0  # a coupled slit must clear the floor
+    if g(lo) <= 0.0:
+        raise ValueError(f"the symmetric state is unstable already at h = {lo!r}")
+    hi = max(0.5 * h_s, 2.0 * lo)
     while g(hi) > 0.0:
         hi *= 2.0
         if hi > _H_SEARCH * h_s:
             raise ValueError(f"no critical height below h = {hi!r}")
-    return brentq(g, 0.0, hi, xtol=1e-13 * hi, rtol=1e-13)
+    tol = 1e-9 if coupled else 1e-13  # coupled solves converge to ~1e-9
+    return brentq(g, lo, hi, xtol=tol * hi, rtol=max(tol, 4e-16))
 
 
 __all__ = ["bifurcation_diagram", "critical_height", "simplified_root", "eps_leading_order", "THEORIES"]

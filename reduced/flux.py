@@ -47,7 +47,7 @@ _TABLE_EDGE = 1e-12
 
 
 def _check_theory(theory):
-    theories.one_sided(theory)
+    return theories.get(theory)
 
 
 def _profile(system, nbar_side, theory, q_second_term):
@@ -57,7 +57,10 @@ def _profile(system, nbar_side, theory, q_second_term):
         raise ProfileError(f"nbar_side = {nbar_side!r}: {err}") from None
 
 
-def _log_flux_of_profile(system, prof, h):
+def _log_flux_of_profile(system, prof, h, theory="full"):
+    emission = theories.get(theory).log_emission
+    if emission is not None:
+        return emission(system, prof, h)
     if getattr(prof, "lid_mass", 0.0) > 0.0 and np.any(h > prof.z_range[1]):
         raise ValueError(f"h = {float(np.max(h))!r} lies in the cold lid of the column with nbar_side = "
                          f"{getattr(prof, 'nbar', '?')!r} (above z = {prof.z_range[1]:.6g}), which double precision "
@@ -74,13 +77,25 @@ def _broadcast(nb, hh):
                          "against each other") from None
 
 
-def log_slit_flux(system, nbar_side, h, *, theory="full", q_second_term=True):
-    """``ln F`` of :func:`slit_flux`; broadcasts ``nbar_side`` against ``h``."""
+def log_slit_flux(system, nbar_side, h, *, theory="full", q_second_term=True, nbar_other=None):
+    """``ln F`` of :func:`slit_flux`; broadcasts ``nbar_side`` against ``h`` (and
+    ``nbar_other``)."""
     instance("system", system, System)
-    _check_theory(theory)
+    entry = _check_theory(theory)
     q_second_term = flag("q_second_term", q_second_term)
     nb = array("nbar_side", nbar_side, lo=0.0, lo_open=True, ndim_max=8)
     hh = array("h", h, lo=0.0, ndim_max=8)
+    if entry.coupled and nbar_other is not None:
+        other = array("nbar_other", nbar_other, lo=0.0, ndim_max=8)
+        try:
+            nb_b, h_b, o_b = np.broadcast_arrays(nb, hh, other)
+        except ValueError:
+            raise ValueError(f"nbar_side (shape {nb.shape}), h (shape {hh.shape}) and nbar_other (shape "
+                             f"{other.shape}) must broadcast against each other") from None
+        check_work(10 * _PROFILE_WORK * nb_b.size, "nbar_side, h and nbar_other (one coupled solve each)")
+        out = np.array([entry.log_flux_pair(system, float(a), float(c), float(b), q_second_term=q_second_term)
+                        for a, b, c in zip(nb_b.ravel(), h_b.ravel(), o_b.ravel())]).reshape(nb_b.shape)
+        return out if out.ndim else float(out)
     nb_b, h_b = _broadcast(nb, hh)
     check_memory(16.0 * nb_b.size, "nbar_side and h")
     check_work(_PROFILE_WORK * np.unique(nb).size, "nbar_side (one profile per distinct value)")
@@ -88,11 +103,11 @@ def log_slit_flux(system, nbar_side, h, *, theory="full", q_second_term=True):
     for value in np.unique(nb_b):
         sel = nb_b == value
         prof = _profile(system, float(value), theory, q_second_term)
-        out[sel] = _log_flux_of_profile(system, prof, h_b[sel])
+        out[sel] = _log_flux_of_profile(system, prof, h_b[sel], theory)
     return out if out.ndim else float(out)
 
 
-def slit_flux(system, nbar_side, h, *, theory="full", q_second_term=True):
+def slit_flux(system, nbar_side, h, *, theory="full", q_second_term=True, nbar_other=None):
     """Discs per unit time leaving a compartment through the slit:
     ``F = S n(h) sqrt(T(h) / 2 pi)``.
 
@@ -105,11 +120,18 @@ def slit_flux(system, nbar_side, h, *, theory="full", q_second_term=True):
         Height of the slit (>= 0); broadcast against ``nbar_side``.
     theory : str
         A name in ``reduced.theories.THEORIES``: ``"full"`` (the hydrodynamic
-        equations) or ``"simplified"`` (constant temperature, paper eq. const).
+        equations), ``"simplified"`` (constant temperature, paper eq. const) or
+        ``"granular"`` (granular hydrodynamics, ``reduced.granular``).
     q_second_term : bool
         Keep the second term of the energy input Q (full theory only).
+    nbar_other : float or array, optional
+        Discs per unit width of the receiving compartment. A coupled theory
+        (``"granular"``) needs it for the flux in the box, which depends on both loads;
+        without it, it gives the flux of an isolated column. One-sided theories do not
+        depend on it.
     """
-    return _exp_flux(log_slit_flux(system, nbar_side, h, theory=theory, q_second_term=q_second_term))
+    return _exp_flux(log_slit_flux(system, nbar_side, h, theory=theory, q_second_term=q_second_term,
+                                   nbar_other=nbar_other))
 
 
 def _exp_flux(log_f):
@@ -212,7 +234,9 @@ class FluxTable:
 
 
 def flux_table(system, nbar_side, h, *, theory="full", q_second_term=True, cache=True, progress=False):
-    """Tabulate ``ln F(nbar_side, h)`` (solving one profile per ``nbar_side``).
+    """Tabulate ``ln F(nbar_side, h)`` (solving one profile per ``nbar_side``); for a
+    coupled theory (``"granular"``), of isolated columns (the flux in the box, which
+    depends on both loads, is its flux model's: ``HydroFlux(..., theory=...)``).
 
     Parameters
     ----------
@@ -266,7 +290,7 @@ def flux_table(system, nbar_side, h, *, theory="full", q_second_term=True, cache
         it = tqdm(order, desc="flux table", unit="profile")
     for i in it:
         prof = _profile(system, float(nb[i]), theory, q_second_term)
-        out[i] = _log_flux_of_profile(system, prof, hh)
+        out[i] = _log_flux_of_profile(system, prof, hh, theory)
     elapsed = time.perf_counter() - t0
     if cache is not False:
         _disk.save("flux", key, {"log_flux": out}, cache)
@@ -278,11 +302,16 @@ class HydroFlux(FluxModel):
     """Hydrodynamic flux model: ``F(n) = slit_flux(Nbar_side = n / W, h)`` in physical
     time units, from a cached flux table over n = 1..N (every integer for N <= 1024,
     else 1024 points evenly spaced in n, interpolated as in :class:`FluxTable`), for
-    any one-sided theory of ``reduced.theories.THEORIES``.
+    any theory of ``reduced.theories.THEORIES``. For a coupled theory (``"granular"``)
+    the flux out of a compartment holding n discs is taken while the other holds N - n,
+    from the theory's own flux model, which also gives ``log_rate_pair(n_from, n_to)``.
 
     Attributes
     ----------
-    table : FluxTable
+    table : FluxTable or None
+        (None for a coupled theory: see ``coupled_model``.)
+    coupled_model : FluxModel or None
+        The coupled theory's two-compartment flux model.
     interpolation_error : float
         Largest error of ``ln F`` between table nodes relative to ``max(1, |ln F|)``,
         measured against exact profiles at a few midpoints (0 when every integer n is
@@ -297,6 +326,7 @@ class HydroFlux(FluxModel):
     theory: str = "full"
     cache: object = True
     table: FluxTable = field(init=False, repr=False, compare=False)
+    coupled_model: object = field(init=False, repr=False, compare=False)
     interpolation_error: float = field(init=False, compare=False)
 
     def __post_init__(self):
@@ -307,9 +337,15 @@ class HydroFlux(FluxModel):
         object.__setattr__(self, "N", N)
         object.__setattr__(self, "h", real("h", self.h, lo=0.0))
         object.__setattr__(self, "q_second_term", flag("q_second_term", self.q_second_term))
-        _check_theory(self.theory)
+        entry = _check_theory(self.theory)
         if self.cache is not False and self.cache is not True:
             _disk.cache_dir(self.cache)  # a path, or ValueError naming cache
+        object.__setattr__(self, "coupled_model", None)
+        if entry.coupled:
+            object.__setattr__(self, "table", None)
+            object.__setattr__(self, "coupled_model", entry.flux_model(self.system, N, self.h, cache=self.cache))
+            object.__setattr__(self, "interpolation_error", 0.0)
+            return
         W = self.system.W
         n_nodes = np.arange(1, N + 1, dtype=float) if N <= _HYDRO_NODES else np.linspace(1.0, N, _HYDRO_NODES)
         try:
@@ -327,7 +363,17 @@ class HydroFlux(FluxModel):
             err = float(np.max(np.abs(tab.log(mids / W) - exact) / np.maximum(1.0, np.abs(exact))))
         object.__setattr__(self, "interpolation_error", err)
 
+    @property
+    def log_rate_pair(self):
+        """``log_rate_pair(n_from, n_to)`` of a coupled theory's model (an
+        AttributeError for a one-sided theory, whose flux ignores the receiver)."""
+        if self.coupled_model is None:
+            raise AttributeError(f"theory {self.theory!r} is one-sided: its flux does not depend on the receiver")
+        return self.coupled_model.log_rate_pair
+
     def _log_rate(self, n):
+        if self.coupled_model is not None:
+            return self.coupled_model._log_rate(n)
         # Below one disc the flux continues as F ~ n^2, the exact dilute limit (a hot,
         # thin column: T ~ Nbar_side^-2, so F = S g Nbar_side / sqrt(2 pi T)); the
         # continuum functions of reduced.exact need F down to n -> 0.

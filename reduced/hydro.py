@@ -308,7 +308,7 @@ def _balances(system, nbar, spline, top, lid_mass, T_top, Q):
     return abs(mass - nbar) / nbar, abs(loss - Q) / Q
 
 
-def solve_profile(system, nbar, *, q_second_term=True, check=True):
+def solve_profile(system, nbar, *, theory="full", q_second_term=True, check=True):
     """Solve the hydrodynamic equations of one column (paper eqs. equ, Q, bound).
 
     Parameters
@@ -316,6 +316,10 @@ def solve_profile(system, nbar, *, q_second_term=True, check=True):
     system : System
     nbar : float
         Discs per unit width of this column (> 0).
+    theory : str
+        ``"full"`` (these equations) or another name of ``reduced.theories.THEORIES``
+        (``"simplified"``: eq. const; ``"granular"``: ``reduced.granular``, an isolated
+        column), whose profile is returned instead.
     q_second_term : bool
         Keep the second term ``sqrt(2/pi) v_b^2 T(0)^(1/2)`` of the energy input Q.
     check : bool
@@ -339,6 +343,9 @@ def solve_profile(system, nbar, *, q_second_term=True, check=True):
     nbar = positive("nbar", nbar)
     q_second_term = flag("q_second_term", q_second_term)
     check = flag("check", check)
+    if theory != "full":
+        from . import theories  # the registry imports this module
+        return theories.get(theory).profile(system, nbar, q_second_term=q_second_term)
     system._require_dissipation()
     lam = system.column_parameter(nbar)
     _check_resolvable(system, nbar, lam)

@@ -21,14 +21,23 @@ must return an object with the interface of ``reduced.hydro.Profile``:
 - ``T0``, ``T_top``: floor and asymptotic temperature; ``success``, ``message``.
 
 It may ignore ``q_second_term`` (the simplified theory keeps only the first term of Q
-by construction) but must accept it. A theory whose flux out of a compartment also
-depends on the receiving neighbour's load (coupled hydrodynamics) sets ``coupled=True``
-and gives ``log_flux_pair(system, nbar_from, nbar_to, h, *, q_second_term)``; the
-one-sided functions of ``reduced.flux`` then refuse it by name, and for two compartments
-its flux model's ``log_rate(n) == log_rate_pair(n, N - n)``.
+by construction) but must accept it. A theory may give its own effusion,
+``log_emission(system, profile, h)`` (default: ``S n(h) sqrt(T(h) / 2 pi)``).
+
+A theory whose flux out of a compartment also depends on the receiving neighbour's load
+(coupled hydrodynamics, ``"granular"``) sets ``coupled=True`` and gives
+``log_flux_pair(system, nbar_from, nbar_to, h, *, q_second_term)`` and
+``flux_model(system, N, h, *, cache)``, a two-compartment flux model whose
+``log_rate(n) == log_rate_pair(n, N - n)``. Its ``profile`` is the isolated column
+(no slit), which is what the one-sided functions (a slit flux without the other
+compartment's load, flux tables) then use; they say so.
+
+A theory living in a module of its own is listed in :data:`PROVIDERS` and registered the
+first time it is asked for, so ``reduced.theories`` imports nothing heavy.
 """
 
 from dataclasses import dataclass
+import importlib
 from typing import Callable, Optional
 
 from . import hydro
@@ -52,6 +61,12 @@ class Theory:
     log_flux_pair : callable, optional
         ``log_flux_pair(system, nbar_from, nbar_to, h, *, q_second_term=True)`` for a
         coupled theory.
+    flux_model : callable, optional
+        ``flux_model(system, N, h, *, cache=True)``: the two-compartment flux model of a
+        coupled theory.
+    log_emission : callable, optional
+        ``log_emission(system, profile, h)``: ln of the discs per unit time leaving the
+        column through the slit at h (default: the point effusion of ``reduced.flux``).
     """
 
     name: str
@@ -59,9 +74,12 @@ class Theory:
     doc: str
     coupled: bool = False
     log_flux_pair: Optional[Callable] = None
+    flux_model: Optional[Callable] = None
+    log_emission: Optional[Callable] = None
 
 
 THEORIES = {}
+PROVIDERS = {"granular": "reduced.granular"}  # registered on first use
 
 
 def register(theory):
@@ -71,25 +89,32 @@ def register(theory):
         raise ValueError(f"theory must be a reduced.theories.Theory, got {theory!r}")
     if theory.name in THEORIES:
         raise ValueError(f"theory {theory.name!r} is already registered")
-    if theory.coupled and theory.log_flux_pair is None:
-        raise ValueError(f"theory {theory.name!r} is coupled but gives no log_flux_pair")
+    if theory.coupled and (theory.log_flux_pair is None or theory.flux_model is None):
+        raise ValueError(f"theory {theory.name!r} is coupled but gives no log_flux_pair or flux_model")
     THEORIES[theory.name] = theory
     return theory
 
 
+def names():
+    """Every theory name: the registered ones and those of :data:`PROVIDERS`."""
+    return tuple(THEORIES) + tuple(k for k in PROVIDERS if k not in THEORIES)
+
+
 def get(theory):
-    """The registered :class:`Theory` called ``theory`` (``ValueError`` naming it and
-    the registered names otherwise)."""
-    return THEORIES[choice("theory", theory, tuple(THEORIES))]
+    """The :class:`Theory` called ``theory`` (its provider is imported if need be;
+    ``ValueError`` naming it and the known names otherwise)."""
+    name = choice("theory", theory, names())
+    if name not in THEORIES:
+        importlib.import_module(PROVIDERS[name])
+    return THEORIES[name]
 
 
 def one_sided(theory):
-    """The registered theory ``theory``, refused if its flux depends on both
-    compartments (the one-sided slit flux and flux tables cannot represent it)."""
+    """The theory ``theory``, refused if its flux depends on both compartments."""
     entry = get(theory)
     if entry.coupled:
         raise ValueError(f"theory {theory!r} couples the two compartments: its flux needs both loads "
-                         f"(use THEORIES[{theory!r}].log_flux_pair)")
+                         f"(give the other compartment's load, or use its flux model)")
     return entry
 
 
@@ -105,4 +130,4 @@ def _simplified(system, nbar_side, *, q_second_term=True):
 register(Theory("full", _full, "hydrodynamic column, paper eqs. (equ), (Q), (bound)"))
 register(Theory("simplified", _simplified, "constant-temperature column, paper eq. (const); mu of eq. (mu)"))
 
-__all__ = ["Theory", "THEORIES", "register", "get", "one_sided"]
+__all__ = ["Theory", "THEORIES", "PROVIDERS", "register", "names", "get", "one_sided"]

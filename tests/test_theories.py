@@ -55,15 +55,24 @@ def test_a_registered_theory_reaches_flux_bifurcation_and_critical_height(isothe
     np.testing.assert_allclose(d, np.log(s.F0), rtol=1e-12)
 
 
-def test_a_coupled_theory_is_refused_by_the_one_sided_functions():
-    t = theories.register(theories.Theory("coupled-test", lambda *a, **k: None, "test", coupled=True,
+def test_a_coupled_theory_gives_isolated_columns_one_sided_and_its_pair_flux_with_the_other_load():
+    with pytest.raises(ValueError, match="coupled but gives no"):
+        theories.register(theories.Theory("coupled-test", lambda *a, **k: None, "test", coupled=True,
                                           log_flux_pair=lambda *a, **k: 0.0))
+    full = theories.THEORIES["full"]
+
+    def pair(system, nbar_from, nbar_to, h, *, q_second_term=True):  # the receiver adds to the flux
+        return log_slit_flux(system, nbar_from, h) + 0.01 * nbar_to
+
+    t = theories.register(theories.Theory("coupled-test", full.profile, "test", coupled=True,
+                                          log_flux_pair=pair, flux_model=lambda *a, **k: None))
     try:
-        for call in (lambda: log_slit_flux(System(), 10.0, 0.5, theory=t.name),
-                     lambda: flux_table(System(), np.linspace(1, 4, 4), 0.5, theory=t.name, cache=False),
-                     lambda: bifurcation_diagram(System(), NBAR, [0.5], theory=t.name)):
-            with pytest.raises(ValueError, match="coupled-test.*both"):
-                call()
+        iso = log_slit_flux(System(), 10.0, 0.5, theory=t.name)
+        assert iso == log_slit_flux(System(), 10.0, 0.5)  # the isolated column: the full theory's profile
+        both = log_slit_flux(System(), 10.0, 0.5, theory=t.name, nbar_other=30.0)
+        assert both == pytest.approx(iso + 0.3, rel=1e-14)
+        tab = flux_table(System(), np.linspace(1, 4, 4), 0.5, theory=t.name, cache=False)
+        np.testing.assert_allclose(tab.log_flux[:, 0], log_slit_flux(System(), np.linspace(1, 4, 4), 0.5))
     finally:
         del theories.THEORIES[t.name]
     with pytest.raises(ValueError, match="already registered"):
