@@ -25,7 +25,7 @@ def _mode_and_centre(m):
 def test_stationary_matches_nullspace_oracle(N, mu):
     m = SimplifiedFlux(N, mu)
     pi = ex.stationary_distribution(m)
-    ref = naive.stationary_nullspace(naive.generator(m))
+    ref = naive.stationary(m)
     np.testing.assert_allclose(pi, ref, rtol=1e-10, atol=1e-300)
     assert pi.sum() == pytest.approx(1.0, abs=1e-14)
 
@@ -74,7 +74,7 @@ def test_moments_against_oracle():
     (1, 2.0, 0, 1), (10, 6.0, 8, 5), (20, 8.0, 18, 3), (25, 3.0, 1, 20), (30, 4.5, 15, 29)])
 def test_mfpt_matches_linear_solve(N, mu, i, j):
     m = SimplifiedFlux(N, mu)
-    ref = naive.mfpt_linear_solve(naive.generator(m), i, j)
+    ref = naive.mfpt(m, i, j)
     assert ex.mfpt(m, i, j) == pytest.approx(ref, rel=1e-9)
 
 
@@ -256,9 +256,7 @@ def test_barriers_merge_near_mu_4():
 def _ode_fp_mfpt(m, x0, y):
     a = lambda e: float(ex.drift(m, e))  # noqa: E731
     b2 = lambda e: float(ex.noise_squared(m, e))  # noqa: E731
-    if y < x0:  # mirror: a is odd, b^2 even
-        return naive.fp_mfpt_ode(lambda e: -a(-e), lambda e: b2(-e), -x0, -y)
-    return naive.fp_mfpt_ode(a, b2, x0, y)
+    return naive.fp_mfpt(a, b2, x0, y)
 
 
 @pytest.mark.parametrize("N,mu,x0,y", [
@@ -360,12 +358,13 @@ def test_fp_quadrature_is_converged_at_large_N(N, mu, x0, y):
     # error control: finer panels and a wider relevance cutoff change nothing; without
     # the panel refinement the first case is off by 0.05 in log T (by 8 at N = 1e6)
     m = SimplifiedFlux(N, mu)
-    d = ex._Diffusion(m)
+    from reduced.exact import _quadrature as quad
+    d = quad._Diffusion(m)
     if y < x0:
         x0, y = -x0, -y
-    fine = ex._log_fp_mfpt_up(d, x0, y, max_dphi=2.0, cutoff=150.0)
+    fine = quad._log_fp_mfpt_up(d, x0, y, max_dphi=2.0, cutoff=150.0)
     assert ex.log_fp_mfpt(m, x0, y) == pytest.approx(fine, abs=1e-7)
-    assert ex._log_normalization(d) == pytest.approx(ex._log_normalization(d, 1.0, 200.0), abs=1e-9)
+    assert quad._log_normalization(d) == pytest.approx(quad._log_normalization(d, 1.0, 200.0), abs=1e-9)
 
 
 def test_integrated_autocorrelation_time_against_the_generator():
@@ -390,3 +389,18 @@ def test_integrated_autocorrelation_time_against_the_generator():
             g = np.linalg.lstsq(-Q, fc, rcond=None)[0]  # -Q g = fc, g defined up to a constant
             tau = (pi * fc) @ g / (pi @ fc**2)
             assert integrated_autocorrelation_time(m, obs) == pytest.approx(tau, rel=1e-8)
+
+
+def test_critical_constants_are_moments_of_the_quartic_law():
+    """exp(-(8/3) x^4) integrated by quadrature, and the exact chain at mu = 4 and large N
+    (corrections O(N^-1/2))."""
+    from scipy.integrate import quad
+    m = [quad(lambda x, k=k: x**k * math.exp(-8 / 3 * x**4), 0, math.inf, epsabs=0, epsrel=1e-13)[0]
+         for k in (0, 2, 4)]
+    x2, x4 = m[1] / m[0], m[2] / m[0]
+    assert ex.X2_LIMIT == pytest.approx(x2, rel=1e-11)
+    assert ex.X4_LIMIT == pytest.approx(x4, rel=1e-11)
+    assert ex.BINDER_LIMIT == pytest.approx(1 - x4 / (3 * x2**2), rel=1e-11)
+    N = 1_000_000
+    st = ex.stationary_moments(SimplifiedFlux(N, 4.0))
+    assert st.binder == pytest.approx(ex.BINDER_LIMIT, abs=20 / math.sqrt(N))
