@@ -219,7 +219,7 @@ def _direct_disc_task(args):
 
 def _ffs_disc_task(args):
     from particles import Simulation
-    from reduced.splitting_particles import ParticleDynamics
+    from particles.splitting import ParticleDynamics
 
     system, ps, nA, nB, seed = args
     N = ps["N"]
