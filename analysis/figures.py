@@ -13,14 +13,17 @@ import numpy as np
 from matplotlib.figure import Figure
 
 
-def profiles_figure(full, const, *, title="", simulation=None):
+def profiles_figure(full, const, *, title="", simulation=None, granular=None):
     """n(z) and T(z) of a column. ``full``, ``const``: tables with columns z, n, T (the
-    full theory and eq. const); ``simulation``: an optional measured table z, n, T."""
+    full theory and eq. const); ``simulation``: an optional measured table z, n, T;
+    ``granular``: an optional table of the granular theory."""
     fig = Figure(figsize=(8.0, 3.4), layout="constrained")
     ax_n, ax_T = fig.subplots(1, 2)
     for ax, col, label in ((ax_n, "n", "density n(z)  [discs / L^2]"), (ax_T, "T", "temperature T(z)  [L g]")):
-        ax.plot(full.z, full[col], "-", color="C0", label="full theory (eqs. equ-bound)")
+        ax.plot(full.z, full[col], "-", color="C0", label="paper's theory (eqs. equ-bound)")
         ax.plot(const.z, const[col], "--", color="C1", label="constant T (eq. const)")
+        if granular is not None:
+            ax.plot(granular.z, granular[col], "-.", color="C2", label="granular hydrodynamics")
         if simulation is not None:
             ax.plot(simulation["z"], simulation[col], "o", ms=3, color="k", label="disc simulation")
         ax.set_xlabel("height z  [L]")

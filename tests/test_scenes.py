@@ -44,8 +44,15 @@ def test_fig3_tables_and_critical_heights(tmp_path):
     h = top.h.iloc[0]
     assert np.interp(h, hop.h, hop.mean_abs) == pytest.approx(top.eps.iloc[0], abs=0.01)
     # the finite-N (Binder) critical height of the chain is close to the theory's
-    assert crit["hopping model (exact, Binder)"] == pytest.approx(crit["full theory"], rel=0.05)
+    assert crit["hopping chain, paper's rates (exact, Binder)"] == pytest.approx(crit["full theory"], rel=0.05)
     assert crit["simplified theory"] < crit["full theory"]
+    # the granular and windowed chains at the disc heights: an exact law each (Binder cumulant
+    # between the Gaussian 0 and the two-peak 2/3, |eps| growing with h)
+    chains = pd.read_csv(out / "fig3_chains.csv")
+    assert set(chains.rates) == {"granular", "windowed"}
+    for _, g in chains.groupby("rates"):
+        g = g.sort_values("h")
+        assert g.binder.between(-0.01, 2 / 3).all() and np.all(np.diff(g.mean_abs) > 0)
 
 
 def test_fig4_compares_three_dynamics(tmp_path):
@@ -65,15 +72,22 @@ def test_fig4_compares_three_dynamics(tmp_path):
 def test_crosscheck_table(tmp_path):
     out, _ = _quick("crosscheck", tmp_path)
     df = pd.read_csv(out / "crosscheck.csv")
-    assert df.model.nunique() == 3
+    assert df.model.nunique() == 5
+    assert df.model.str.contains("granular").sum() == 1 * df.h.nunique()
+    assert df.model.str.contains("windowed").sum() == 1 * df.h.nunique()  # no other label says "windowed"
+    flux = pd.read_csv(out / "crosscheck_flux.csv")
+    assert set(flux.route) == {"paper's theory", "granular theory", "windowed discs", "free discs (same runs)"}
+    win = flux[flux.route == "windowed discs"]
+    assert (win.F > 0).all() and (win.F_err > 0).all() and win.N_side.is_unique
     for col in ("disc_mean_abs", "disc_mean_abs_se", "model_mean_abs", "z_mean_abs", "disc_std", "model_std", "z_std",
                 "disc_tau_int"):
         assert np.all(np.isfinite(df[col])), col
-    hop = df[df.model.str.startswith("hopping")]
+    hop = df[df.model.str.startswith("chain")]
     assert np.all(np.isfinite(hop.model_tau_int)) and np.all(hop.model_tau_int > 0)
-    # hydrodynamic hopping chain and its diffusion agree closely on <|eps|> (large N)
+    # the paper's hopping chain and its diffusion agree closely on <|eps|> (large N)
     hyd = df.set_index("model").model_mean_abs
-    assert hyd["hopping, hydrodynamic flux (exact)"] == pytest.approx(hyd["Langevin, hydrodynamic flux (Fokker-Planck)"], rel=0.02)
+    assert hyd["chain, paper's hydrodynamic rates"] == pytest.approx(hyd["Langevin, paper's rates (Fokker-Planck)"],
+                                                                     rel=0.02)
 
 
 def _task(tmp_path):

@@ -15,42 +15,57 @@ from ..style import MARKERS, time_label
 from ..studies.theory import profile_nbar, system_of
 
 
-@output("profiles_with_discs", needs=("profile_full", "profile_const", "disc_profile"),
-        doc="n(z), T(z): disc simulation against the full theory and constant T (paper Fig. 2)")
+@output("profiles_with_discs", needs=("profile_full", "profile_const", "profile_granular", "disc_profile"),
+        doc="n(z), T(z): disc simulation against the paper's theory, constant T and granular hydrodynamics "
+            "(paper Fig. 2)")
 def _write_profiles_discs(values, out, settings):
     s = system_of(settings)
     sim = values["disc_profile"]
     tab = sim["table"]
     z = tab.z.to_numpy()
     full, const = values["profile_full"]["table"], values["profile_const"]["table"]
+    gran = values["profile_granular"]["table"]
     both = tab.rename(columns={"n": "n_sim", "T": "T_sim"})
     both["n_full"] = np.interp(z, full.z, full.n)
     both["T_full"] = np.interp(z, full.z, full["T"])
     both["n_const"] = np.interp(z, const.z, const.n)
+    inside = z >= gran.z.iloc[0]  # granular heights are disc centres, from z = r
+    both["n_granular"] = np.where(inside, np.interp(z, gran.z, gran.n), np.nan)
+    both["T_granular"] = np.where(inside, np.interp(z, gran.z, gran["T"]), np.nan)
     out.table(both, "profiles_discs.csv")
     nbar = profile_nbar(settings, s)
     z_max = float(full.z.iloc[-1])
-    out.figure(profiles_figure(full, const, simulation=tab[(tab.z <= z_max) & (tab.n > 0)],
+    out.figure(profiles_figure(full, const, simulation=tab[(tab.z <= z_max) & (tab.n > 0)], granular=gran,
                                title=f"column profiles, Nbar = {nbar:g}, e = {s.e:g}, r = {s.r:g}, v_b = {s.v_b:g}"),
                "fig2_profiles_discs")
     dz = float(z[1] - z[0])
     mass = float(tab.n.sum() * dz)
+    sel = (z > 0.1) & (z <= min(1.0, z_max)) & (tab.n.to_numpy() > 0)
+    err = {name: float(np.max(np.abs(both[f"n_{name}"][sel] / both.n_sim[sel] - 1))) for name in ("full", "granular")}
+    g = values["profile_granular"]
     return (f"Simulated column: {sim['pair_collisions']} pair collisions in {sim['cpu_time']:.1f} s CPU "
             f"(seed {sim['seed']}); its density integrates to {mass:.2f} = Nbar {nbar:g} x {sim['captured']:.4f} "
-            f"(the fraction inside the binned height).")
+            f"(the fraction inside the binned height). Largest relative error of n(z) for 0.1 < z <= 1: paper's "
+            f"theory {err['full']:.2f}, granular hydrodynamics {err['granular']:.2f}; the granular temperature has "
+            f"its minimum T = {g['T_min']:.4f} at z = {g['z_min']:.3f} (the density-gradient heat flux).")
 
 
-@output("fig3", needs=("bifurcation_full", "bifurcation_simplified", "hopping_sweep", "disc_sweep"),
-        doc="eps against h: full and simplified theory, hopping model (hydrodynamic rates, exact) and discs (paper Fig. 3)")
+@output("fig3", needs=("bifurcation_full", "bifurcation_simplified", "hopping_sweep", "disc_sweep", "fig3_chains"),
+        doc="eps against h: full and simplified theory, the hopping chain (paper's, granular and windowed rates, "
+            "exact) and the discs (paper Fig. 3)")
 def _write_fig3(values, out, settings):
     full, simp = values["bifurcation_full"], values["bifurcation_simplified"]
-    hop, disc = values["hopping_sweep"], values["disc_sweep"]
+    hop, disc, chains = values["hopping_sweep"], values["disc_sweep"], values["fig3_chains"]
     out.table(hop["table"], "fig3_hopping.csv")
+    out.table(pd.concat([c["table"].assign(rates=name) for name, c in chains.items()], ignore_index=True),
+              "fig3_chains.csv")
     dt = disc["table"]
     out.table(dt, "fig3_discs.csv")
-    crit = pd.DataFrame({"source": ["full theory", "simplified theory", "hopping model (exact, Binder)",
-                                    "disc simulation (Binder)"],
-                         "h_c": [full["h_c"], simp["h_c"], hop["h_c"], disc["h_c"]]})
+    crit = pd.DataFrame({"source": ["full theory", "simplified theory", "hopping chain, paper's rates (exact, Binder)",
+                                    "hopping chain, granular rates (exact, Binder)",
+                                    "hopping chain, windowed rates (exact, Binder)", "disc simulation (Binder)"],
+                         "h_c": [full["h_c"], simp["h_c"], hop["h_c"], chains["granular"]["h_c"],
+                                 chains["windowed"]["h_c"], disc["h_c"]]})
     out.table(crit, "fig3_critical.csv")
     fig = Figure(figsize=(5.8, 4.2), layout="constrained")
     ax = fig.subplots()
@@ -59,9 +74,13 @@ def _write_fig3(values, out, settings):
         ax.plot(st.h, st.eps, ls, color=color, label=f"{name}: stable eps* >= 0")
     ht = hop["table"]
     ax.plot(ht.h, ht.mean_abs, "--", color="C1", label=f"hopping chain (hydrodynamic rates), exact <|eps|>")
+    for name, color, mk in (("granular", "C3", "s"), ("windowed", "C4", "D")):
+        t = chains[name]["table"]
+        ax.plot(t.h, t.mean_abs, mk + ":", color=color, ms=4, label=f"hopping chain, {name} rates, exact <|eps|>")
     ax.errorbar(dt.h, dt.mean_abs, yerr=2 * dt.mean_abs_se, fmt="o", color="k", ms=4, capsize=2,
                 label=f"discs, time-averaged |eps| (2 SE), N = {disc['N']}")
-    for h_c, color in ((full["h_c"], "C0"), (simp["h_c"], "C2"), (hop["h_c"], "C1"), (disc["h_c"], "k")):
+    for h_c, color in ((full["h_c"], "C0"), (simp["h_c"], "C2"), (hop["h_c"], "C1"), (chains["granular"]["h_c"], "C3"),
+                       (chains["windowed"]["h_c"], "C4"), (disc["h_c"], "k")):
         if np.isfinite(h_c):
             ax.axvline(h_c, color=color, lw=0.6, ls=":")
     ax.set_xlabel("slit height h  [L]")
@@ -101,27 +120,32 @@ def _write_fig4(values, out, settings):
             f"place of 4: {v['shifted_std']:.4f}.")
 
 
-@output("crosscheck", needs=("crosscheck",),
-        doc="discs against the hopping model (hydrodynamic and measured flux) and the Langevin equation")
+@output("crosscheck", needs=("crosscheck", "crosscheck_flux"),
+        doc="discs against the hopping chain (paper's, granular, windowed and same-run rates) and Langevin")
 def _write_crosscheck(values, out, settings):
     df = values["crosscheck"]
+    flux = values["crosscheck_flux"]
     out.table(df, "crosscheck.csv")
+    out.table(flux, "crosscheck_flux.csv")
     parts = []
     for m, g in df.groupby("model", sort=False):
         ok = int(np.sum((np.abs(g.z_mean_abs) < 3) & (np.abs(g.z_std) < 3)))
-        parts.append(f"{m}: within 3 SE in both <|eps|> and the std at {ok} of {len(g)} heights "
-                     f"(max |z| {g.z_mean_abs.abs().max():.1f} and {g.z_std.abs().max():.1f})")
-    meas = df[df.model.str.startswith("hopping, measured")]
-    text = ("Differences disc - model in units of the disc estimate's standard error (batch means), "
-            "one row per height and model in crosscheck.csv. " + "; ".join(parts) + ". The hydrodynamic "
-            "flux carries the error of the column theory, the Langevin equation adds the diffusion "
-            "approximation. For the chain fed by the flux measured in the same runs, agreement in the static "
-            "moments is nearly an identity (the occupation times of any birth-death path satisfy detailed "
-            "balance with its own jump rates), so the test of the Markov assumption (uncorrelated slit "
-            "passages) is dynamic: the integrated autocorrelation time of eps in the runs over the chain's "
-            "exact one is " + ", ".join(f"{r.tau_ratio:.2f} +- {r.tau_ratio * r.tau_ratio_rel_se:.2f} "
-                                          f"(h = {r.h:g})" for r in meas.itertuples()) + ".")
-    fig = Figure(figsize=(8.0, 3.4), layout="constrained")
+        tau = ", ".join(f"{r.tau_ratio:.2f} +- {r.tau_ratio * r.tau_ratio_rel_se:.2f}" for r in g.itertuples()
+                        if np.isfinite(r.tau_ratio))
+        parts.append(f"- {m}: within 3 SE in both <|eps|> and the std at {ok} of {len(g)} heights; largest |z| "
+                     f"{g.z_mean_abs.abs().max():.1f} in <|eps|> and {g.z_std.abs().max():.1f} in the std"
+                     + (f"; tau_int(discs)/tau_int(chain) = {tau}" if tau else ""))
+    heights = ", ".join(f"{h:g}" for h in df.h.unique())
+    text = ("Differences disc - model in units of the disc estimate's standard error (batch means), at h = "
+            f"{heights}; one row per height and model in crosscheck.csv, and F(N_side) of every route in "
+            "crosscheck_flux.csv:\n\n" + "\n".join(parts) + "\n\n"
+            "The paper's rates carry the error of its column theory; the granular rates that of Navier-Stokes "
+            "hydrodynamics at a floor Knudsen number of 0.1-0.7 (reduced.granular); the windowed rates are "
+            "measured in other disc runs, held in windows of n_left (analysis.studies.windowed), so their "
+            "moments are a prediction; for the rates measured in the same runs agreement in the static moments "
+            "is nearly an identity, and the test of the Markov assumption (uncorrelated slit passages) is the "
+            "autocorrelation time ratio. The Langevin equation adds the diffusion approximation.")
+    fig = Figure(figsize=(9.0, 3.6), layout="constrained")
     a, b = fig.subplots(1, 2)
     first = df.drop_duplicates("h")
     a.errorbar(first.h, first.disc_mean_abs, yerr=2 * first.disc_mean_abs_se, fmt="ko", ms=4, capsize=2,
@@ -129,16 +153,44 @@ def _write_crosscheck(values, out, settings):
     for k, (m, g) in enumerate(df.groupby("model", sort=False)):
         a.plot(g.h, g.model_mean_abs, MARKERS[k + 1] + "--", color=f"C{k}", ms=4, label=m)
         if np.isfinite(g.tau_ratio).any():
-            b.errorbar(g.h, g.tau_ratio, yerr=g.tau_ratio * g.tau_ratio_rel_se, fmt="o", color=f"C{k}",
+            b.errorbar(g.h, g.tau_ratio, yerr=g.tau_ratio * g.tau_ratio_rel_se, fmt=MARKERS[k + 1], color=f"C{k}",
                        capsize=2, label=m)
     b.axhline(1.0, color="k", lw=0.6)
     a.set_xlabel("slit height h  [L]")
     a.set_ylabel("<|eps|>")
     a.set_title("time-averaged asymmetry")
-    a.legend(loc="best", fontsize=6)
     b.set_xlabel("slit height h  [L]")
-    b.set_ylabel("tau_int(discs) / tau_int(model)")
+    b.set_ylabel("tau_int(discs) / tau_int(chain)")
     b.set_title("integrated autocorrelation time, ratio")
-    b.legend(loc="best", fontsize=6)
+    b.set_yscale("log")
+    handles, labels = a.get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=3, fontsize=7)
     out.figure(fig, "crosscheck")
+    out.figure(_flux_figure(flux), "crosscheck_flux")
     return text
+
+
+def _flux_figure(flux):
+    """F(N_side) of every route at each height, measured ones with their 2 SE band."""
+    hs = list(dict.fromkeys(flux.h))
+    fig = Figure(figsize=(4.0 * min(len(hs), 4), 3.6 * ((len(hs) + 3) // 4)), layout="constrained")
+    axes = np.atleast_1d(fig.subplots((len(hs) + 3) // 4, min(len(hs), 4), sharey=True)).ravel()
+    styles = {"paper's theory": ("C0", "-"), "granular theory": ("C1", "--"), "windowed discs": ("C2", None),
+              "free discs (same runs)": ("k", None)}
+    for ax, h in zip(axes, hs):
+        g = flux[flux.h == h]
+        for route, (color, ls) in styles.items():
+            r = g[g.route == route].sort_values("N_side")
+            if ls is not None:
+                ax.plot(r.N_side, r.F, ls, color=color, label=route)
+            else:
+                ax.fill_between(r.N_side, r.F - 2 * r.F_err, r.F + 2 * r.F_err, color=color, alpha=0.25, lw=0)
+                ax.plot(r.N_side, r.F, ".", color=color, ms=3, label=f"{route} (2 SE band)")
+        ax.set_yscale("log")
+        ax.set_xlabel("N_side (discs of the emitting compartment)")
+        ax.set_title(f"h = {h:g}")
+    axes[0].set_ylabel("slit flux F  [discs per (L/g)^1/2]")
+    axes[0].legend(loc="lower right", fontsize=6)
+    for ax in axes[len(hs):]:
+        ax.set_visible(False)
+    return fig

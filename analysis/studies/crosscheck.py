@@ -1,11 +1,15 @@
-"""Stage of the three-way cross-check: the discs against the hopping chain (hydrodynamic
-and measured flux) and the Langevin equation, in <|eps|>, the within-state std and the
-integrated autocorrelation time.
+"""Stage of the cross-check of the reduced models against the discs: the hopping chain
+with the paper's hydrodynamic rates, the granular rates (``reduced.granular``), the
+windowed disc rates (``analysis.studies.windowed``) and the rates measured in the same
+runs, and the Langevin equation with the paper's rates, against the discs in <|eps|>, the
+within-state std and the integrated autocorrelation time, at each height of the sweep.
 
 For the chain fed by the flux measured in the same runs, agreement in the static moments
 is nearly an identity (the occupation times of any birth-death path satisfy detailed
-balance with its own jump rates), so the test of the Markov assumption (uncorrelated
+balance with its own jump rates), so its test of the Markov assumption (uncorrelated
 slit passages) is dynamic: the discs' integrated autocorrelation time over the chain's.
+The windowed rates come from other runs (held in windows of n_left), so for them the
+static moments are a prediction too.
 """
 
 import math
@@ -15,30 +19,49 @@ import pandas as pd
 
 from reduced import exact
 from reduced.estimators import exact_value
+from reduced.models import TabulatedFlux
 
 from ..stages import stage
 from .disc_statistics import hydro_models, measured_flux, window_chain_statistics
 from .discs import by_height, disc_settings, run_system
+from .windowed import windowed_model
+
+# model labels (crosscheck.csv's "model" column): "granular" names the granular rates and
+# "windowed" the windowed disc rates only
+PAPER, GRANULAR, WINDOWED, SAME_RUN, LANGEVIN = (
+    "chain, paper's hydrodynamic rates", "chain, granular hydrodynamic rates", "chain, windowed disc rates",
+    "chain, rates measured in the same runs (visited states)", "Langevin, paper's rates (Fokker-Planck)")
+MODELS = (PAPER, GRANULAR, WINDOWED, SAME_RUN, LANGEVIN)
 
 
-def _model_rows(h, st, hydro, meas):
-    """(model name, <|eps|>, std, tau_int) of each reduced model at one height; the std
-    and tau follow the discs' definition (|eps| when the runs sit in one state)."""
-    folded = bool(st.folded)
-    ex = exact.stationary_moments(hydro)
-    hop_std = exact.well_moments(hydro, split="halves").std if folded else math.sqrt(ex.second)
-    fp_mean = exact_value(hydro, "mean_abs", of="diffusion")
-    fp_std = exact_value(hydro, "well_std", of="diffusion") if folded else \
-        math.sqrt(exact_value(hydro, "second_moment", of="diffusion"))
-    meas_std = meas["std_abs"] if folded else meas["rms"]
-    meas_tau = meas["tau_abs"] if folded else meas["tau_eps"]
-    hyd_tau = exact.integrated_autocorrelation_time(hydro, "abs_eps" if folded else "eps")
-    return [("hopping, hydrodynamic flux (exact)", ex.mean_abs, hop_std, hyd_tau),
-            ("hopping, measured flux (exact, window)", meas["mean_abs"], meas_std, meas_tau),
-            ("Langevin, hydrodynamic flux (Fokker-Planck)", fp_mean, fp_std, np.nan)]
+def chain_statistics(model, folded):
+    """<|eps|>, the within-state std and tau_int of the exact stationary chain, each in
+    the discs' definition (|eps| when the runs sit in one state, else eps)."""
+    m = exact.stationary_moments(model)
+    std = exact.well_moments(model, split="halves").std if folded else math.sqrt(m.second)
+    tau = exact.integrated_autocorrelation_time(model, "abs_eps" if folded else "eps")
+    return m.mean_abs, std, tau
 
 
-@stage("crosscheck", reads=("system", "discs"), needs=("disc_sweep",))
+def granular_model(log_flux, N):
+    n = np.arange(1, N + 1, dtype=float)
+    return TabulatedFlux(N, n, np.exp(np.asarray(log_flux)[1:]))
+
+
+def _rows(h, st, models):
+    rows = []
+    for name, (m_abs, sd, tau) in models.items():
+        rows.append(dict(h=h, model=name, disc_tau_int=st.tau_int, model_tau_int=tau,
+                         tau_ratio=st.tau_int / tau if tau else np.nan, tau_ratio_rel_se=st.tau_int_rel_se,
+                         disc_mean_abs=st.mean_abs, disc_mean_abs_se=st.mean_abs_se,
+                         model_mean_abs=m_abs, diff_mean_abs=st.mean_abs - m_abs,
+                         z_mean_abs=(st.mean_abs - m_abs) / st.mean_abs_se,
+                         disc_std=st.std_within, disc_std_se=st.std_within_se, model_std=sd,
+                         diff_std=st.std_within - sd, z_std=(st.std_within - sd) / st.std_within_se))
+    return rows
+
+
+@stage("crosscheck", reads=("system", "discs"), needs=("disc_sweep", "granular_rates", "windowed_rates"))
 def _crosscheck(settings, deps, ctx):
     disc = deps["disc_sweep"]
     d = disc_settings(settings)
@@ -46,15 +69,45 @@ def _crosscheck(settings, deps, ctx):
     N = d["N"]
     rows = []
     groups = by_height(disc["runs"], d["hs"], d["n_replicas"])
-    for i, (h, hydro) in enumerate(zip(d["hs"], hydro_models(s, N, d["hs"]))):
+    for i, (h, paper) in enumerate(zip(d["hs"], hydro_models(s, N, d["hs"]))):
         st = disc["table"].iloc[i]
+        folded = bool(st.folded)
         meas = window_chain_statistics(measured_flux(groups[i]), N)
-        for name, m_abs, sd, tau in _model_rows(h, st, hydro, meas):
-            rows.append(dict(h=h, model=name, disc_tau_int=st.tau_int, model_tau_int=tau,
-                             tau_ratio=st.tau_int / tau, tau_ratio_rel_se=st.tau_int_rel_se,
-                             disc_mean_abs=st.mean_abs, disc_mean_abs_se=st.mean_abs_se,
-                             model_mean_abs=m_abs, diff_mean_abs=st.mean_abs - m_abs,
-                             z_mean_abs=(st.mean_abs - m_abs) / st.mean_abs_se,
-                             disc_std=st.std_within, disc_std_se=st.std_within_se, model_std=sd,
-                             diff_std=st.std_within - sd, z_std=(st.std_within - sd) / st.std_within_se))
+        fp_mean = exact_value(paper, "mean_abs", of="diffusion")
+        fp_std = exact_value(paper, "well_std", of="diffusion") if folded else \
+            math.sqrt(exact_value(paper, "second_moment", of="diffusion"))
+        models = {
+            PAPER: chain_statistics(paper, folded),
+            GRANULAR: chain_statistics(granular_model(deps["granular_rates"]["log_flux"][h], N), folded),
+            WINDOWED: chain_statistics(windowed_model(deps["windowed_rates"]["tables"][h], N), folded),
+            SAME_RUN: (meas["mean_abs"], meas["std_abs"] if folded else meas["rms"],
+                       meas["tau_abs"] if folded else meas["tau_eps"]),
+            LANGEVIN: (fp_mean, fp_std, np.nan),
+        }
+        rows += _rows(h, st, models)
     return pd.DataFrame(rows)
+
+
+@stage("crosscheck_flux", reads=("system", "discs"), needs=("disc_sweep", "granular_rates", "windowed_rates"))
+def _crosscheck_flux(settings, deps, ctx):
+    """F(n_side) at each height from every route: the paper's theory, the granular theory,
+    the windowed disc rates and the rates measured in the free runs (with errors)."""
+    disc = deps["disc_sweep"]
+    d = disc_settings(settings)
+    s = run_system(settings)
+    N = d["N"]
+    n = np.arange(1, N + 1)
+    parts = []
+    groups = by_height(disc["runs"], d["hs"], d["n_replicas"])
+    for i, (h, paper) in enumerate(zip(d["hs"], hydro_models(s, N, d["hs"]))):
+        parts.append(pd.DataFrame({"h": h, "route": "paper's theory", "N_side": n,
+                                   "F": np.exp(paper.log_rate(n.astype(float))), "F_err": 0.0}))
+        parts.append(pd.DataFrame({"h": h, "route": "granular theory", "N_side": n,
+                                   "F": np.exp(deps["granular_rates"]["log_flux"][h][1:]), "F_err": 0.0}))
+        w = deps["windowed_rates"]["tables"][h]
+        parts.append(pd.DataFrame({"h": h, "route": "windowed discs", "N_side": w.N_side, "F": w.F,
+                                   "F_err": w.F_err, "edge_distance": w.edge_distance}))
+        m = measured_flux(groups[i])
+        parts.append(pd.DataFrame({"h": h, "route": "free discs (same runs)", "N_side": m.N_side, "F": m.F,
+                                   "F_err": m.F_err}))
+    return pd.concat(parts, ignore_index=True)

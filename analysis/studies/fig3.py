@@ -1,6 +1,8 @@
-"""Stage of the paper's Fig. 3 beyond the theory: the exact hopping chain with
-hydrodynamic rates at many heights (its <|eps|>, Binder cumulant and within-state std),
-beside the disc sweep (``analysis.studies.discs``)."""
+"""Stages of the paper's Fig. 3 beyond the theory: the exact hopping chain with the
+paper's hydrodynamic rates at many heights (its <|eps|>, Binder cumulant and within-state
+std), and at the heights of the disc sweep with the granular and the windowed rates,
+beside the disc sweep itself (``analysis.studies.discs``); the finite-N critical height of
+each from its Binder cumulant."""
 
 import numpy as np
 import pandas as pd
@@ -8,18 +10,21 @@ import pandas as pd
 from reduced import exact
 
 from ..stages import stage
+from .crosscheck import granular_model
 from .disc_statistics import binder_crossing, hydro_models
 from .discs import disc_settings, run_system
+from .windowed import windowed_model
+
+
+def chain_row(h, model):
+    """Exact stationary <|eps|>, Binder cumulant and within-state std of a chain."""
+    m = exact.stationary_moments(model)
+    return dict(h=h, mean_abs=m.mean_abs, binder=m.binder, std_within=exact.well_moments(model, split="halves").std)
 
 
 def hopping_table(s, N, hs):
     """Exact stationary statistics of the hopping chain with hydrodynamic rates at each h."""
-    rows = []
-    for h, model in zip(hs, hydro_models(s, N, hs)):
-        m = exact.stationary_moments(model)
-        w = exact.well_moments(model, split="halves")
-        rows.append(dict(h=h, mean_abs=m.mean_abs, binder=m.binder, std_within=w.std))
-    return pd.DataFrame(rows)
+    return pd.DataFrame([chain_row(h, model) for h, model in zip(hs, hydro_models(s, N, hs))])
 
 
 @stage("hopping_sweep", reads=("system", "discs"), needs=("bifurcation_full",))
@@ -30,3 +35,16 @@ def _hopping_sweep(settings, deps, ctx):
     table = hopping_table(run_system(settings), d["N"], hs)
     return {"table": table, "h_c": binder_crossing(table.h, table.binder)}
 
+
+
+@stage("fig3_chains", reads=("discs",), needs=("granular_rates", "windowed_rates"))
+def _fig3_chains(settings, deps, ctx):
+    """The chain with the granular and with the windowed rates at the disc heights."""
+    d = disc_settings(settings)
+    N = d["N"]
+    out = {}
+    for name, make in (("granular", lambda h: granular_model(deps["granular_rates"]["log_flux"][h], N)),
+                       ("windowed", lambda h: windowed_model(deps["windowed_rates"]["tables"][h], N))):
+        table = pd.DataFrame([chain_row(h, make(h)) for h in d["hs"]]).sort_values("h", ignore_index=True)
+        out[name] = {"table": table, "h_c": binder_crossing(table.h, table.binder) if len(table) > 1 else np.nan}
+    return out

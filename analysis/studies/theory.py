@@ -66,6 +66,17 @@ def _profile_const(settings, deps, ctx):
     return {"table": _profile_table(p, z), "T0": p.T0}
 
 
+@stage("profile_granular", reads=("system", "profile"))
+def _profile_granular(settings, deps, ctx):
+    """The granular theory's column (``reduced.granular``, an isolated column): heights of
+    disc centres, the floor at z = r."""
+    s = system_of(settings)
+    p = solve_profile(s, profile_nbar(settings, s), theory="granular")
+    z = np.linspace(p.z_range[0], settings["profile"]["z_max"], settings["profile"]["n_z"])
+    return {"table": _profile_table(p, z), "T0": p.T0, "T_min": p.T_min, "z_min": p.z_min,
+            "mass_residual": p.mass_residual, "energy_residual": p.energy_residual}
+
+
 def bifurcation_nbar(settings, system):
     return settings["bifurcation"]["N"] / system.W
 

@@ -1,0 +1,202 @@
+"""Stage of the windowed disc rates: the emission rates F_l(n_left) and F_r(n_left) of the
+two compartments, measured in disc runs held in windows of n_left, so that every
+occupation is measured, the barrier between the two states included, which free runs
+rarely visit (issue 13; ``particles.Simulation(window=...)``).
+
+**Windows.** A run held in ``lo <= n_left <= hi`` reflects at the slit every crossing that
+would leave the window; every arrival at the slit is an *attempt* of the emitting side,
+booked to the occupation at that moment, so ``attempts / time`` at an occupation is the
+emission rate there. A reflection keeps a hot disc of the dilute side on its side, which
+perturbs the gas near the slit close to a window's edges (``particles.simulation``
+docstring: a 3-state window makes the dilute side 12-17 % thinner and 23-27 % hotter;
+7 states from the edges a 15-state window agrees with a free run within 2 SE). So the
+windows overlap and each occupation is read from the centre of one window only:
+windows of ``width`` states, ``margin`` states at each edge discarded.
+
+**Both sides.** The box is mirror-symmetric: the left side emitting at n_left = n and the
+right side emitting at n_left = N - n are two measurements of one rate F(n_side = n) (the
+flux out of a compartment of n discs while the other holds N - n). So the windows cover
+n_left from N/2 up only: there the left side gives F(n_side >= N/2) and the right side
+F(n_side <= N/2), every rate once, for half the work of covering both halves; where the
+windows meet at N/2 the two measurements are pooled.
+
+**Errors.** Each window runs in chunks of ``chunk`` time units; the standard error of a
+rate is the batch-means error over the chunks (quick back-and-forth recrossings make
+attempts correlated, so the Poisson error would be optimistic). A window runs until every
+central occupation has ``attempts`` attempts from each side, or until ``t_max``.
+
+Below the smallest measured n_side the flux continues as F ~ n_side^2, the dilute limit of
+every column theory (``reduced.models.TabulatedFlux``): a nearly empty compartment emits
+too rarely to measure in any budget (F(1) ~ 1e-3 here), and the chain never visits those
+states.
+"""
+
+import math
+import time
+
+import numpy as np
+import pandas as pd
+
+from reduced.models import TabulatedFlux
+
+from ..executors import replica_seeds
+from ..scene import Field, positive_float, register_section, seed_field
+from ..stages import load_result, stage, store_result, task_cache
+from .discs import disc_settings, run_system
+
+register_section("windowed", {
+    "width": Field("int", 15, "states of n_left per window", lo=3, hi=1000),
+    "margin": Field("int", 5, "states at each edge of a window whose rates are not used", lo=0, hi=400),
+    "attempts": Field("int", 2500, "attempts per side and occupation a window aims at (2500: 2% Poisson error)",
+                      lo=10),
+    "t_warmup": Field("float", 200.0, "simulated time discarded at the start of each window", lo=0.0),
+    "chunk": positive_float(500.0, "simulated time of one chunk (the batches of the error)"),
+    "t_max": positive_float(60000.0, "longest simulated time of one window"),
+    "n_min": Field("int", 1, "smallest n_side measured (fewer discs emit too rarely)", lo=1),
+    "seed": seed_field(13),
+}, "emission rates measured in disc runs held in windows of n_left (its N, h, W from [discs])",
+   rules=[lambda w: (f"margin must leave a centre: 2 margin < width, got width = {w['width']}, "
+                     f"margin = {w['margin']}") if 2 * w["margin"] >= w["width"] else None])
+
+
+def windows(N, width, margin, n_min=1):
+    """``[(lo, hi, c_lo, c_hi)]``: the windows and the central occupations read from each,
+    covering n_left = N - N // 2 .. N - n_min once. By the mirror symmetry that is every
+    n_side once: the left side emits at n_side = n_left >= N/2, the right side at
+    n_side = N - n_left <= N/2."""
+    step = width - 2 * margin
+    out = []
+    c = N - N // 2
+    while c <= N - n_min:
+        c_hi = min(c + step - 1, N - n_min)
+        lo = max(0, c - margin)
+        hi = min(N, lo + width - 1)
+        lo = max(0, min(lo, hi - width + 1))
+        out.append((lo, hi, c, c_hi))
+        c = c_hi + 1
+    return out
+
+
+def window_run(args):
+    """One window: a two-compartment run held in [lo, hi], started at the centre of the
+    window, in chunks until its central occupations have ``target`` attempts from both
+    sides or the run reaches ``t_max``. Returns per chunk and occupation of the window the
+    attempts of each side and the time spent there."""
+    (params, N, h, lo, hi, c_lo, c_hi, target, t_warmup, chunk, t_max, tc, v_elastic, seed, cache) = args
+    desc = {"system": params, "N": N, "h": h, "window": [lo, hi], "centre": [c_lo, c_hi], "attempts": target,
+            "t_warmup": t_warmup, "chunk": chunk, "t_max": t_max, "tc": tc, "v_elastic": v_elastic,
+            "seed": [seed.entropy, list(seed.spawn_key)]}
+    done, _ = task_cache(cache, "window-run", desc, __name__)
+    hit = load_result(done)
+    if hit is not None:
+        return hit
+    from particles import Simulation
+    from reduced import System
+
+    system = System(**params)
+    kw = {} if v_elastic is None else {"v_elastic": v_elastic}
+    c0 = time.process_time()
+    sim = Simulation(system, N, h, rng=seed, tc=tc, sample_dt=0.0, n_left=(c_lo + c_hi) // 2, window=(lo, hi),
+                     T0=system.T_inf(N / system.W / 2), **kw)
+    if t_warmup > 0:
+        sim.run(t=t_warmup, progress=False)
+    states = np.arange(lo, hi + 1)
+    central = (states >= c_lo) & (states <= c_hi)
+    chunks = []
+    while True:
+        sim.reset_averages()
+        sim.run(t=chunk, progress=False)
+        x = sim.crossings()
+        left = x[x.side == "left"].set_index("N_side")
+        right = x[x.side == "right"].set_index("N_side")
+        # at occupation n_left the left emits with N_side = n_left, the right with N - n_left
+        chunks.append({"n_left": states,
+                       "left_attempts": left.attempts.reindex(states, fill_value=0).to_numpy(),
+                       "right_attempts": right.attempts.reindex(N - states, fill_value=0).to_numpy(),
+                       "time": left.time.reindex(states, fill_value=0.0).to_numpy()})
+        low = min(sum(c[k] for c in chunks)[central].min() for k in ("left_attempts", "right_attempts"))
+        if low >= target or len(chunks) * chunk >= t_max:
+            break
+    result = {"window": (lo, hi), "centre": (c_lo, c_hi), "chunks": chunks, "t": sim.t,
+              "pair_collisions": sim.counts["pair"], "cpu_time": time.process_time() - c0}
+    store_result(done, result)
+    return result
+
+
+def pooled_rates(results, N, target):
+    """F(n_side) with its batch-means standard error, from the most central data that
+    suffice: for each n_side the measurements (both sides, every window) are taken in
+    order of their distance from a window's edge, the farthest first, until they hold
+    ``target`` attempts (or all are used). ``edge_distance`` is the smallest distance
+    used: 0 means the rate rests on a window's edge, where the reflection perturbs the gas
+    near the slit (occupations a window cannot hold from its centre: far downhill of the
+    stable states the drift keeps the run at the edge nearer to them)."""
+    per = {}
+    for res in results:
+        lo, hi = res["window"]
+        for c in res["chunks"]:
+            d = np.minimum(c["n_left"] - lo, hi - c["n_left"])
+            for key, n_side in (("left_attempts", c["n_left"]), ("right_attempts", N - c["n_left"])):
+                for k in range(n_side.size):
+                    if c["time"][k] > 0:
+                        per.setdefault(int(n_side[k]), []).append((int(d[k]), c[key][k], c["time"][k]))
+    rows = []
+    for n in sorted(per):
+        data = sorted(per[n], key=lambda x: -x[0])
+        levels = sorted({x[0] for x in data}, reverse=True)
+        for level in levels:
+            use = [x for x in data if x[0] >= level]
+            if sum(x[1] for x in use) >= target:
+                break
+        a = np.array([x[1] for x in use], dtype=float)
+        t = np.array([x[2] for x in use], dtype=float)
+        if a.sum() == 0.0:
+            continue
+        F = a.sum() / t.sum()
+        m = a.size
+        # ratio estimator over batches (chunks): var = m/(m-1) sum (a_i - F t_i)^2 / (sum t)^2
+        se = (math.sqrt(np.sum((a - F * t) ** 2) * m / (m - 1)) if m > 1 else math.sqrt(a.sum())) / t.sum()
+        rows.append(dict(N_side=n, attempts=int(a.sum()), time=float(t.sum()), F=F, F_err=se,
+                         F_err_poisson=math.sqrt(a.sum()) / t.sum(), batches=m, edge_distance=level))
+    cols = ["N_side", "attempts", "time", "F", "F_err", "F_err_poisson", "batches", "edge_distance"]
+    return pd.DataFrame(rows, columns=cols)
+
+
+def windowed_model(table, N):
+    """The chain's flux model from the pooled windowed rates (``TabulatedFlux``: monotone
+    interpolation of ln F in ln n_side, F ~ n_side^2 below the smallest measured one).
+    Occupations above the largest measured n_side (a compartment holding nearly every
+    disc, which no window reaches: the drift keeps the run at its lower edge) continue
+    ln F linearly from the last three measured ones; the chain never goes there."""
+    t = table[table.F > 0]
+    n, lF = t.N_side.to_numpy(float), np.log(t.F.to_numpy(float))
+    if n.size < 3:
+        raise ValueError(f"the windowed rates hold {n.size} measured occupations; at least 3 are needed")
+    if n[-1] < N:
+        k = np.polyfit(n[-3:], lF[-3:], 1)
+        extra = np.arange(n[-1] + 1, N + 1, dtype=float)
+        n, lF = np.concatenate([n, extra]), np.concatenate([lF, np.polyval(k, extra)])
+    return TabulatedFlux(N, n, np.exp(lF))
+
+
+@stage("windowed_rates", reads=("system", "discs", "windowed"))
+def _windowed_rates(settings, deps, ctx):
+    """Windowed rate tables at every height of the [discs] sweep (all windows of all
+    heights are tasks of one map on the executor)."""
+    d = disc_settings(settings)
+    w = settings["windowed"]
+    s = run_system(settings)
+    N = d["N"]
+    wins = windows(N, w["width"], w["margin"], w["n_min"])
+    seeds = replica_seeds(w["seed"], len(d["hs"]) * len(wins))
+    args = [(s.params(), N, h, lo, hi, c_lo, c_hi, w["attempts"], w["t_warmup"], w["chunk"], w["t_max"], d["tc"],
+             d["v_elastic"], seeds[i * len(wins) + k], ctx.cache)
+            for i, h in enumerate(d["hs"]) for k, (lo, hi, c_lo, c_hi) in enumerate(wins)]
+    results = ctx.map(window_run, args, desc="windows")
+    tables, cpu = {}, {}
+    for i, h in enumerate(d["hs"]):
+        group = results[i * len(wins):(i + 1) * len(wins)]
+        tables[h] = pooled_rates(group, N, w["attempts"])
+        cpu[h] = float(sum(r["cpu_time"] for r in group))
+    return {"tables": tables, "cpu_time": cpu, "N": N, "W": s.W, "windows": wins, "seed": w["seed"],
+            "pair_collisions": int(sum(r["pair_collisions"] for r in results))}
