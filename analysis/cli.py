@@ -11,7 +11,7 @@ import sys
 import time
 
 BENCHES = {"hydro": "analysis.bench_hydro", "stochastic": "analysis.bench_stochastic",
-           "particles": "analysis.bench_particles", "rare": "analysis.bench_rare"}
+           "particles": "analysis.bench_particles", "rare": "analysis.bench_rare", "rates": "analysis.bench_rates"}
 
 
 class _Parser(argparse.ArgumentParser):

@@ -89,6 +89,12 @@ def _write_rare_particles(values, out, settings):
              "cpu_time": v["direct_cpu"]},
             {"estimate": "exact chain, measured flux", "mfpt": v["T_chain_measured"], "stderr": math.nan, "cpu_time": math.nan},
             {"estimate": "exact chain, hydrodynamic flux", "mfpt": v["T_chain_hydro"], "stderr": math.nan, "cpu_time": math.nan}]
+    wnd = v.get("windowed")
+    if wnd is not None and len(wnd):
+        here = wnd.iloc[0]
+        rows.append({"estimate": "exact chain, windowed disc rates", "mfpt": 10.0 ** here.log10_T, "stderr": math.nan,
+                     "cpu_time": here.cpu_time})
+        out.table(wnd, "rare_particles_windowed.csv")
     out.table(pd.DataFrame(rows), "rare_particles.csv")
     out.table(v["measured"], "rare_particles_flux.csv")
     N = v["N"]
@@ -126,4 +132,11 @@ def _write_rare_particles(values, out, settings):
             f"and quick back-and-forth recrossings of the slit inflate the measured F), so their distance "
             f"from the simulation is the reduced model's error. Branching perturbs velocities by a relative "
             f"1e-9 at constant energy; siblings decorrelate within ~2 time units (particles/splitting.py).")
+    if wnd is not None and len(wnd):
+        here = wnd.iloc[0]
+        text += (f" Exact chain with windowed disc rates (rates measured in other runs, held in windows of n_left): "
+                 f"{10.0 ** here.log10_T:.4g} ({here.cpu_time:.0f} s CPU of windowed runs). Where neither direct "
+                 "runs nor FFS on the discs reach, at the same Nbar and h: " + "; ".join(
+                     f"N = {int(r.N)}: 1e{r.log10_T:.2f} from n = {int(r.nA)} to {int(r.nB)}" if np.isfinite(r.log10_T)
+                     else f"N = {int(r.N)}: {r.note}" for r in wnd.iloc[1:].itertuples()) + " (rare_particles_windowed.csv).")
     return text

@@ -170,6 +170,10 @@ register_section("rare_particles", {
     "n_pilot": Field("int", 50, "pilot trials per interface", lo=10),
     "n_replicas": Field("int", 16, "FFS replicas", lo=2),
     "p_target": Field("float", 0.2, "target conditional probability per interface", lo=0.0, lo_open=True, hi=0.9),
+    "windowed": Field("bool", True, "predict the switching time from the exact chain with windowed disc rates "
+                      "(the [windowed] section's windows)"),
+    "predict_N": Field("list", [80], "further N (same Nbar and h) where only the windowed chain predicts the "
+                       "switching time", item=Field("int", lo=8, hi=2000), min_items=0),
     "seed": seed_field(11),
 }, "forward flux sampling on the disc simulation near the transition")
 
@@ -234,7 +238,35 @@ def _ffs_disc_task(args):
             "replicas": r.n_replicas}
 
 
-@stage("rare_particles", reads=("system", "rare_particles"))
+def windowed_predictions(settings, ctx, system, N, nA, nB):
+    """The exact chain with windowed disc rates: its mean switching time between the FFS
+    states (nA -> nB) at this N, and between its own stable states at the further N of
+    ``predict_N`` (same Nbar and h), where direct runs and FFS on the discs do not reach."""
+    from .windowed import measure_rates, windowed_model
+
+    ps, w = settings["rare_particles"], settings["windowed"]
+    nbar = N / system.W
+    points = [(N, system)] + [(M, dataclasses.replace(system, W=M / nbar)) for M in ps["predict_N"]]
+    rows = []
+    for k, (M, sys_M) in enumerate(points):
+        tables, cpu, pairs = measure_rates(ctx, sys_M, M, [ps["h"]], w, [ps["seed"], 100 + k])
+        model = windowed_model(tables[ps["h"]], M)
+        if M == N:
+            a, b = nA, nB
+        else:
+            e = stable_asymmetry(model)
+            if e is None:
+                rows.append(dict(N=M, W=sys_M.W, nA=np.nan, nB=np.nan, log10_T=np.nan, cpu_time=cpu[ps["h"]],
+                                 pair_collisions=pairs, note="the windowed chain is monostable here"))
+                continue
+            b = int(round(M * (0.5 + e)))
+            a = M - b
+        rows.append(dict(N=M, W=sys_M.W, nA=a, nB=b, log10_T=exact.log_mfpt(model, a, b) / LN10,
+                         cpu_time=cpu[ps["h"]], pair_collisions=pairs, note=""))
+    return pd.DataFrame(rows)
+
+
+@stage("rare_particles", reads=("system", "rare_particles", "windowed"))
 def _rare_particles(settings, deps, ctx):
     from reduced.switching import switching_times
 
@@ -257,7 +289,8 @@ def _rare_particles(settings, deps, ctx):
     flux, measured = measured_flux_model(direct["crossings"], N)
     rt = residence_times(switching_times(direct["eps"], direct["t"], nB / N - 0.5))
     fp = mean_first_passage_time(rt) if rt.size >= 2 else None
-    return {"N": N, "W": ps["W"], "h": ps["h"], "nA": nA, "nB": nB, "eps_star_hydro": e,
+    windowed = windowed_predictions(settings, ctx, system, N, nA, nB) if ps["windowed"] else None
+    return {"N": N, "W": ps["W"], "h": ps["h"], "nA": nA, "nB": nB, "eps_star_hydro": e, "windowed": windowed,
             "mu": system.mu(ps["h"], N / system.W),
             "T_chain_measured": math.exp(exact.log_mfpt(flux, nA, nB)),
             "T_chain_hydro": math.exp(exact.log_mfpt(hydro, nA, nB)),

@@ -179,24 +179,31 @@ def windowed_model(table, N):
     return TabulatedFlux(N, n, np.exp(lF))
 
 
-@stage("windowed_rates", reads=("system", "discs", "windowed"))
-def _windowed_rates(settings, deps, ctx):
-    """Windowed rate tables at every height of the [discs] sweep (all windows of all
-    heights are tasks of one map on the executor)."""
-    d = disc_settings(settings)
-    w = settings["windowed"]
-    s = run_system(settings)
-    N = d["N"]
+def measure_rates(ctx, system, N, hs, w, seed, tc=1e-5, v_elastic=None):
+    """Windowed rate tables {h: table} of the N-disc box of ``system`` at each height,
+    every window of every height one task of a single map on the executor; ``w`` is a
+    resolved [windowed] section. Returns (tables, CPU seconds per height, pair
+    collisions)."""
     wins = windows(N, w["width"], w["margin"], w["n_min"])
-    seeds = replica_seeds(w["seed"], len(d["hs"]) * len(wins))
-    args = [(s.params(), N, h, lo, hi, c_lo, c_hi, w["attempts"], w["t_warmup"], w["chunk"], w["t_max"], d["tc"],
-             d["v_elastic"], seeds[i * len(wins) + k], ctx.cache)
-            for i, h in enumerate(d["hs"]) for k, (lo, hi, c_lo, c_hi) in enumerate(wins)]
+    seeds = replica_seeds(seed, len(hs) * len(wins))
+    args = [(system.params(), N, h, lo, hi, c_lo, c_hi, w["attempts"], w["t_warmup"], w["chunk"], w["t_max"], tc,
+             v_elastic, seeds[i * len(wins) + k], ctx.cache)
+            for i, h in enumerate(hs) for k, (lo, hi, c_lo, c_hi) in enumerate(wins)]
     results = ctx.map(window_run, args, desc="windows")
     tables, cpu = {}, {}
-    for i, h in enumerate(d["hs"]):
+    for i, h in enumerate(hs):
         group = results[i * len(wins):(i + 1) * len(wins)]
         tables[h] = pooled_rates(group, N, w["attempts"])
         cpu[h] = float(sum(r["cpu_time"] for r in group))
-    return {"tables": tables, "cpu_time": cpu, "N": N, "W": s.W, "windows": wins, "seed": w["seed"],
-            "pair_collisions": int(sum(r["pair_collisions"] for r in results))}
+    return tables, cpu, int(sum(r["pair_collisions"] for r in results))
+
+
+@stage("windowed_rates", reads=("system", "discs", "windowed"))
+def _windowed_rates(settings, deps, ctx):
+    """Windowed rate tables at every height of the [discs] sweep."""
+    d = disc_settings(settings)
+    w = settings["windowed"]
+    s = run_system(settings)
+    tables, cpu, pairs = measure_rates(ctx, s, d["N"], d["hs"], w, w["seed"], d["tc"], d["v_elastic"])
+    return {"tables": tables, "cpu_time": cpu, "N": d["N"], "W": s.W, "seed": w["seed"],
+            "windows": windows(d["N"], w["width"], w["margin"], w["n_min"]), "pair_collisions": pairs}
