@@ -404,3 +404,32 @@ def test_critical_constants_are_moments_of_the_quartic_law():
     N = 1_000_000
     st = ex.stationary_moments(SimplifiedFlux(N, 4.0))
     assert st.binder == pytest.approx(ex.BINDER_LIMIT, abs=20 / math.sqrt(N))
+
+
+def test_autocorrelation_time_is_accurate_when_the_tails_are_far_below_rounding():
+    """At N = 200, mu = 2 the chain's end states weigh ~1e-40 of its centre: a sum of
+    pi (f - <f>) from the bottom leaves a rounding residue there that, divided by pi(n),
+    used to dominate tau. Oracle: the same summation-by-parts formula in 80-digit decimal
+    arithmetic from the exact rates."""
+    from decimal import Decimal, localcontext
+    from reduced.exact import integrated_autocorrelation_time
+    N, mu = 200, 2.0
+    m = SimplifiedFlux(N, mu)
+    with localcontext() as ctx:
+        ctx.prec = 80
+        F = [Decimal(0)] + [Decimal(n) ** 2 * (-Decimal(mu) * (Decimal(n) / N) ** 2).exp() for n in range(1, N + 1)]
+        pi = [Decimal(1)]
+        for n in range(N):
+            pi.append(pi[-1] * F[N - n] / F[n + 1])  # detailed balance
+        Z = sum(pi)
+        pi = [p / Z for p in pi]
+        f = [Decimal(n) / N - Decimal("0.5") for n in range(N + 1)]
+        mean = sum(p * x for p, x in zip(pi, f))
+        var = sum(p * (x - mean) ** 2 for p, x in zip(pi, f))
+        S, tau = Decimal(0), Decimal(0)
+        for n in range(N):
+            S += pi[n] * (f[n] - mean)
+            tau += S * S / (pi[n] * F[N - n])
+        tau = float(tau / var)
+    assert float(pi[0] / pi[N // 2]) < 1e-30
+    assert integrated_autocorrelation_time(m, "eps") == pytest.approx(tau, rel=1e-10)

@@ -20,6 +20,12 @@ def birth_death_autocorrelation_time(log_pi, log_up, f):
     equation ``-L g = f - <f>`` and detailed balance give
     ``tau = sum_n S(n)^2 / (pi(n) W+(n)) / Var f`` (O(n), no eigenvalues).
 
+    Since ``sum_k pi(k) (f(k) - <f>) = 0``, S(n) is also ``-sum_{k>n} pi(k) (f(k) - <f>)``;
+    each S(n) is taken from the side whose partial sum of |pi (f - <f>)| is smaller, so it
+    is accurate to its own size. (A cumulative sum from the bottom alone leaves a rounding
+    residue of ~1e-17 where the true S(n) vanishes like pi(n), and divided by a tail
+    weight pi(n) ~ 1e-35 that residue dominated tau.)
+
     Parameters
     ----------
     log_pi : array, shape (m,)
@@ -39,7 +45,11 @@ def birth_death_autocorrelation_time(log_pi, log_up, f):
     var = float(p @ fc**2)
     if not var > 0:
         raise ValueError("f has zero variance under the weights log_pi: no autocorrelation time")
-    S = np.cumsum(p * fc)[:-1]
+    x = p * fc
+    low = np.cumsum(x)[:-1]                  # sum over k <= n
+    high = -np.cumsum(x[::-1])[::-1][1:]     # -sum over k > n
+    a = np.abs(x)
+    S = np.where(np.cumsum(a)[:-1] <= np.cumsum(a[::-1])[::-1][1:], low, high)
     with np.errstate(over="ignore", invalid="ignore"):
         terms = S * S * np.exp(-(lp[:-1] - logsumexp(lp)) - lu[:-1])
         tau = float(terms.sum()) / var
