@@ -1,5 +1,11 @@
 """Long tasks inside stages: one disc simulation per task, resumable.
 
+Two kinds: :func:`disc_run` (a free two-compartment run, the disc sweeps) and
+:func:`window_run` (a run held in a window of n_left, the windowed rates). They live here,
+apart from the stages that use them, so that a change to how a stage reads their results
+does not invalidate the simulations themselves (a task's cache key hashes the code of
+this module and what it imports).
+
 A task is a plain function of picklable arguments, so it runs in a worker process or on
 a Dask cluster alike. Its finished result is stored in the cache (``stages.task_cache``:
 keyed by its description and the code that runs it) and, while it runs, it writes
@@ -12,6 +18,8 @@ a finished result failing its checksum is recomputed.
 import time
 import warnings
 import zipfile
+
+import numpy as np
 
 from .stages import load_result, store_result, task_cache
 
@@ -73,4 +81,50 @@ def disc_run(args):
     store_result(done, result)
     if ckpt is not None:
         ckpt.unlink(missing_ok=True)
+    return result
+
+
+def window_run(args):
+    """One window: a two-compartment run held in [lo, hi], started at the centre of the
+    window, in chunks until its central occupations have ``target`` attempts from both
+    sides or the run reaches ``t_max``. Returns per chunk and occupation of the window the
+    attempts of each side and the time spent there."""
+    (params, N, h, lo, hi, c_lo, c_hi, target, t_warmup, chunk, t_max, tc, v_elastic, seed, cache) = args
+    desc = {"system": params, "N": N, "h": h, "window": [lo, hi], "centre": [c_lo, c_hi], "attempts": target,
+            "t_warmup": t_warmup, "chunk": chunk, "t_max": t_max, "tc": tc, "v_elastic": v_elastic,
+            "seed": [seed.entropy, list(seed.spawn_key)]}
+    done, _ = task_cache(cache, "window-run", desc, __name__)
+    hit = load_result(done)
+    if hit is not None:
+        return hit
+    from particles import Simulation
+    from reduced import System
+
+    system = System(**params)
+    kw = {} if v_elastic is None else {"v_elastic": v_elastic}
+    c0 = time.process_time()
+    sim = Simulation(system, N, h, rng=seed, tc=tc, sample_dt=0.0, n_left=(c_lo + c_hi) // 2, window=(lo, hi),
+                     T0=system.T_inf(N / system.W / 2), **kw)
+    if t_warmup > 0:
+        sim.run(t=t_warmup, progress=False)
+    states = np.arange(lo, hi + 1)
+    central = (states >= c_lo) & (states <= c_hi)
+    chunks = []
+    while True:
+        sim.reset_averages()
+        sim.run(t=chunk, progress=False)
+        x = sim.crossings()
+        left = x[x.side == "left"].set_index("N_side")
+        right = x[x.side == "right"].set_index("N_side")
+        # at occupation n_left the left emits with N_side = n_left, the right with N - n_left
+        chunks.append({"n_left": states,
+                       "left_attempts": left.attempts.reindex(states, fill_value=0).to_numpy(),
+                       "right_attempts": right.attempts.reindex(N - states, fill_value=0).to_numpy(),
+                       "time": left.time.reindex(states, fill_value=0.0).to_numpy()})
+        low = min(sum(c[k] for c in chunks)[central].min() for k in ("left_attempts", "right_attempts"))
+        if low >= target or len(chunks) * chunk >= t_max:
+            break
+    result = {"window": (lo, hi), "centre": (c_lo, c_hi), "chunks": chunks, "t": sim.t,
+              "pair_collisions": sim.counts["pair"], "cpu_time": time.process_time() - c0}
+    store_result(done, result)
     return result

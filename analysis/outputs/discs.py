@@ -136,7 +136,8 @@ def _write_crosscheck(values, out, settings):
                      f"{g.z_mean_abs.abs().max():.1f} in <|eps|> and {g.z_std.abs().max():.1f} in the std"
                      + (f"; tau_int(discs)/tau_int(chain) = {tau}" if tau else ""))
     heights = ", ".join(f"{h:g}" for h in df.h.unique())
-    text = ("Differences disc - model in units of the disc estimate's standard error (batch means), at h = "
+    text = ("Differences disc - model in units of their standard error (the discs' batch means, and for the windowed "
+            "chain its own error from the errors of its rates, by resampling), at h = "
             f"{heights}; one row per height and model in crosscheck.csv, and F(N_side) of every route in "
             "crosscheck_flux.csv:\n\n" + "\n".join(parts) + "\n\n"
             "The paper's rates carry the error of its column theory; the granular rates that of Navier-Stokes "

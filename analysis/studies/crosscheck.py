@@ -43,21 +43,41 @@ def chain_statistics(model, folded):
     return m.mean_abs, std, tau
 
 
+_BOOTSTRAP = 200  # resamples of a measured rate table for the prediction's own error
+
+
+def bootstrap_statistics(table, N, folded, seed):
+    """Standard errors of the windowed chain's <|eps|> and std from the errors of its
+    rates: each rate resampled lognormally with its relative standard error, the exact
+    chain solved again ``_BOOTSTRAP`` times (fixed seed)."""
+    rng = np.random.default_rng(seed)
+    rel = (table.F_err / table.F).to_numpy()
+    out = []
+    for _ in range(_BOOTSTRAP):
+        b = table.copy()
+        b["F"] = table.F.to_numpy() * np.exp(rel * rng.standard_normal(rel.size))
+        out.append(chain_statistics(windowed_model(b, N), folded)[:2])
+    return np.std(out, axis=0, ddof=1)
+
+
 def granular_model(log_flux, N):
     n = np.arange(1, N + 1, dtype=float)
     return TabulatedFlux(N, n, np.exp(np.asarray(log_flux)[1:]))
 
 
-def _rows(h, st, models):
+def _rows(h, st, models, model_se):
+    """One row per model; z combines the discs' standard error with the model's own (the
+    windowed chain's, from its measured rates; 0 for the theories)."""
     rows = []
     for name, (m_abs, sd, tau) in models.items():
+        se_m, se_s = model_se.get(name, (0.0, 0.0))
         rows.append(dict(h=h, model=name, disc_tau_int=st.tau_int, model_tau_int=tau,
                          tau_ratio=st.tau_int / tau if tau else np.nan, tau_ratio_rel_se=st.tau_int_rel_se,
                          disc_mean_abs=st.mean_abs, disc_mean_abs_se=st.mean_abs_se,
-                         model_mean_abs=m_abs, diff_mean_abs=st.mean_abs - m_abs,
-                         z_mean_abs=(st.mean_abs - m_abs) / st.mean_abs_se,
-                         disc_std=st.std_within, disc_std_se=st.std_within_se, model_std=sd,
-                         diff_std=st.std_within - sd, z_std=(st.std_within - sd) / st.std_within_se))
+                         model_mean_abs=m_abs, model_mean_abs_se=se_m, diff_mean_abs=st.mean_abs - m_abs,
+                         z_mean_abs=(st.mean_abs - m_abs) / math.hypot(st.mean_abs_se, se_m),
+                         disc_std=st.std_within, disc_std_se=st.std_within_se, model_std=sd, model_std_se=se_s,
+                         diff_std=st.std_within - sd, z_std=(st.std_within - sd) / math.hypot(st.std_within_se, se_s)))
     return rows
 
 
@@ -76,15 +96,16 @@ def _crosscheck(settings, deps, ctx):
         fp_mean = exact_value(paper, "mean_abs", of="diffusion")
         fp_std = exact_value(paper, "well_std", of="diffusion") if folded else \
             math.sqrt(exact_value(paper, "second_moment", of="diffusion"))
+        win = deps["windowed_rates"]["tables"][h]
         models = {
             PAPER: chain_statistics(paper, folded),
             GRANULAR: chain_statistics(granular_model(deps["granular_rates"]["log_flux"][h], N), folded),
-            WINDOWED: chain_statistics(windowed_model(deps["windowed_rates"]["tables"][h], N), folded),
+            WINDOWED: chain_statistics(windowed_model(win, N), folded),
             SAME_RUN: (meas["mean_abs"], meas["std_abs"] if folded else meas["rms"],
                        meas["tau_abs"] if folded else meas["tau_eps"]),
             LANGEVIN: (fp_mean, fp_std, np.nan),
         }
-        rows += _rows(h, st, models)
+        rows += _rows(h, st, models, {WINDOWED: bootstrap_statistics(win, N, folded, [d["seed"], i])})
     return pd.DataFrame(rows)
 
 

@@ -32,7 +32,6 @@ states.
 """
 
 import math
-import time
 
 import numpy as np
 import pandas as pd
@@ -41,8 +40,11 @@ from reduced.models import TabulatedFlux
 
 from ..executors import replica_seeds
 from ..scene import Field, positive_float, register_section, seed_field
-from ..stages import load_result, stage, store_result, task_cache
+from ..stages import stage
+from ..tasks import window_run
 from .discs import disc_settings, run_system
+
+_MIN_ATTEMPTS = 25  # a rate from fewer attempts (relative error > 20%) is interpolated instead
 
 register_section("windowed", {
     "width": Field("int", 15, "states of n_left per window", lo=3, hi=1000),
@@ -75,52 +77,6 @@ def windows(N, width, margin, n_min=1):
         out.append((lo, hi, c, c_hi))
         c = c_hi + 1
     return out
-
-
-def window_run(args):
-    """One window: a two-compartment run held in [lo, hi], started at the centre of the
-    window, in chunks until its central occupations have ``target`` attempts from both
-    sides or the run reaches ``t_max``. Returns per chunk and occupation of the window the
-    attempts of each side and the time spent there."""
-    (params, N, h, lo, hi, c_lo, c_hi, target, t_warmup, chunk, t_max, tc, v_elastic, seed, cache) = args
-    desc = {"system": params, "N": N, "h": h, "window": [lo, hi], "centre": [c_lo, c_hi], "attempts": target,
-            "t_warmup": t_warmup, "chunk": chunk, "t_max": t_max, "tc": tc, "v_elastic": v_elastic,
-            "seed": [seed.entropy, list(seed.spawn_key)]}
-    done, _ = task_cache(cache, "window-run", desc, __name__)
-    hit = load_result(done)
-    if hit is not None:
-        return hit
-    from particles import Simulation
-    from reduced import System
-
-    system = System(**params)
-    kw = {} if v_elastic is None else {"v_elastic": v_elastic}
-    c0 = time.process_time()
-    sim = Simulation(system, N, h, rng=seed, tc=tc, sample_dt=0.0, n_left=(c_lo + c_hi) // 2, window=(lo, hi),
-                     T0=system.T_inf(N / system.W / 2), **kw)
-    if t_warmup > 0:
-        sim.run(t=t_warmup, progress=False)
-    states = np.arange(lo, hi + 1)
-    central = (states >= c_lo) & (states <= c_hi)
-    chunks = []
-    while True:
-        sim.reset_averages()
-        sim.run(t=chunk, progress=False)
-        x = sim.crossings()
-        left = x[x.side == "left"].set_index("N_side")
-        right = x[x.side == "right"].set_index("N_side")
-        # at occupation n_left the left emits with N_side = n_left, the right with N - n_left
-        chunks.append({"n_left": states,
-                       "left_attempts": left.attempts.reindex(states, fill_value=0).to_numpy(),
-                       "right_attempts": right.attempts.reindex(N - states, fill_value=0).to_numpy(),
-                       "time": left.time.reindex(states, fill_value=0.0).to_numpy()})
-        low = min(sum(c[k] for c in chunks)[central].min() for k in ("left_attempts", "right_attempts"))
-        if low >= target or len(chunks) * chunk >= t_max:
-            break
-    result = {"window": (lo, hi), "centre": (c_lo, c_hi), "chunks": chunks, "t": sim.t,
-              "pair_collisions": sim.counts["pair"], "cpu_time": time.process_time() - c0}
-    store_result(done, result)
-    return result
 
 
 def pooled_rates(results, N, target):
@@ -168,7 +124,7 @@ def windowed_model(table, N):
     Occupations above the largest measured n_side (a compartment holding nearly every
     disc, which no window reaches: the drift keeps the run at its lower edge) continue
     ln F linearly from the last three measured ones; the chain never goes there."""
-    t = table[table.F > 0]
+    t = table[(table.F > 0) & (table.attempts >= _MIN_ATTEMPTS)]
     n, lF = t.N_side.to_numpy(float), np.log(t.F.to_numpy(float))
     if n.size < 3:
         raise ValueError(f"the windowed rates hold {n.size} measured occupations; at least 3 are needed")
