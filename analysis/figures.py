@@ -56,7 +56,7 @@ def bifurcation_figure(full, simplified, leading_order, critical, *, title=""):
         ax.annotate(f"h_c {theory}", (h_c, -0.53), rotation=90, fontsize=6, va="bottom", ha="right",
                     color=colors.get(theory, "k"))
     ax.set_xlabel("slit height h  [L]")
-    ax.set_ylabel("eps = N_left/N - 1/2")
+    ax.set_ylabel("eps = n_left/N - 1/2")
     ax.set_ylim(-0.55, 0.55)
     ax.legend(loc="upper left")
     if title:

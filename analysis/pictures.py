@@ -111,7 +111,7 @@ def snapshot_figure(frame, box, *, vmax=None, title=None):
     fig.colorbar(coll, ax=ax, label="speed |v|  [(Lg)^1/2]", shrink=0.8)
     n = frame["x"].size
     if title is None:
-        title = f"t = {frame['t']:.4g}, N = {n}" + (f", N_left = {_left_count(frame)}" if box.two else "")
+        title = f"t = {frame['t']:.4g}, N = {n}" + (f", n_left = {_left_count(frame)}" if box.two else "")
     ax.set_title(title)
     return fig
 
@@ -147,7 +147,7 @@ def write_movie(frames, box, path, *, eps=None, fps=12, dpi=90):
         bx.set_ylim(-0.5, 0.5)
         bx.axhline(0.0, color="0.5", lw=0.5)
         bx.set_xlabel(time_label())
-        bx.set_ylabel("eps = N_left/N - 1/2")
+        bx.set_ylabel("eps = n_left/N - 1/2")
         moving += [line, dot]
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     canvas = FigureCanvasAgg(fig)
@@ -162,7 +162,7 @@ def write_movie(frames, box, path, *, eps=None, fps=12, dpi=90):
         canvas.restore_region(background)
         coll.set_offsets(np.column_stack([f["x"], f["z"]]))
         coll.set_array(f["speed"])
-        title.set_text(f"t = {f['t']:.4g}" + (f", N_left = {_left_count(f)}" if box.two else ""))
+        title.set_text(f"t = {f['t']:.4g}" + (f", n_left = {_left_count(f)}" if box.two else ""))
         if bx is not None:
             sel = t_all <= f["t"]
             line.set_data(t_all[sel], e_all[sel])

@@ -32,7 +32,7 @@ def _write_hopping(values, out, settings):
                            label="stable states +-eps*" if (sign == 1 and ax is a) else None)
         ax.set_xlabel(time_label(v["time_units"]))
         ax.set_ylim(-0.52, 0.52)
-    a.set_ylabel("eps = N_left/N - 1/2")
+    a.set_ylabel("eps = n_left/N - 1/2")
     if v["eps_star"] is not None:
         a.legend(loc="lower right")
     b.bar(hist.abs_eps, hist.empirical, width=1.0 / N, color="C4", label="Gillespie (all replicas)")

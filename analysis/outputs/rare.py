@@ -110,7 +110,7 @@ def _write_rare_particles(values, out, settings):
     b.bar(n / N - 0.5, v["hist"] / v["hist"].sum(), width=1.0 / N)
     for k in (v["nA"], v["nB"]):
         b.axvline(k / N - 0.5, color="r", lw=0.8)
-    b.set_xlabel("eps = N_left/N - 1/2")
+    b.set_xlabel("eps = n_left/N - 1/2")
     b.set_ylabel("fraction of samples")
     b.set_title(f"N = {N}, W = {v['W']}, h = {v['h']}: A, B at n = {v['nA']}, {v['nB']}", fontsize=9)
     out.figure(fig, "rare_particles")

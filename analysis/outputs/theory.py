@@ -48,7 +48,7 @@ def _write_bif_simplified(values, out, settings):
     ax.axvline(v["h_c"], color="k", lw=0.6, ls=":")
     ax.annotate("h_c (mu = 4)", (v["h_c"], -0.53), rotation=90, fontsize=6, va="bottom", ha="right")
     ax.set_xlabel("slit height h  [L]")
-    ax.set_ylabel("eps = N_left/N - 1/2")
+    ax.set_ylabel("eps = n_left/N - 1/2")
     ax.set_ylim(-0.55, 0.55)
     ax.legend(loc="upper left")
     out.figure(fig, "bifurcation_simplified")

@@ -26,6 +26,10 @@ Modules
     The exact stationary law of the hopping chain: product form (a zero-range process)
     by log-space convolution; :func:`cluster_fraction_distribution`, the law of
     max_k N_k / N.
+``collapse``
+    The life time of a cluster past its saddle-node: the bottleneck law's normal form
+    (:func:`bottleneck`) and the mean-field life time of any flux route
+    (:func:`cluster_lifetime`).
 ``lattice``
     The chain on the composition lattice: sparse generator, the law when the product
     form fails (receiver-dependent or differently shaped slit fluxes), exact mean
@@ -37,6 +41,7 @@ from .meanfield import eigenvalues, flow, jacobian, stationary_states
 from .bifurcation import Bifurcation, bifurcation_h, bifurcation_mu, saddle_node_mu, table_log_flux
 from .law import (ClusterLaw, StationaryLaw, cluster_fraction_distribution, cluster_law, stationary_law,
                   time_stationary_law)
+from .collapse import Bottleneck, bottleneck, cluster_lifetime, reduced_lifetime
 from .lattice import CompositionLattice, FirstPassage, cluster_passage, generator, lattice_law, mfpt
 
 __all__ = ["Geometry", "Compartments", "compartments", "CASES",
@@ -44,4 +49,5 @@ __all__ = ["Geometry", "Compartments", "compartments", "CASES",
            "Bifurcation", "bifurcation_mu", "bifurcation_h", "saddle_node_mu", "table_log_flux",
            "StationaryLaw", "stationary_law", "ClusterLaw", "cluster_law", "cluster_fraction_distribution",
            "time_stationary_law",
+           "Bottleneck", "bottleneck", "cluster_lifetime", "reduced_lifetime",
            "CompositionLattice", "generator", "lattice_law", "FirstPassage", "mfpt", "cluster_passage"]
