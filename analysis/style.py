@@ -47,5 +47,6 @@ def styled():
 def time_label(units="sim"):
     """Axis label of a time axis: ``"sim"`` for the disc simulation and hydrodynamic
     rates (lengths r, W, h in a unit L, g = m = 1, so time in (L/g)^(1/2)), ``"1/F0"`` for
-    the simplified model's reduced time (paper eq. dte)."""
-    return {"sim": "time t  [(L/g)^1/2]", "1/F0": "time t  [1/F0]"}[units]
+    the simplified model's reduced time (paper eq. dte), ``"tau"`` for the K-compartment
+    flow's reduced time tau = N F0 t (in which the mean-field flow does not depend on N)."""
+    return {"sim": "time t  [(L/g)^1/2]", "1/F0": "time t  [1/F0]", "tau": "time tau = N F0 t"}[units]

@@ -1,0 +1,104 @@
+"""The ``collapse`` scene: the life time of a cluster started in one compartment just past
+its saddle-node (van der Meer, van der Weele, Reimann and Lohse, "Sudden collapse of a
+granular cluster", PRL 88, 174302 (2002)).
+
+Past the saddle-node mu_sn the clustered state no longer exists, but a cluster started
+in compartment 0 lingers near its ghost for a time that diverges like
+(mu_sn - mu)^(-1/2), then collapses abruptly (``reduced.compartments.collapse``):
+
+- mean field: the flow integrated from the cluster, against the normal form's
+  ``pi / sqrt(a b (mu_sn - mu))``;
+- the hopping chain: the exact mean first-passage time from (N, 0, ..., 0) to the
+  collapse (x_0 below the threshold) on the composition lattice
+  (``reduced.compartments.mfpt``) for several N. Noise lets the cluster leave the ghost
+  early, so the life time saturates near the fold, at a value that grows like N^(1/3)
+  (the noisy saddle-node: y' = a d + b y^2 + noise of strength ~1/N has the time scale
+  N^(1/3) at d = 0); the scene fits T = A N^p + C at the fold through the three largest N.
+
+Times are in units of tau = N F0 t (reduced units), where the mean-field life time does
+not depend on N.
+"""
+
+import math
+
+import numpy as np
+import pandas as pd
+from scipy.optimize import brentq
+
+from reduced.compartments import bottleneck, compartments, mfpt, reduced_lifetime
+from reduced.models import SimplifiedFlux
+
+from ..scene import Field, register_section
+from ..stages import stage
+
+
+register_section("collapse", {
+    "K": Field("int", 3, "compartments in the row", lo=3, hi=12),
+    "distances": Field("list", [0.3, 0.1, 0.03, 0.01, 0.003, 0.001, 3e-4, 1e-4],
+                       "relative distances (mu_sn - mu) / mu_sn past the saddle-node",
+                       item=Field("float", lo=0.0, lo_open=True, hi=1.0, hi_open=True), min_items=2),
+    "threshold": Field("float", None, "cluster fraction x_0 that counts as collapsed; default: the midpoint of "
+                                      "the saddle-node's x_hi and 1/K", lo=0.0, lo_open=True, hi=1.0, hi_open=True),
+    "chain_N": Field("list", [50, 100, 200, 400, 800], "N of the exact chain's life times (the composition lattice)",
+                     item=Field("int", lo=3, hi=2000)),
+}, "the life time of a cluster past its saddle-node: mean field, bottleneck law, exact chain, discs")
+
+
+def _threshold(v, b):
+    return 0.5 * (b.x[0] + 1.0 / v["K"]) if v["threshold"] is None else v["threshold"]
+
+
+@stage("collapse_meanfield", reads=("collapse.K", "collapse.distances", "collapse.threshold"))
+def _collapse_meanfield(settings, deps, ctx):
+    """Mean-field life times against the distance, beside the bottleneck law."""
+    v = settings["collapse"]
+    b = bottleneck(v["K"])
+    thr = _threshold(v, b)
+    rows = []
+    for d in sorted(v["distances"], reverse=True):
+        dmu = b.mu_sn * d
+        T = reduced_lifetime(v["K"], b.mu_sn - dmu, threshold=thr)
+        rows.append(dict(distance=d, mu=b.mu_sn - dmu, lifetime=T, bottleneck=b.prefactor / math.sqrt(dmu),
+                         ratio=T * math.sqrt(dmu) / b.prefactor))
+    t = pd.DataFrame(rows)
+    small = t.nsmallest(3, "distance")
+    exponent = float(np.polyfit(np.log(small.distance), np.log(small.lifetime), 1)[0])
+    return {"table": t, "mu_sn": b.mu_sn, "a": b.a, "b": b.b, "prefactor": b.prefactor, "x_sn": b.x.tolist(),
+            "threshold": thr, "exponent": exponent}
+
+
+@stage("collapse_chain", reads=("collapse.K", "collapse.distances", "collapse.threshold", "collapse.chain_N"))
+def _collapse_chain(settings, deps, ctx):
+    """Exact mean life times of the chain from (N, 0, ..., 0), and at the fold itself."""
+    v = settings["collapse"]
+    K = v["K"]
+    b = bottleneck(K)
+    thr = _threshold(v, b)
+    rows = []
+    for N in v["chain_N"]:
+        need = thr * N
+        for d in [0.0] + sorted(v["distances"], reverse=True):
+            mu = b.mu_sn * (1.0 - d)
+            start = [N] + [0] * (K - 1)
+            r = mfpt(compartments(K, SimplifiedFlux(N, mu)), start, lambda st, need=need: st[:, 0] <= need)
+            rows.append(dict(N=N, distance=d, mu=mu, lifetime=N * r.mfpt, residual=r.residual, seconds=r.seconds))
+    t = pd.DataFrame(rows)
+    fold = t[t.distance == 0.0].sort_values("N")
+    return {"table": t, "fold_growth_exponent": _growth_exponent(fold.N.to_numpy(float), fold.lifetime.to_numpy())}
+
+
+def _growth_exponent(N, T):
+    """p of ``T = A N^p + C`` through the three largest N (the constant C, the time to
+    reach the ghost and to leave it, would bias a plain log-log slope); nan if it is not
+    determined."""
+    if len(N) < 3:
+        return math.nan
+    (n1, n2, n3), (t1, t2, t3) = N[-3:], T[-3:]
+    ratio = (t3 - t2) / (t2 - t1)
+
+    def f(p):
+        return (n3 ** p - n2 ** p) / (n2 ** p - n1 ** p) - ratio
+    try:
+        return float(brentq(f, 1e-3, 3.0))
+    except ValueError:
+        return math.nan
