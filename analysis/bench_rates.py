@@ -9,7 +9,6 @@ the relative error reached (batch means) and how far from a window's edge the ra
 """
 
 import argparse
-import statistics
 import time
 
 import numpy as np
@@ -18,14 +17,7 @@ from reduced import System
 from reduced.granular import solve_granular_profile, time_flux_table
 from reduced.hydro import solve_profile
 
-
-def _best(f, repeat):
-    ts = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        f()
-        ts.append(time.perf_counter() - t)
-    return statistics.median(ts), min(ts)
+from .bench_hydro import timed
 
 
 def granular(repeat=20):
@@ -34,8 +26,8 @@ def granular(repeat=20):
     solve_granular_profile(s, 200.0)  # compile or load the kernel
     rows = []
     for nbar in (50.0, 200.0, 300.0):
-        paper = _best(lambda: solve_profile(s, nbar), repeat)
-        gran = _best(lambda: solve_granular_profile(s, nbar), repeat)
+        paper = timed(lambda: solve_profile(s, nbar), repeat)
+        gran = timed(lambda: solve_granular_profile(s, nbar), repeat)
         rows.append((nbar, paper, gran))
     table = time_flux_table(System(W=0.8), 180, 0.9)
     return rows, table

@@ -31,18 +31,27 @@ def _positive_int(text):
     return value
 
 
-def _cmd_run(args):
+def _scene(command, interrupted, **kwargs):
+    """``run_scene(**kwargs)``, with usage errors and Ctrl-C turned into exit codes:
+    (record, None) or (None, exit code)."""
     from .run import run_scene
-    t = time.perf_counter()
     try:
-        rec = run_scene(args.scene, args.out, quick=args.quick, scheduler=args.scheduler,
-                        max_workers=args.workers)
+        return run_scene(**kwargs), None
     except ValueError as err:
-        print(f"sanddemon run: {err}", file=sys.stderr)
-        return 2
+        print(f"sanddemon {command}: {err}", file=sys.stderr)
+        return None, 2
     except KeyboardInterrupt:
-        print("sanddemon run: interrupted; finished stages are cached, rerun to resume", file=sys.stderr)
-        return 130
+        print(f"sanddemon {command}: {interrupted}", file=sys.stderr)
+        return None, 130
+
+
+def _cmd_run(args):
+    t = time.perf_counter()
+    rec, code = _scene("run", "interrupted; finished stages are cached, rerun to resume",
+                       name_or_path=args.scene, out=args.out, quick=args.quick, scheduler=args.scheduler,
+                       max_workers=args.workers)
+    if rec is None:
+        return code
     print(f"scene {args.scene!r} written to {rec.out}/ in {time.perf_counter() - t:.1f} s "
           f"(computed {len(rec.ran)} stages, {len(rec.cached)} from the cache; see report.md)")
     return 0
@@ -50,15 +59,10 @@ def _cmd_run(args):
 
 def _cmd_movie(args):
     """A snapshot and a GIF of a scene's first disc run (its [discs] and [movie] settings)."""
-    from .run import run_scene
-    try:
-        rec = run_scene(args.scene, args.out, quick=args.quick, max_workers=1, outputs=["disc_snapshot", "movie"])
-    except ValueError as err:
-        print(f"sanddemon movie: {err}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("sanddemon movie: interrupted", file=sys.stderr)
-        return 130
+    rec, code = _scene("movie", "interrupted", name_or_path=args.scene, out=args.out, quick=args.quick,
+                       max_workers=1, outputs=["disc_snapshot", "movie"])
+    if rec is None:
+        return code
     print(f"{rec.out / 'disc_movie.gif'} and {rec.out / 'disc_snapshot.png'} written")
     return 0
 

@@ -13,3 +13,15 @@ def _private_cache(tmp_path_factory):
         os.environ.pop("SANDDEMON_CACHE", None)
     else:
         os.environ["SANDDEMON_CACHE"] = old
+
+
+@pytest.fixture(scope="session")
+def quick_scene(tmp_path_factory):
+    """``quick_scene(name)`` runs a built-in scene's quick variant into a fresh folder
+    with its own cache, one worker, and returns the folder."""
+    def run(name):
+        from analysis.run import run_scene
+        tmp = tmp_path_factory.mktemp(name)
+        run_scene(name, tmp / "out", quick=True, cache=tmp / "cache", max_workers=1, progress=False)
+        return tmp / "out"
+    return run

@@ -6,18 +6,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis import run as run_mod
 from reduced.compartments import saddle_node_mu
 
 
-def _quick(name, tmp_path):
-    out = tmp_path / name
-    run_mod.run_scene(name, out, quick=True, cache=tmp_path / "cache", max_workers=1, progress=False)
-    return out
-
-
-def test_compartments_scene(tmp_path):
-    out = _quick("compartments", tmp_path)
+def test_compartments_scene(quick_scene):
+    out = quick_scene("compartments")
     summary = pd.read_csv(out / "compartments_summary.csv")
     assert (summary.uniform_instability == summary.K ** 2).all()
     states = pd.read_csv(out / "compartments_states.csv")
@@ -36,8 +29,8 @@ def test_compartments_scene(tmp_path):
     assert (out / "compartments_bifurcation.png").stat().st_size > 0
 
 
-def test_collapse_scene(tmp_path):
-    out = _quick("collapse", tmp_path)
+def test_collapse_scene(quick_scene):
+    out = quick_scene("collapse")
     mf = pd.read_csv(out / "collapse_meanfield.csv").sort_values("distance")
     # the bottleneck law is the small-distance limit of the mean-field life time
     assert mf.ratio.iloc[0] == pytest.approx(1.0, abs=0.01)

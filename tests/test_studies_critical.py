@@ -7,16 +7,13 @@ import pandas as pd
 import pytest
 from scipy.integrate import quad
 
-from analysis.run import run_scene
 from analysis.studies import critical
 from reduced.models import SimplifiedFlux
 
 
 @pytest.fixture(scope="module")
-def out(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("critical")
-    run_scene("critical", tmp / "out", quick=True, cache=tmp / "cache", max_workers=1)
-    return tmp / "out"
+def out(quick_scene):
+    return quick_scene("critical")
 
 
 def test_limits_agree_with_a_quadrature_of_the_quartic_law():

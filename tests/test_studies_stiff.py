@@ -3,15 +3,12 @@
 import pandas as pd
 import pytest
 
-from analysis.run import run_scene
 from analysis.studies.stiff import run_cell
 
 
 @pytest.fixture(scope="module")
-def table(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("stiff")
-    run_scene("stiff", tmp / "out", quick=True, cache=tmp / "cache", max_workers=1)
-    return pd.read_csv(tmp / "out" / "stiff.csv", keep_default_na=False, na_values=[""])
+def table(quick_scene):
+    return pd.read_csv(quick_scene("stiff") / "stiff.csv", keep_default_na=False, na_values=[""])
 
 
 def test_every_cell_has_its_expected_status(table):

@@ -4,14 +4,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.run import run_scene
 
 
 @pytest.fixture(scope="module")
-def out(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("switching")
-    run_scene("switching", tmp / "out", quick=True, cache=tmp / "cache", max_workers=1)
-    return tmp / "out"
+def out(quick_scene):
+    return quick_scene("switching")
 
 
 def test_simulated_mfpts_agree_with_the_exact_ones_within_3_se(out):

@@ -4,15 +4,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.run import run_scene
 from analysis.studies.variance import scaling_limit
 
 
 @pytest.fixture(scope="module")
-def out(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("variance")
-    run_scene("variance", tmp / "out", quick=True, cache=tmp / "cache", max_workers=1)
-    return tmp / "out"
+def out(quick_scene):
+    return quick_scene("variance")
 
 
 def test_exact_std_over_the_formula_tends_to_one_as_mu_to_4_at_large_N(out):

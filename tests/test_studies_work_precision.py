@@ -3,14 +3,11 @@
 import pandas as pd
 import pytest
 
-from analysis.run import run_scene
 
 
 @pytest.fixture(scope="module")
-def out(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("wp")
-    run_scene("work-precision", tmp / "out", quick=True, cache=tmp / "cache", max_workers=1)
-    return tmp / "out"
+def out(quick_scene):
+    return quick_scene("work-precision")
 
 
 def test_measured_weak_orders_match_the_nominal_ones(out):
