@@ -1,7 +1,9 @@
 """Long tasks inside stages: one disc simulation per task, resumable.
 
-Two kinds: :func:`disc_run` (a free two-compartment run, the disc sweeps) and
-:func:`window_run` (a run held in a window of n_left, the windowed rates). They live here,
+Three kinds: :func:`disc_run` (a free two-compartment run, the disc sweeps),
+:func:`window_run` (a run held in a window of n_left, the windowed rates) and
+:func:`compartment_run` (K compartments through a schedule of slit heights, optionally
+until a cluster collapses). They live here,
 apart from the stages that use them, so that a change to how a stage reads their results
 does not invalidate the simulations themselves (a task's cache key hashes the code of
 this module and what it imports).
@@ -127,4 +129,56 @@ def window_run(args):
     result = {"window": (lo, hi), "centre": (c_lo, c_hi), "chunks": chunks, "t": sim.t,
               "pair_collisions": sim.counts["pair"], "cpu_time": time.process_time() - c0}
     store_result(done, result)
+    return result
+
+
+def compartment_run(args):
+    """One run of K compartments in a row through a schedule of slit heights.
+
+    ``schedule`` is a list of (h, duration): the slits sit at h for that long, then move
+    (``Simulation.set_h``). The occupations are recorded every ``sample_dt``. With
+    ``collapse`` = c set, the run also stops at the first crossing after which
+    compartment 0 holds at most c discs (a cluster's collapse); the result's ``stopped``
+    is then the time it happened, or None if the schedule ended first. The start has
+    ``n_initial`` discs per compartment (None: as even as possible) with velocities at
+    the constant-temperature estimate of an evenly filled compartment.
+    """
+    params, N, K, schedule, n_initial, collapse, sample_dt, tc, v_elastic, seed, cache = args
+    desc = {"system": params, "N": N, "K": K, "schedule": [list(map(float, s)) for s in schedule],
+            "n_initial": n_initial, "collapse": collapse, "sample_dt": sample_dt, "tc": tc,
+            "v_elastic": v_elastic, "seed": [seed.entropy, list(seed.spawn_key)]}
+    done, ckpt = task_cache(cache, "compartment-run", desc, __name__)
+    hit = load_result(done)
+    if hit is not None:
+        return hit
+    from particles import Simulation
+    from reduced import System
+
+    c0 = time.process_time()
+    sim = _resume(ckpt)
+    if sim is None:
+        system = System(**params)
+        kw = {} if v_elastic is None else {"v_elastic": v_elastic}
+        sim = Simulation(system, N, schedule[0][0], K=K, rng=seed, tc=tc, sample_dt=sample_dt,
+                         n_initial=n_initial, T0=system.T_inf(N / system.W / K), **kw)
+    stop = None if collapse is None else (lambda n: n[0] <= collapse)
+    stopped = None
+    end = 0.0
+    for h, duration in schedule:
+        end += duration
+        if sim.t >= end:
+            continue
+        if not np.allclose(sim.heights, h):
+            sim.set_h(h)
+        sim.run(until=end, stop_when=stop, progress=False, checkpoint=ckpt)
+        if stop is not None and stop(sim.n_k):
+            stopped = sim.t
+            break
+    occ = sim.occupations
+    result = {"N": N, "K": K, "schedule": schedule, "t": occ.t.to_numpy(),
+              "n_k": occ[[f"N_{k}" for k in range(K)]].to_numpy(), "stopped": stopped,
+              "counts": dict(sim.counts), "info": sim.info, "cpu_time": time.process_time() - c0}
+    store_result(done, result)
+    if ckpt is not None:
+        ckpt.unlink(missing_ok=True)
     return result

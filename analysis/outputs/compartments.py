@@ -47,9 +47,11 @@ def _bifurcation_figure(states, saddles, Ks):
     return fig
 
 
-@output("compartments", needs=("compartments_bifurcation", "compartments_law"),
+@output("compartments", needs=("compartments_bifurcation", "compartments_law", "compartments_discs",
+                               "compartments_ramp_discs"),
         doc="K compartments: the mean-field bifurcation diagram for each K with its saddle-nodes (PRE 63, 061304 "
-            "style) and the exact stationary law of the cluster fraction max_k N_k / N")
+            "style), the exact stationary law of the cluster fraction max_k N_k / N, discs at a few heights against "
+            "the exact chain with the paper's rates, and a ramp of h up and down (hysteresis)")
 def _write_compartments(values, out, settings):
     bif, law = values["compartments_bifurcation"], values["compartments_law"]
     v = settings["compartments"]
@@ -70,6 +72,8 @@ def _write_compartments(values, out, settings):
     ax.legend(fontsize=7)
     out.figure(fig, "compartments_law")
 
+    discs_text = _write_discs(values["compartments_discs"], values["compartments_ramp_discs"], out, v)
+
     lines = []
     for r in bif["summary"].itertuples():
         if r.K == 2:
@@ -86,12 +90,47 @@ def _write_compartments(values, out, settings):
     return ("Mean-field bifurcation diagram of K compartments in a row, simplified flux in reduced units "
             "(`reduced.compartments.bifurcation_mu`; every saddle-node by a root solve):\n" + "\n".join(lines) +
             f"\n\nExact stationary law of the cluster fraction of the hopping chain (K = {v['law_K']}, "
-            f"N = {v['law_N']}, product form): " + "; ".join(peaks) + ".")
+            f"N = {v['law_N']}, product form): " + "; ".join(peaks) + ".\n\n" + discs_text)
 
 
-@output("collapse", needs=("collapse_meanfield", "collapse_chain"),
+def _write_discs(discs, ramp, out, v):
+    t, hists = discs["table"], discs["histograms"]
+    out.table(t, "compartments_discs.csv")
+    out.table(hists, "compartments_discs_histograms.csv")
+    out.table(ramp, "compartments_ramp_discs.csv")
+    fig = Figure(figsize=(10.0, 3.8), layout="constrained")
+    a, b = fig.subplots(1, 2)
+    a.errorbar(t.h, t.disc_mean, yerr=2 * t.disc_se, fmt="o", color="k", ms=4, capsize=2, label="discs (2 SE)")
+    a.plot(t.h, t.chain_mean, "s--", color="#0072B2", ms=4, mfc="none", label="exact chain, paper's rates")
+    a.set_xlabel("slit height h")
+    a.set_ylabel("mean cluster fraction max_k N_k / N")
+    a.set_title(f"K = {v['disc_K']}, N = {v['disc_N']}, even start")
+    a.legend(fontsize=7)
+    m = ramp.groupby(["direction", "step", "h"], as_index=False).cluster_fraction.mean()
+    for direction, color, mk in (("up", "#D55E00", ">"), ("down", "#009E73", "<")):
+        g = m[m.direction == direction].sort_values("step")
+        b.plot(g.h, g.cluster_fraction, marker=mk, color=color, label=f"h {direction}")
+    b.set_xlabel("slit height h")
+    b.set_ylabel("cluster fraction (second half of each step)")
+    b.set_title(f"discs, ramp of h ({v['ramp_t_step']:g} time units per step)")
+    b.legend(fontsize=7)
+    out.figure(fig, "compartments_discs")
+    rows = "; ".join(f"h = {r.h:g}: discs {r.disc_mean:.3f} +- {r.disc_se:.3f}, chain {r.chain_mean:.3f} "
+                     f"(mean-field stable: {r.stable_states})" for r in t.itertuples())
+    up = m[m.direction == "up"].set_index("h").cluster_fraction
+    down = m[m.direction == "down"].set_index("h").cluster_fraction
+    both = up.index.intersection(down.index)
+    gap = (down[both] - up[both]).abs()
+    return (f"Discs, K = {v['disc_K']} in a row, N = {v['disc_N']}, even start (mean cluster fraction, batch means "
+            f"over the pooled replicas; the exact chain with the paper's hydrodynamic rates): {rows}.\n\n"
+            f"Ramp of h up and down ({v['ramp_t_step']:g} time units per height, {ramp.replica.nunique()} replicas): "
+            f"largest difference between the two directions at one height {gap.max():.3f} (at h = "
+            f"{gap.idxmax():g}).")
+
+
+@output("collapse", needs=("collapse_meanfield", "collapse_chain", "collapse_discs"),
         doc="life time of a cluster past its saddle-node against the distance: mean field, bottleneck law, "
-            "exact chain for several N")
+            "exact chain for several N, discs against the mean field with the paper's rates")
 def _write_collapse(values, out, settings):
     mf, ch = values["collapse_meanfield"], values["collapse_chain"]
     t, c = mf["table"], ch["table"]
@@ -124,4 +163,28 @@ def _write_collapse(values, out, settings):
             ", ".join(f"N = {int(r.N)}: {r.lifetime:.4g}" for r in fold.itertuples()) +
             f"; T = A N^p + C through the three largest N gives p = {ch['fold_growth_exponent']:.3f} (noisy saddle-node: "
             "1/3). Times are "
-            "tau = N F0 t.")
+            "tau = N F0 t.\n\n" + _write_collapse_discs(values["collapse_discs"], out, settings))
+
+
+def _write_collapse_discs(discs, out, settings):
+    t = discs["table"]
+    v = settings["collapse"]
+    out.table(t, "collapse_discs.csv")
+    fig = Figure(figsize=(6.0, 4.0), layout="constrained")
+    ax = fig.subplots()
+    ax.errorbar(t.h, t.disc_lifetime, yerr=2 * t.disc_lifetime_se, fmt="o", color="k", ms=4, capsize=2,
+                label="discs (2 SE over the replicas that collapsed)")
+    ax.plot(t.h, t.meanfield_paper_rates, "s--", color="#0072B2", mfc="none", ms=4,
+            label="mean field, paper's rates")
+    ax.axhline(discs["t_max"], color="0.6", lw=0.8, ls=":", label="run length (censoring)")
+    ax.set_yscale("log")
+    ax.set_xlabel("slit height h")
+    ax.set_ylabel("life time of the cluster, " + time_label("sim"))
+    ax.set_title(f"K = {v['K']}, N = {v['disc_N']}, every disc in compartment 0 at t = 0")
+    ax.legend(fontsize=7)
+    out.figure(fig, "collapse_discs")
+    rows = "; ".join(f"h = {r.h:g}: discs {r.disc_lifetime:.4g} +- {r.disc_lifetime_se:.2g} ({r.collapsed} "
+                     f"collapsed, {r.censored} censored at {discs['t_max']:g}), mean field {r.meanfield_paper_rates:.4g}"
+                     for r in t.itertuples())
+    return (f"Discs (K = {v['K']}, N = {v['disc_N']}, the cluster collapsed when compartment 0 holds at most "
+            f"{discs['threshold']:.4f} N; times in the simulation's units): {rows}.")

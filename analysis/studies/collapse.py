@@ -25,11 +25,15 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import brentq
 
-from reduced.compartments import bottleneck, compartments, mfpt, reduced_lifetime
+from reduced.compartments import bottleneck, cluster_lifetime, compartments, mfpt, reduced_lifetime
+from reduced.flux import HydroFlux
 from reduced.models import SimplifiedFlux
 
-from ..scene import Field, register_section
+from ..executors import replica_seeds
+from ..scene import Field, positive_float, register_section, seed_field
 from ..stages import stage
+from ..tasks import compartment_run
+from .theory import system_of
 
 
 register_section("collapse", {
@@ -41,6 +45,13 @@ register_section("collapse", {
                                       "the saddle-node's x_hi and 1/K", lo=0.0, lo_open=True, hi=1.0, hi_open=True),
     "chain_N": Field("list", [50, 100, 200, 400, 800], "N of the exact chain's life times (the composition lattice)",
                      item=Field("int", lo=3, hi=2000)),
+    "disc_N": Field("int", 540, "discs of the disc runs, all in compartment 0 at the start", lo=2),
+    "disc_h": Field("list", [0.25, 0.3, 0.35, 0.4], "slit heights of the disc runs (the paper's theory puts the "
+                    "saddle-node of N = 540 in three compartments of width 1.6 at h = 0.42)", item=positive_float(None)),
+    "disc_replicas": Field("int", 4, "independent runs per height", lo=1, hi=1000),
+    "disc_t_max": positive_float(10000.0, "longest simulated time of a disc run (a longer life is censored)"),
+    "disc_sample_dt": positive_float(1.0, "interval at which the occupations are recorded"),
+    "seed": seed_field(41),
 }, "the life time of a cluster past its saddle-node: mean field, bottleneck law, exact chain, discs")
 
 
@@ -102,3 +113,32 @@ def _growth_exponent(N, T):
         return float(brentq(f, 1e-3, 3.0))
     except ValueError:
         return math.nan
+
+
+@stage("collapse_discs", reads=("system", "discs.tc", "discs.v_elastic", "collapse.K", "collapse.threshold",
+                                "collapse.disc_N", "collapse.disc_h", "collapse.disc_replicas", "collapse.disc_t_max",
+                                "collapse.disc_sample_dt", "collapse.seed"))
+def _collapse_discs(settings, deps, ctx):
+    """Disc runs from every disc in compartment 0 until it holds at most threshold N
+    (or ``disc_t_max``), beside the mean-field life time with the paper's rates."""
+    v, d = settings["collapse"], settings["discs"]
+    s = system_of(settings)
+    K, N, reps = v["K"], v["disc_N"], v["disc_replicas"]
+    thr = _threshold(v, bottleneck(K))
+    stop = int(math.floor(thr * N))
+    seeds = replica_seeds(v["seed"], len(v["disc_h"]) * reps)
+    start = [N] + [0] * (K - 1)
+    args = [(s.params(), N, K, [(h, v["disc_t_max"])], start, stop, v["disc_sample_dt"], d["tc"], d["v_elastic"],
+             seeds[i * reps + k], ctx.cache) for i, h in enumerate(v["disc_h"]) for k in range(reps)]
+    runs = ctx.map(compartment_run, args)
+    rows = []
+    for i, h in enumerate(v["disc_h"]):
+        mine = runs[i * reps:(i + 1) * reps]
+        life = np.array([r["stopped"] if r["stopped"] is not None else np.nan for r in mine], dtype=float)
+        done = life[np.isfinite(life)]
+        mf = cluster_lifetime(compartments(K, HydroFlux(s, N, h)), thr)
+        rows.append(dict(h=h, collapsed=int(done.size), censored=int(reps - done.size),
+                         disc_lifetime=float(done.mean()) if done.size else math.nan,
+                         disc_lifetime_se=float(done.std(ddof=1) / math.sqrt(done.size)) if done.size > 1 else math.nan,
+                         meanfield_paper_rates=mf, cpu_time=sum(r["cpu_time"] for r in mine)))
+    return {"table": pd.DataFrame(rows), "threshold": thr, "t_max": v["disc_t_max"]}

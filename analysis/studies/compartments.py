@@ -18,11 +18,17 @@ Lohse, PRE 63, 061304 (2001)).
 import numpy as np
 import pandas as pd
 
-from reduced.compartments import bifurcation_mu, cluster_fraction_distribution, saddle_node_mu
+from reduced.compartments import (bifurcation_mu, cluster_fraction_distribution, cluster_law, compartments,
+                                  saddle_node_mu, stationary_states)
+from reduced.estimators import batch_means
+from reduced.flux import HydroFlux
 from reduced.models import SimplifiedFlux
 
-from ..scene import Field, register_section
+from ..executors import replica_seeds
+from ..scene import Field, positive_float, register_section, seed_field
 from ..stages import stage
+from ..tasks import compartment_run
+from .theory import system_of
 
 
 def _mu_rule(v):
@@ -41,7 +47,24 @@ register_section("compartments", {
     "law_N": Field("int", 300, "discs of the stationary law", lo=2, hi=100_000),
     "law_mu": Field("list", [6.0, 7.0, 8.0, 9.0, 10.0], "mu of the stationary law (reduced units)",
                     item=Field("float", lo=0.0, lo_open=True), min_items=1),
+    "disc_K": Field("int", 3, "compartments of the disc runs (a row, each of the system's width W)", lo=2, hi=12),
+    "disc_N": Field("int", 540, "discs of the disc runs (540 in three compartments of width 1.6: the load of the "
+                                "paper's Fig. 3 per compartment)", lo=2),
+    "disc_h": Field("list", [0.3, 0.5, 0.7, 0.9], "slit heights of the disc runs (an even start at each)",
+                    item=positive_float(None)),
+    "disc_t_warmup": Field("float", 500.0, "simulated time discarded before measuring", lo=0.0),
+    "disc_t_run": positive_float(5000.0, "simulated time measured at each height"),
+    "disc_replicas": Field("int", 2, "independent runs per height and of the ramp", lo=1, hi=1000),
+    "disc_sample_dt": positive_float(1.0, "interval at which the occupations are recorded"),
+    "ramp_h": Field("list", [0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9],
+                    "slit heights of the ramp, visited up and then down again", item=positive_float(None),
+                    min_items=2),
+    "ramp_t_step": positive_float(500.0, "simulated time at each height of the ramp (the second half measured)"),
+    "seed": seed_field(31),
 }, "K compartments in a row: bifurcation diagram, exact stationary law, chain and discs", rules=(_mu_rule,))
+
+_DISC_READS = ("compartments.disc_K", "compartments.disc_N", "compartments.disc_sample_dt", "compartments.seed",
+               "discs.tc", "discs.v_elastic", "system")
 
 
 @stage("compartments_bifurcation", reads=("compartments.K", "compartments.mu_min", "compartments.mu_max",
@@ -72,3 +95,67 @@ def _compartments_law(settings, deps, ctx):
         x, p = cluster_fraction_distribution(SimplifiedFlux(N, mu), K)
         parts.append(pd.DataFrame({"mu": mu, "K": K, "N": N, "fraction": x, "probability": p}))
     return pd.concat(parts, ignore_index=True)
+
+
+def _cluster_fraction(run):
+    return run["n_k"].max(axis=1) / run["N"]
+
+
+@stage("compartments_discs", reads=_DISC_READS + ("compartments.disc_h", "compartments.disc_t_warmup",
+                                                  "compartments.disc_t_run", "compartments.disc_replicas"))
+def _compartments_discs(settings, deps, ctx):
+    """K-compartment disc runs from an even start at each height: the mean cluster
+    fraction max_k N_k / N (batch means over the pooled replicas) and its histogram,
+    beside the exact chain with the paper's hydrodynamic rates (its law and its
+    mean-field stable states)."""
+    v, d = settings["compartments"], settings["discs"]
+    s = system_of(settings)
+    K, N, reps = v["disc_K"], v["disc_N"], v["disc_replicas"]
+    seeds = replica_seeds([v["seed"], 1], len(v["disc_h"]) * reps)
+    t_total = v["disc_t_warmup"] + v["disc_t_run"]
+    args = [(s.params(), N, K, [(h, t_total)], None, None, v["disc_sample_dt"], d["tc"], d["v_elastic"],
+             seeds[i * reps + k], ctx.cache) for i, h in enumerate(v["disc_h"]) for k in range(reps)]
+    runs = ctx.map(compartment_run, args)
+    rows, hists = [], []
+    edges = np.linspace(1.0 / K, 1.0, 41)
+    for i, h in enumerate(v["disc_h"]):
+        mine = runs[i * reps:(i + 1) * reps]
+        keep = [r["t"] >= v["disc_t_warmup"] for r in mine]
+        x = np.array([_cluster_fraction(r)[m] for r, m in zip(mine, keep)])
+        # a cluster fraction is positive, so the mean_abs estimator is its mean
+        mean, se = batch_means(x, "mean_abs", n_batches=min(20, x.shape[1] // 2))
+        theory = compartments(K, HydroFlux(s, N, h))
+        law, states = cluster_law(theory), stationary_states(theory)
+        stable = states[states.stable]
+        rows.append(dict(h=h, disc_mean=mean, disc_se=se, chain_mean=float(np.sum(law.fractions * law.p)),
+                         stable_states=", ".join(sorted({f"{t} {xh:.3f}" for t, xh in zip(stable.type, stable.x_hi)})),
+                         pair_collisions=sum(r["counts"]["pair"] for r in mine),
+                         cpu_time=sum(r["cpu_time"] for r in mine)))
+        hist, _ = np.histogram(x.ravel(), bins=edges, density=True)
+        hists.append(pd.DataFrame({"h": h, "lo": edges[:-1], "hi": edges[1:], "disc_density": hist}))
+        hists.append(pd.DataFrame({"h": h, "fraction": law.fractions, "chain_p": law.p}))
+    return {"table": pd.DataFrame(rows), "histograms": pd.concat(hists, ignore_index=True)}
+
+
+@stage("compartments_ramp_discs", reads=_DISC_READS + ("compartments.ramp_h", "compartments.ramp_t_step",
+                                                       "compartments.disc_replicas"))
+def _compartments_ramp_discs(settings, deps, ctx):
+    """A slow ramp of h up and down again, from an even start: the mean cluster
+    fraction over the second half of each step, per direction (hysteresis)."""
+    v, d = settings["compartments"], settings["discs"]
+    s = system_of(settings)
+    K, N, reps, dt = v["disc_K"], v["disc_N"], v["disc_replicas"], v["ramp_t_step"]
+    up = list(v["ramp_h"])
+    path = up + up[-2::-1]
+    seeds = replica_seeds([v["seed"], 2], reps)
+    args = [(s.params(), N, K, [(h, dt) for h in path], None, None, v["disc_sample_dt"], d["tc"], d["v_elastic"],
+             seeds[k], ctx.cache) for k in range(reps)]
+    runs = ctx.map(compartment_run, args)
+    rows = []
+    for k, r in enumerate(runs):
+        x = _cluster_fraction(r)
+        for i, h in enumerate(path):
+            m = (r["t"] >= (i + 0.5) * dt) & (r["t"] < (i + 1) * dt)
+            rows.append(dict(replica=k, step=i, h=h, direction="up" if i < len(up) else "down",
+                             cluster_fraction=float(x[m].mean()) if m.any() else np.nan))
+    return pd.DataFrame(rows)
