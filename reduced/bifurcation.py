@@ -10,6 +10,7 @@ i.e. when ``F'(Nbar_l) + F'(Nbar_r) > 0``; for the symmetric state, when
 ``dF/dNbar_side > 0`` at ``Nbar/2``. The symmetric state always balances.
 
 Theories (by name, from ``reduced.theories.THEORIES``):
+
 - ``"simplified"``: the constant-temperature flux, whose balance is the vanishing of the
   bracket of eq. (dte). Its roots are exact: with ``x = 2 eps`` the bracket vanishes when
   ``artanh(x) = mu x / 4``, i.e. ``x = tanh(mu x / 4)``; the pitchfork is at mu = 4 and

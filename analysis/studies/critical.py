@@ -16,7 +16,7 @@ At mu = 4 the quadratic term vanishes; in ``x = N^(1/4) eps`` the exponent is
 
 The Fokker-Planck density has the same limit (its exponent is N int 2 tanh(u/2) = N int u
 + O(N u^3), and b^2 is smooth). Moments, from ``int_0^inf x^k e^{-c x^4} dx =
-Gamma((k+1)/4) / (4 c^((k+1)/4))``:
+Gamma((k+1)/4) / (4 c^((k+1)/4))``::
 
     sqrt(N) <eps^2> -> <x^2> = Gamma(3/4) / (Gamma(1/4) sqrt(c)) = sqrt(3/8) Gamma(3/4)/Gamma(1/4)
                      = 0.206975...
