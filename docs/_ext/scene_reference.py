@@ -9,8 +9,8 @@ Usage in a page::
 """
 
 from docutils import nodes
-from docutils.parsers.rst import Directive
 from docutils.statemachine import StringList
+from sphinx.util.docutils import SphinxDirective
 
 
 def _default(field):
@@ -19,20 +19,18 @@ def _default(field):
     return f"``{field.default!r}``"
 
 
-def reference_lines():
-    """The reference as reStructuredText lines."""
+def reference_blocks():
+    """The reference as (title, reStructuredText lines) blocks, one per section."""
     from analysis import run  # noqa: F401  (registers every section, stage and output)
     from analysis.scene import SCHEMA, TOP
     from analysis.stages import OUTPUTS, STAGES
 
-    lines = ["Top-level keys", "--------------", ""]
-    for key, f in TOP.items():
-        lines.append(f"- ``{key}`` ({f.describe()})")
-    lines += ["", "- ``[quick]``: a table of sections with overrides for the scene's quick variant", ""]
+    top = [f"- ``{key}`` ({f.describe()})" for key, f in TOP.items()]
+    top += ["- ``[quick]``: a table of sections with overrides for the scene's quick variant", ""]
+    blocks = [("Top-level keys", top)]
     for name in sorted(SCHEMA, key=lambda n: (n != "system", n != "executor", n)):
         sec = SCHEMA[name]
-        title = f"[{name}]"
-        lines += [title, "-" * len(title), ""]
+        lines = []
         if sec.doc:
             lines += [sec.doc[0].upper() + sec.doc[1:] + ".", ""]
         lines += [".. list-table::", "   :header-rows: 1", "   :widths: 14 26 18 42", "",
@@ -44,22 +42,34 @@ def reference_lines():
                          if any(p == name or p.startswith(name + ".") for p in st.reads))
         if readers:
             lines += ["Read by the stages " + ", ".join(f"``{r}``" for r in readers) + ".", ""]
-    lines += ["Outputs", "-------", "", ".. list-table::", "   :header-rows: 1", "   :widths: 20 30 50", "",
-              "   * - output", "     - stages", "     - what it writes"]
+        blocks.append((f"[{name}]", lines))
+    lines = [".. list-table::", "   :header-rows: 1", "   :widths: 20 30 50", "",
+             "   * - output", "     - stages", "     - what it writes"]
     for name in sorted(OUTPUTS):
         o = OUTPUTS[name]
         lines += [f"   * - ``{name}``", "     - " + ", ".join(f"``{n}``" for n in o.needs), f"     - {o.doc}"]
-    return lines + [""]
+    blocks.append(("Outputs", lines + [""]))
+    return blocks
 
 
-class SceneReference(Directive):
+class SceneReference(SphinxDirective):
     has_content = False
 
     def run(self):
-        container = nodes.section()
-        container.document = self.state.document
-        self.state.nested_parse(StringList(reference_lines(), source="scene schema"), self.content_offset, container)
-        return container.children
+        # One section node per block, built here rather than parsed from titles: section
+        # titles inside a directive's nested parse are not reliably kept.
+        out = []
+        for title, lines in self.blocks():
+            section = nodes.section(ids=[nodes.make_id("scene-" + title)], names=[nodes.fully_normalize_name(title)])
+            section += nodes.title(title, title)
+            self.state.nested_parse(StringList(lines, source="scene schema"), self.content_offset, section)
+            self.state.document.note_implicit_target(section, section)
+            out.append(section)
+        return out
+
+    @staticmethod
+    def blocks():
+        return reference_blocks()
 
 
 def setup(app):
