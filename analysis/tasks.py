@@ -70,8 +70,11 @@ def disc_run(args):
     sim = _resume(ckpt)
     if sim is None:
         sim = new_disc_simulation(params, N, h, sample_dt, tc, v_elastic, seed)
-    if sim.t < t_warmup:
-        sim.run(until=t_warmup, progress=False, checkpoint=ckpt)
+    # <=: a kill between the warm-up's last checkpoint and the one after the reset leaves
+    # a checkpoint at t_warmup without the reset; resetting again at t_warmup is a no-op
+    if sim.t <= t_warmup:
+        if sim.t < t_warmup:
+            sim.run(until=t_warmup, progress=False, checkpoint=ckpt)
         sim.reset_averages()
         if ckpt is not None:
             sim.save(ckpt)

@@ -116,6 +116,24 @@ def test_an_interrupted_disc_run_resumes_and_finished_runs_are_kept(tmp_path, mo
     np.testing.assert_array_equal(again["eps"], whole["eps"])
 
 
+@pytest.mark.parametrize("stop", [5.0, 12.5], ids=["end-of-warm-up", "mid-run"])
+def test_a_run_killed_at_any_point_resumes_to_the_same_tables(tmp_path, stop):
+    """Killed right after the warm-up's last checkpoint (before the averages were reset),
+    or in the measurement: the resumed run gives the uninterrupted run's eps and
+    crossings exactly."""
+    s, seed, args, done, ckpt = _task(tmp_path)
+    whole = tasks.disc_run(args[:-1] + (None,))
+    sim = Simulation(s, 24, 0.6, rng=seed, tc=1e-5, sample_dt=0.5, T0=s.T_inf(24 / 0.4 / 2))
+    sim.run(until=5.0, progress=False)
+    if stop > 5.0:
+        sim.reset_averages()
+        sim.run(until=stop, progress=False)
+    sim.save(ckpt)
+    resumed = tasks.disc_run(args)
+    np.testing.assert_array_equal(resumed["eps"], whole["eps"])
+    pd.testing.assert_frame_equal(resumed["crossings"], whole["crossings"])
+
+
 @pytest.mark.parametrize("damage", ["truncated", "garbage", "empty"])
 def test_a_damaged_checkpoint_is_discarded_and_the_task_restarted(tmp_path, damage):
     s, seed, args, done, ckpt = _task(tmp_path)
