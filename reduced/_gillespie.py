@@ -16,30 +16,39 @@ import math
 from numba import njit, prange
 
 from ._rng import poisson, uniform
+from ._switching import enter, initial_state
 
 HOLD_MAX = 1e300
 
 
-@njit(cache=True)
-def _well(n, n_lo, n_hi, w):
-    if n >= n_hi:
-        return 1
-    if n <= n_lo:
-        return -1
-    return w
+@njit(inline="always")
+def ssa_jump(u, t, p_up, inv_up, inv_dn, hold):
+    """The direct method's jump at time t with one uniform u on (0, 1), given the tables'
+    entries at the current state: u < p_up picks the direction (up) and the same u,
+    rescaled to (0, 1) within the chosen branch (conditional on the branch it is again
+    uniform), gives the exponential holding time -log(u') hold. Returns (time of the
+    jump, up).
+
+    Written to compile without branches: the direction is a coin flip that the branch
+    predictor loses half the time, so the branch's two arms are chosen by selects
+    (``u - 0.0 == u`` exactly, so the numbers are those of the plain two-arm formula).
+    Scalars rather than the tables are passed, so that no reference counting on arrays
+    enters the event loop."""
+    up = u < p_up
+    off = 0.0 if up else p_up
+    inv = inv_up if up else inv_dn
+    return t - math.log((u - off) * inv) * hold, up
 
 
 @njit(cache=True, parallel=True)
 def ssa(n0, state, p_up, inv_up, inv_dn, hold, dt_s, n_samples, n_lo, n_hi,
         out_n, sw_t, sw_w, sw_count, events):
-    """Direct-method SSA, one uniform per event: u < p_up[n] picks the direction and
-    the same u, rescaled to (0, 1) within the chosen branch, gives the exponential
-    holding time -log(u') hold[n]. Samples out_n[r, k] = n(k dt_s)."""
-    cap = sw_t.shape[1]
+    """Direct-method SSA (:func:`ssa_jump`), one uniform per event. Samples
+    out_n[r, k] = n(k dt_s)."""
     for r in prange(n0.shape[0]):
         s0, s1, s2, s3 = state[r, 0], state[r, 1], state[r, 2], state[r, 3]
         n = n0[r]
-        w = _well(n, n_lo, n_hi, 0)
+        w = initial_state(n, n_lo, n_hi)
         t = 0.0
         k = 0
         ts = 0.0  # next sampling time, k * dt_s
@@ -47,11 +56,7 @@ def ssa(n0, state, p_up, inv_up, inv_dn, hold, dt_s, n_samples, n_lo, n_hi,
         ev = 0
         while True:
             u, s0, s1, s2, s3 = uniform(s0, s1, s2, s3)
-            pu = p_up[n]
-            up = u < pu
-            # conditional on the branch, u' is again uniform on (0, 1)
-            uu = u * inv_up[n] if up else (u - pu) * inv_dn[n]
-            t_new = t - math.log(uu) * hold[n]
+            t_new, up = ssa_jump(u, t, p_up[n], inv_up[n], inv_dn[n], hold[n])
             if t_new > ts:  # the jump happens after one or more sampling times
                 while k < n_samples and ts < t_new:
                     out_n[r, k] = n
@@ -62,14 +67,7 @@ def ssa(n0, state, p_up, inv_up, inv_dn, hold, dt_s, n_samples, n_lo, n_hi,
             t = t_new
             n += 2 * up - 1
             ev += 1
-            if n >= n_hi or n <= n_lo:
-                w2 = 1 if n >= n_hi else -1
-                if w2 != w:
-                    if nsw < cap:
-                        sw_t[r, nsw] = t
-                        sw_w[r, nsw] = w2
-                    nsw += 1
-                    w = w2
+            w, nsw = enter(n, n_lo, n_hi, w, nsw, t, r, sw_t, sw_w)
         sw_count[r] = nsw
         events[r] = ev
         state[r, 0], state[r, 1], state[r, 2], state[r, 3] = s0, s1, s2, s3
@@ -83,11 +81,10 @@ def tau_leap(n0, state, a_dn, a_up, tau, exact, p_up, hold, N, dt_s, n_samples,
     A leap never straddles a sampling time: it is shortened to end on it, so samples are
     the state at k dt_s exactly. Poisson increments that would leave [0, N] are clipped
     (counted in ``clipped``)."""
-    cap = sw_t.shape[1]
     for r in prange(n0.shape[0]):
         s0, s1, s2, s3 = state[r, 0], state[r, 1], state[r, 2], state[r, 3]
         n = n0[r]
-        w = _well(n, n_lo, n_hi, 0)
+        w = initial_state(n, n_lo, n_hi)
         t = 0.0
         out_n[r, 0] = n
         k = 1
@@ -131,14 +128,7 @@ def tau_leap(n0, state, a_dn, a_up, tau, exact, p_up, hold, N, dt_s, n_samples,
                     ts = k * dt_s
                 else:
                     t += h
-            if n >= n_hi or n <= n_lo:
-                w2 = 1 if n >= n_hi else -1
-                if w2 != w:
-                    if nsw < cap:
-                        sw_t[r, nsw] = t
-                        sw_w[r, nsw] = w2
-                    nsw += 1
-                    w = w2
+            w, nsw = enter(n, n_lo, n_hi, w, nsw, t, r, sw_t, sw_w)
         sw_count[r] = nsw
         events[r] = ev
         leaps[r] = nl

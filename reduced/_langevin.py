@@ -14,6 +14,7 @@ import math
 from numba import njit, prange
 
 from ._rng import ZIG_X, ZIG_F, normal, three_point
+from ._switching import enter, initial_state
 
 EM, WEAK2 = 0, 1
 
@@ -55,6 +56,30 @@ def weak2_step(tab, M, x, z, dt, sq):
             + 0.25 * (bp - bm) * (z * z - dt) / sq)
 
 
+@njit(inline="always")
+def increment(scheme, sq, sq3, s0, s1, s2, s3):
+    """The scheme's own Wiener increment over one step (sq = sqrt(dt), sq3 = sqrt(3 dt)):
+    Gaussian for EM, three-point for WEAK2. Returns (z, new generator state)."""
+    if scheme == EM:
+        g, s0, s1, s2, s3 = normal(s0, s1, s2, s3, ZIG_X, ZIG_F)
+        return g * sq, s0, s1, s2, s3
+    return three_point(s0, s1, s2, s3, sq3)
+
+
+@njit(inline="always")
+def step(tab, M, x, z, dt, sq, scheme):
+    """One step of ``scheme`` from x with increment z, reflected into [-1/2, 1/2].
+    Returns (new x, whether it was reflected)."""
+    if scheme == EM:
+        a, b = _lookup(tab, M, x)
+        y = x + a * dt + b * z
+    else:
+        y = weak2_step(tab, M, x, z, dt, sq)
+    if y > 0.5 or y < -0.5:
+        return _reflect(y), True
+    return y, False
+
+
 @njit(cache=True, parallel=True)
 def integrate(x0, state, tab, dt, n_steps, stride, scheme, use_dw, dW, e_in,
               out, sw_t, sw_w, sw_count, reflections):
@@ -70,45 +95,25 @@ def integrate(x0, state, tab, dt, n_steps, stride, scheme, use_dw, dW, e_in,
     1/6; they match the Gaussian moments to the order the scheme needs) unless use_dw.
     """
     M = tab.shape[0] - 1
-    cap = sw_t.shape[1]
     sq = math.sqrt(dt)
     sq3 = math.sqrt(3.0 * dt)
     for r in prange(x0.shape[0]):
         s0, s1, s2, s3 = state[r, 0], state[r, 1], state[r, 2], state[r, 3]
         x = x0[r]
-        w = 1 if x >= e_in else (-1 if x <= -e_in else 0)
+        w = initial_state(x, -e_in, e_in)
         out[r, 0] = x
         k = 1
         nsw = 0
         nref = 0
         c = stride  # countdown to the next sample (no integer division in the loop)
         for j in range(n_steps):
-            if scheme == EM:
-                if use_dw:
-                    z = dW[r, j]
-                else:
-                    g, s0, s1, s2, s3 = normal(s0, s1, s2, s3, ZIG_X, ZIG_F)
-                    z = g * sq
-                a, b = _lookup(tab, M, x)
-                y = x + a * dt + b * z
+            if use_dw:
+                z = dW[r, j]
             else:
-                if use_dw:
-                    z = dW[r, j]
-                else:
-                    z, s0, s1, s2, s3 = three_point(s0, s1, s2, s3, sq3)
-                y = weak2_step(tab, M, x, z, dt, sq)
-            if y > 0.5 or y < -0.5:
-                y = _reflect(y)
-                nref += 1
-            x = y
-            if x >= e_in or x <= -e_in:
-                w2 = 1 if x >= e_in else -1
-                if w2 != w:
-                    if nsw < cap:
-                        sw_t[r, nsw] = (j + 1) * dt
-                        sw_w[r, nsw] = w2
-                    nsw += 1
-                    w = w2
+                z, s0, s1, s2, s3 = increment(scheme, sq, sq3, s0, s1, s2, s3)
+            x, hit = step(tab, M, x, z, dt, sq, scheme)
+            nref += hit
+            w, nsw = enter(x, -e_in, e_in, w, nsw, (j + 1) * dt, r, sw_t, sw_w)
             c -= 1
             if c == 0:
                 out[r, k] = x

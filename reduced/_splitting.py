@@ -15,16 +15,16 @@ import math
 
 from numba import njit, prange
 
-from ._langevin import EM, _lookup, _reflect, weak2_step
-from ._rng import ZIG_F, ZIG_X, normal, three_point, uniform
+from ._gillespie import ssa_jump
+from ._langevin import increment, step
+from ._rng import uniform
 
 
 @njit(cache=True)
 def _chain_lane(L, n0, lanes, p_up, inv_up, inv_dn, hold, lo, hi, max_events,
                 n_out, t_out, code_out, max_out, ev_out):
-    """Exact SSA of the birth-death chain (the direct method of ``_gillespie.ssa``: one
-    uniform per event picks the direction and, rescaled within its branch, the holding
-    time) for the trials of lane L. A trial ends when n >= hi or n <= lo (checked before
+    """Exact SSA of the birth-death chain (``_gillespie.ssa_jump``) for the trials of
+    lane L. A trial ends when n >= hi or n <= lo (checked before
     every jump, so a start already past a boundary ends at once with zero duration).
     Times in kernel units (1/R_max); ``max_out`` is the largest n visited."""
     K = lanes.shape[0]
@@ -45,10 +45,7 @@ def _chain_lane(L, n0, lanes, p_up, inv_up, inv_dn, hold, lo, hi, max_events,
             if ev >= max_events:
                 break
             u, s0, s1, s2, s3 = uniform(s0, s1, s2, s3)
-            pu = p_up[n]
-            up = u < pu
-            uu = u * inv_up[n] if up else (u - pu) * inv_dn[n]
-            t -= math.log(uu) * hold[n]
+            t, up = ssa_jump(u, t, p_up[n], inv_up[n], inv_dn[n], hold[n])
             n += 2 * up - 1
             ev += 1
             if n > nmax:
@@ -80,22 +77,6 @@ def chain_trials_parallel(n0, lanes, p_up, inv_up, inv_dn, hold, lo, hi, max_eve
 
 
 @njit(cache=True)
-def _sde_step(x, tab, M, dt, sq, sq3, scheme, s0, s1, s2, s3):
-    """One step of Euler-Maruyama or Platen's weak order 2 scheme (as in
-    ``_langevin.integrate``), reflected at +-1/2."""
-    if scheme == EM:
-        g, s0, s1, s2, s3 = normal(s0, s1, s2, s3, ZIG_X, ZIG_F)
-        a, b = _lookup(tab, M, x)
-        y = x + a * dt + b * g * sq
-    else:
-        z, s0, s1, s2, s3 = three_point(s0, s1, s2, s3, sq3)
-        y = weak2_step(tab, M, x, z, dt, sq)
-    if y > 0.5 or y < -0.5:
-        y = _reflect(y)
-    return y, s0, s1, s2, s3
-
-
-@njit(cache=True)
 def _sde_lane(L, x0, lanes, tab, dt, scheme, lo, hi, max_steps,
               x_out, t_out, code_out, max_out, steps_out):
     """Trials of lane L of the Ito SDE on the packed table ``tab`` (``SDETable.packed``),
@@ -121,7 +102,8 @@ def _sde_lane(L, x0, lanes, tab, dt, scheme, lo, hi, max_steps,
                 break
             if k >= max_steps:
                 break
-            x, s0, s1, s2, s3 = _sde_step(x, tab, G, dt, sq, sq3, scheme, s0, s1, s2, s3)
+            z, s0, s1, s2, s3 = increment(scheme, sq, sq3, s0, s1, s2, s3)
+            x, _ = step(tab, G, x, z, dt, sq, scheme)
             k += 1
             if x > xmax:
                 xmax = x
