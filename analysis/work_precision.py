@@ -61,7 +61,8 @@ def error_vs_time(model, estimator, runs, *, dt_sample, seed=0, n_replicas=2, ep
     for (method, dt, t_end), ss in zip(runs, seeds):
         r = _run(model, method, dt, t_end, dt_sample, n_replicas, ss, eps_in if estimator == "mfpt" else None)
         if estimator == "mfpt":
-            est, se, _ = mfpt_estimate(r.switching)
+            fp = mfpt_estimate(r.switching)
+            est, se = fp.mfpt, fp.stderr
         else:
             est, se = batch_means(r.eps, estimator, n_batches=n_batches, discard=discard)
         own = exact_chain if method in ("ssa", "tau-leap") else exact_diff

@@ -1,24 +1,44 @@
-"""Private numba kernels for the birth-death chain n = N_l in {0..N}
-(``shared/NOTES.md``, "The two-compartment reduced model"): n -> n-1 at rate F(n),
-n -> n+1 at rate F(N-n). Plain arrays in, no validation (``gillespie.py`` validates).
+"""Private numba kernels for the birth-death chain n = n_left in {0..N} (docs/physics.md,
+'The chain'): n -> n-1 at rate F(n), n -> n+1 at rate F(N-n). Plain arrays in, no
+validation (``gillespie.py`` validates).
 
 Time inside the kernels is in units of 1/R_max (all rates divided by the largest total
 rate, a power of two, so the conversion back is exact); ``hold[n]`` is the mean holding
 time 1/R(n) in those units, clamped to HOLD_MAX rather than inf (see gillespie.py).
 
-Switching events are recorded on the fly with hysteresis: the chain enters the upper
-state when n >= n_hi and the lower when n <= n_lo; an entry is recorded only when it
-changes the state. Buffers hold ``cap`` entries per replica; the count keeps going.
+The kernels run in chunks: a call advances each replica by at most ``budget`` events
+(SSA) or loop steps (tau-leap) and returns the number of replicas not yet finished; the
+replica's whole state (the row of ``carry``, of dtype :data:`CARRY`, and its generator
+state) is carried to the next call, so chunk boundaries do not change any number and
+Python gets control (Ctrl-C, progress) between calls.
+
+Samples go through ``_recording.keep`` (all of them, or a histogram and block sums);
+switching entries through ``_switching.enter``.
 """
 
 import math
 
+import numpy as np
 from numba import njit, prange
 
+from ._recording import keep
 from ._rng import poisson, uniform
-from ._switching import enter, initial_state
+from ._switching import enter, initial_states
 
 HOLD_MAX = 1e300
+
+# what a replica carries from one kernel call to the next
+CARRY = np.dtype([("n", np.int64), ("t", np.float64), ("k", np.int64), ("well", np.int64),
+                  ("switches", np.int64), ("events", np.int64), ("leaps", np.int64),
+                  ("clipped", np.int64), ("block", np.int64)], align=True)
+
+
+def new_carry(n0, n_lo, n_hi):
+    """Rows of :data:`CARRY` for replicas starting at n0 (time 0, nothing sampled yet)."""
+    c = np.zeros(n0.shape[0], dtype=CARRY)
+    c["n"] = n0
+    c["well"] = initial_states(n0, n_lo, n_hi)
+    return c
 
 
 @njit(inline="always")
@@ -41,25 +61,26 @@ def ssa_jump(u, t, p_up, inv_up, inv_dn, hold):
 
 
 @njit(cache=True, parallel=True)
-def ssa(n0, state, p_up, inv_up, inv_dn, hold, dt_s, n_samples, n_lo, n_hi,
-        out_n, sw_t, sw_w, sw_count, events):
-    """Direct-method SSA (:func:`ssa_jump`), one uniform per event. Samples
-    out_n[r, k] = n(k dt_s)."""
-    for r in prange(n0.shape[0]):
+def ssa(carry, state, p_up, inv_up, inv_dn, hold, dt_s, n_samples, n_lo, n_hi, budget,
+        mode, out, hist, mom, bounds, shift, mid, sw_t, sw_w):
+    """Direct-method SSA (:func:`ssa_jump`), one uniform per event, up to ``budget``
+    events per replica. Sample k is n(k dt_s)."""
+    left = 0
+    for r in prange(carry.shape[0]):
+        c = carry[r]
+        n, t, k, w, nsw, ev, b = c.n, c.t, c.k, c.well, c.switches, c.events, c.block
+        if k >= n_samples:
+            continue
         s0, s1, s2, s3 = state[r, 0], state[r, 1], state[r, 2], state[r, 3]
-        n = n0[r]
-        w = initial_state(n, n_lo, n_hi)
-        t = 0.0
-        k = 0
-        ts = 0.0  # next sampling time, k * dt_s
-        nsw = 0
-        ev = 0
-        while True:
+        ts = k * dt_s  # the next sampling time
+        todo = budget
+        while todo > 0:
+            todo -= 1
             u, s0, s1, s2, s3 = uniform(s0, s1, s2, s3)
             t_new, up = ssa_jump(u, t, p_up[n], inv_up[n], inv_dn[n], hold[n])
             if t_new > ts:  # the jump happens after one or more sampling times
                 while k < n_samples and ts < t_new:
-                    out_n[r, k] = n
+                    b = keep(mode, r, k, n, n, out, hist, mom, bounds, b, shift, mid)
                     k += 1
                     ts = k * dt_s
                 if k >= n_samples:
@@ -68,38 +89,43 @@ def ssa(n0, state, p_up, inv_up, inv_dn, hold, dt_s, n_samples, n_lo, n_hi,
             n += 2 * up - 1
             ev += 1
             w, nsw = enter(n, n_lo, n_hi, w, nsw, t, r, sw_t, sw_w)
-        sw_count[r] = nsw
-        events[r] = ev
+        c.n, c.t, c.k, c.well, c.switches, c.events, c.block = n, t, k, w, nsw, ev, b
         state[r, 0], state[r, 1], state[r, 2], state[r, 3] = s0, s1, s2, s3
+        if k < n_samples:
+            left += 1
+    return left
 
 
 @njit(cache=True, parallel=True)
-def tau_leap(n0, state, a_dn, a_up, tau, exact, p_up, hold, N, dt_s, n_samples,
-             n_lo, n_hi, out_n, sw_t, sw_w, sw_count, events, leaps, clipped):
-    """Tau-leaping with a per-state leap length tau[n] (gillespie.py chooses it); in the
-    states flagged ``exact`` (few events per leap) it takes single SSA steps instead.
-    A leap never straddles a sampling time: it is shortened to end on it, so samples are
-    the state at k dt_s exactly. Poisson increments that would leave [0, N] are clipped
-    (counted in ``clipped``)."""
-    for r in prange(n0.shape[0]):
+def tau_leap(carry, state, a_dn, a_up, tau, exact, p_up, hold, N, dt_s, n_samples,
+             n_lo, n_hi, budget, mode, out, hist, mom, bounds, shift, mid, sw_t, sw_w):
+    """Tau-leaping with a per-state leap length tau[n] (gillespie.py chooses it), up to
+    ``budget`` leaps or exact steps per replica; in the states flagged ``exact`` (few
+    events per leap) it takes single SSA steps instead (two uniforms: direction and
+    holding time). A leap never straddles a sampling time: it is shortened to end on it,
+    so samples are the state at k dt_s exactly. Poisson increments that would leave
+    [0, N] are clipped (counted in ``clipped``)."""
+    left = 0
+    for r in prange(carry.shape[0]):
+        c = carry[r]
+        n, t, k, w, nsw, b = c.n, c.t, c.k, c.well, c.switches, c.block
+        ev, nl, nc = c.events, c.leaps, c.clipped
+        if k >= n_samples:
+            continue
         s0, s1, s2, s3 = state[r, 0], state[r, 1], state[r, 2], state[r, 3]
-        n = n0[r]
-        w = initial_state(n, n_lo, n_hi)
-        t = 0.0
-        out_n[r, 0] = n
-        k = 1
-        ts = dt_s
-        nsw = 0
-        ev = 0
-        nl = 0
-        nc = 0
-        while k < n_samples:
+        if k == 0:
+            b = keep(mode, r, 0, n, n, out, hist, mom, bounds, b, shift, mid)
+            k = 1
+        ts = k * dt_s
+        todo = budget
+        while k < n_samples and todo > 0:
+            todo -= 1
             if exact[n]:
                 u, s0, s1, s2, s3 = uniform(s0, s1, s2, s3)
                 v, s0, s1, s2, s3 = uniform(s0, s1, s2, s3)
                 t_new = t - math.log(v) * hold[n]
                 while k < n_samples and ts < t_new:
-                    out_n[r, k] = n
+                    b = keep(mode, r, k, n, n, out, hist, mom, bounds, b, shift, mid)
                     k += 1
                     ts = k * dt_s
                 if k >= n_samples:
@@ -123,15 +149,15 @@ def tau_leap(n0, state, a_dn, a_up, tau, exact, p_up, hold, N, dt_s, n_samples,
                     n = 0 if n < 0 else N
                 if land:
                     t = ts
-                    out_n[r, k] = n
+                    b = keep(mode, r, k, n, n, out, hist, mom, bounds, b, shift, mid)
                     k += 1
                     ts = k * dt_s
                 else:
                     t += h
             w, nsw = enter(n, n_lo, n_hi, w, nsw, t, r, sw_t, sw_w)
-        sw_count[r] = nsw
-        events[r] = ev
-        leaps[r] = nl
-        clipped[r] = nc
+        c.n, c.t, c.k, c.well, c.switches, c.block = n, t, k, w, nsw, b
+        c.events, c.leaps, c.clipped = ev, nl, nc
         state[r, 0], state[r, 1], state[r, 2], state[r, 3] = s0, s1, s2, s3
-
+        if k < n_samples:
+            left += 1
+    return left

@@ -1,5 +1,6 @@
 """Private numba integrators of the scalar Ito SDE d eps = a(eps) dt + b(eps) dW on
-[-1/2, 1/2] with reflection at both ends (``langevin.py`` validates and documents).
+[-1/2, 1/2] with reflection at both ends (``langevin.py`` validates and documents;
+docs/physics.md, 'The Langevin equation').
 
 a and b come as one table ``tab`` of shape (M+1, 4) on the grid eps_i = -1/2 + i/M:
 columns (a_i, a_{i+1} - a_i, b_i, b_{i+1} - b_i), read by linear interpolation (one
@@ -7,16 +8,35 @@ cache line per lookup). Arguments outside [-1/2, 1/2] (intermediate stages) are 
 
 One replica per prange iteration, its own xoshiro256** stream, so results do not depend
 on the number of threads. With ``use_dw`` the Gaussian increments come from ``dW``.
+:func:`integrate` runs in chunks of at most ``budget`` steps per replica, carrying each
+replica's state (a row of :data:`CARRY` and its generator state) from call to call, so
+chunk boundaries change no number.
 """
 
 import math
 
+import numpy as np
 from numba import njit, prange
 
+from ._recording import HISTOGRAM, column, keep
 from ._rng import ZIG_X, ZIG_F, normal, three_point
-from ._switching import enter, initial_state
+from ._switching import enter, initial_states
 
 EM, WEAK2 = 0, 1
+
+# what a replica carries from one kernel call to the next
+CARRY = np.dtype([("x", np.float64), ("j", np.int64), ("k", np.int64), ("countdown", np.int64),
+                  ("well", np.int64), ("switches", np.int64), ("reflections", np.int64),
+                  ("block", np.int64), ("escaped", np.int64)], align=True)
+
+
+def new_carry(x0, e_in, stride):
+    """Rows of :data:`CARRY` for replicas starting at x0 (step 0, nothing sampled yet)."""
+    c = np.zeros(x0.shape[0], dtype=CARRY)
+    c["x"] = x0
+    c["countdown"] = stride
+    c["well"] = initial_states(x0, -e_in, e_in)
+    return c
 
 
 @njit(cache=True)
@@ -81,9 +101,10 @@ def step(tab, M, x, z, dt, sq, scheme):
 
 
 @njit(cache=True, parallel=True)
-def integrate(x0, state, tab, dt, n_steps, stride, scheme, use_dw, dW, e_in,
-              out, sw_t, sw_w, sw_count, reflections):
-    """n_steps steps of ``scheme`` (EM or WEAK2); out[r, k] = eps at step k*stride.
+def integrate(carry, state, tab, dt, n_steps, stride, scheme, use_dw, dW, e_in, budget,
+              mode, out, hist, edges, mom, bounds, shift, sw_t, sw_w):
+    """Up to ``budget`` of the n_steps steps of ``scheme`` (EM or WEAK2) per replica;
+    sample k is eps at step k * stride. Returns the number of replicas not finished.
 
     EM: X' = X + a dt + b dW.
     WEAK2: Platen's explicit weak order 2.0 scheme (Kloeden & Platen, Numerical
@@ -97,16 +118,20 @@ def integrate(x0, state, tab, dt, n_steps, stride, scheme, use_dw, dW, e_in,
     M = tab.shape[0] - 1
     sq = math.sqrt(dt)
     sq3 = math.sqrt(3.0 * dt)
-    for r in prange(x0.shape[0]):
+    left = 0
+    for r in prange(carry.shape[0]):
+        cr = carry[r]
+        x, j0, k, c, w, nsw, nref, b = cr.x, cr.j, cr.k, cr.countdown, cr.well, cr.switches, cr.reflections, cr.block
+        esc = cr.escaped
+        if j0 >= n_steps:
+            continue
         s0, s1, s2, s3 = state[r, 0], state[r, 1], state[r, 2], state[r, 3]
-        x = x0[r]
-        w = initial_state(x, -e_in, e_in)
-        out[r, 0] = x
-        k = 1
-        nsw = 0
-        nref = 0
-        c = stride  # countdown to the next sample (no integer division in the loop)
-        for j in range(n_steps):
+        if k == 0:
+            b = keep(mode, r, 0, x, column(edges, x) if mode == HISTOGRAM else 0,
+                     out, hist, mom, bounds, b, shift, 0.0)
+            k = 1
+        j1 = min(n_steps, j0 + budget)
+        for j in range(j0, j1):
             if use_dw:
                 z = dW[r, j]
             else:
@@ -114,11 +139,17 @@ def integrate(x0, state, tab, dt, n_steps, stride, scheme, use_dw, dW, e_in,
             x, hit = step(tab, M, x, z, dt, sq, scheme)
             nref += hit
             w, nsw = enter(x, -e_in, e_in, w, nsw, (j + 1) * dt, r, sw_t, sw_w)
-            c -= 1
+            c -= 1  # countdown to the next sample (no integer division in the loop)
             if c == 0:
-                out[r, k] = x
+                b = keep(mode, r, k, x, column(edges, x) if mode == HISTOGRAM else 0,
+                         out, hist, mom, bounds, b, shift, 0.0)
+                if not abs(x) <= 0.5:  # past the far wall: an unstable step (simulate raises)
+                    esc += 1
                 k += 1
                 c = stride
-        sw_count[r] = nsw
-        reflections[r] = nref
+        cr.x, cr.j, cr.k, cr.countdown, cr.well, cr.switches, cr.reflections, cr.block = x, j1, k, c, w, nsw, nref, b
+        cr.escaped = esc
         state[r, 0], state[r, 1], state[r, 2], state[r, 3] = s0, s1, s2, s3
+        if j1 < n_steps:
+            left += 1
+    return left

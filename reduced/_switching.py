@@ -9,17 +9,14 @@ can tell that the buffer overflowed. x is n (chain, integer thresholds) or eps
 (Langevin, float thresholds); numba compiles one version for each.
 """
 
+import numpy as np
 from numba import njit
 
 
-@njit(inline="always")
-def initial_state(x, lo, hi):
-    """The state a start at x is in: +1, -1, or 0 (between the thresholds; not an entry)."""
-    if x >= hi:
-        return 1
-    if x <= lo:
-        return -1
-    return 0
+def initial_states(x, lo, hi):
+    """The states starts at x (an array) are in: +1, -1, or 0 between the thresholds. A
+    state held at the start is not an entry."""
+    return np.where(x >= hi, 1, np.where(x <= lo, -1, 0))
 
 
 @njit(inline="always")

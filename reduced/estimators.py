@@ -1,7 +1,7 @@
 """Estimators of the stationary and switching statistics from trajectories, each with
 its sampling error, and the exact value each one estimates.
 
-Estimators (``ESTIMATORS``):
+Estimators (:data:`ESTIMATORS`):
 
 - ``"well_std"``: std of eps within the upper state (runs started there and staying
   there: far from the pitchfork, or N large);
@@ -14,14 +14,16 @@ Sampling errors are batch means: the samples of each replica are cut into ``n_ba
 contiguous blocks along time, the estimator is evaluated on each block pooled over
 replicas, and the standard error is the blocks' standard deviation over
 ``sqrt(n_batches)``; blocks much longer than the autocorrelation time make it honest.
-For the MFPT, residence times are independent and the error is their standard
-deviation over the square root of their number.
+A run recorded with ``record="histogram"`` carries exactly these block sums
+(``reduced.recording``), so :func:`batch_means` gives the same numbers from it. For the
+MFPT, residence times are independent and the error is their standard deviation over
+the square root of their number.
 
-Exact values: the chain's (``exact_value(..., model="chain")``, for the Gillespie
-simulation) or the Fokker-Planck diffusion's (``model="diffusion"``, for the Langevin
+Exact values: the chain's (``exact_value(..., of="chain")``, for the Gillespie
+simulation) or the Fokker-Planck diffusion's (``of="diffusion"``, for the Langevin
 integrators), so that a method's error against its own model is its numerical error
 (bias plus sampling), and the difference between the two exact values is the error of
-the diffusion approximation itself.
+the diffusion approximation itself (docs/physics.md, 'The Langevin equation').
 """
 
 import math
@@ -29,14 +31,16 @@ import math
 import numpy as np
 
 from . import exact
-from .switching import mean_first_passage_time, residence_times, threshold_states
+from .recording import Summary
+from .switching import SwitchingEvents, mean_first_passage_time, residence_times, threshold_states
+from .validation import array, choice, flux_model, instance, integer, real
 
 ESTIMATORS = ("well_std", "second_moment", "mean_abs", "mfpt")
-
-
-def _check_estimator(name):
-    if name not in ESTIMATORS:
-        raise ValueError(f"estimator must be one of {ESTIMATORS}, got {name!r}")
+N_BATCHES = 20  # default batches of the batch-means error
+FP_GRID = 20001  # uniform points of the Fokker-Planck moment quadrature on [-1/2, 1/2]
+WELL_POINTS = 4001  # extra points across each stable state ...
+WELL_WIDTHS = 30  # ... spanning +-30 linear-noise standard deviations
+THEORIES = ("chain", "diffusion")
 
 
 def _per_block(name, x):
@@ -47,42 +51,91 @@ def _per_block(name, x):
     return float(np.mean(np.abs(x)))
 
 
-def batch_means(eps, name, n_batches=20, discard=0):
-    """(estimate, standard error) of a stationary estimator from ``eps`` of shape
-    (n_replicas, n_samples), dropping the first ``discard`` samples of each replica."""
-    _check_estimator(name)
+def _of_moments(name, m):
+    """The estimator from pooled moments (``Summary.pooled``)."""
+    if name == "well_std":
+        return np.sqrt(m["var"])
+    return m["second"] if name == "second_moment" else m["mean_abs"]
+
+
+def batch_means(eps, name, n_batches=None, discard=None):
+    """(estimate, standard error) of a stationary estimator.
+
+    Parameters
+    ----------
+    eps : array_like, shape (n_replicas, n_samples) or (n_samples,), or recording.Summary
+        Samples of eps, or the summary of a run recorded with ``record="histogram"``.
+    name : {"well_std", "second_moment", "mean_abs"}
+    n_batches : int, optional
+        Batches along time (>= 2; default 20, or the summary's ``n_blocks``, which it
+        must equal if given).
+    discard : int, optional
+        Samples dropped at the start of each replica (>= 0; default 0, or the summary's
+        ``discard``, which it must equal if given).
+
+    Returns
+    -------
+    (float, float)
+    """
+    name = choice("name", name, ESTIMATORS)
     if name == "mfpt":
-        raise ValueError("use mfpt_estimate for the mfpt estimator")
-    x = np.atleast_2d(np.asarray(eps, dtype=float))[:, discard:]
+        raise ValueError("name: use mfpt_estimate for the mfpt estimator")
+    if isinstance(eps, Summary):
+        return _summary_batch_means(eps, name, n_batches, discard)
+    n_batches = N_BATCHES if n_batches is None else integer("n_batches", n_batches, lo=2)
+    discard = 0 if discard is None else integer("discard", discard, lo=0)
+    x = np.atleast_2d(array("eps", eps, ndim_max=2, min_size=1))[:, discard:]
     if x.shape[1] < 2 * n_batches:
-        raise ValueError(f"need at least {2 * n_batches} samples per replica, got {x.shape[1]}")
+        raise ValueError(f"eps: need at least 2 n_batches = {2 * n_batches} samples per replica after "
+                         f"discard = {discard}, got {x.shape[1]}")
     blocks = np.array([_per_block(name, b) for b in np.array_split(x, n_batches, axis=1)])
     return _per_block(name, x), float(blocks.std(ddof=1) / math.sqrt(n_batches))
 
 
+def _summary_batch_means(s, name, n_batches, discard):
+    for what, given, recorded in (("n_batches", n_batches, s.n_blocks), ("discard", discard, s.discard)):
+        if given is not None and integer(what, given, lo=0) != recorded:
+            raise ValueError(f"{what} = {given} differs from the summary's {recorded} (set when recording)")
+    blocks = _of_moments(name, s.pooled(per_block=True))
+    total = float(_of_moments(name, s.pooled()))
+    return total, float(blocks.std(ddof=1) / math.sqrt(s.n_blocks))
+
+
 def mfpt_estimate(switching):
-    """(mean residence time, standard error, count) from a result's switching events."""
+    """The mean residence time between entries into the states, pooled over both states
+    and the replicas of a result's ``switching`` events.
+
+    Parameters
+    ----------
+    switching : SwitchingEvents
+
+    Returns
+    -------
+    switching.FirstPassage
+    """
+    instance("switching", switching, SwitchingEvents, "switching events (a result's .switching)")
     times = np.concatenate([residence_times(switching, state=s) for s in (1, -1)])
-    fp = mean_first_passage_time(times)
-    return fp.mean, fp.stderr, fp.count
+    return mean_first_passage_time(times)
 
 
 def _fp_grid(model, n):
-    """Uniform grid on [-1/2, 1/2] plus 4001 points across +-30 linear-noise standard
-    deviations of every stable state: at large mu and N the wells are far narrower than
-    any uniform grid (mu = 20, N = 1e6: std ~ 5e-6, 5e-5 from the wall)."""
+    """Uniform grid on [-1/2, 1/2] plus WELL_POINTS points across +-WELL_WIDTHS
+    linear-noise standard deviations of every stable state: at large mu and N the wells
+    are far narrower than any uniform grid (mu = 20, N = 1e6: std ~ 5e-6, 5e-5 from the
+    wall)."""
     pts = [np.linspace(-0.5, 0.5, n)]
     for p in exact.fixed_points(model):
         if p.stable:
             try:
                 sd = math.sqrt(exact.linear_noise_variance(model, p.eps))
-            except FloatingPointError:  # marginal: the uniform grid resolves a broad law
+            except (FloatingPointError, ValueError):  # marginal: the uniform grid resolves a broad law
                 continue
-            pts.append(np.clip(np.linspace(p.eps - 30 * sd, p.eps + 30 * sd, 4001), -0.5, 0.5))
+            pts.append(np.clip(np.linspace(p.eps - WELL_WIDTHS * sd, p.eps + WELL_WIDTHS * sd, WELL_POINTS),
+                               -0.5, 0.5))
     return np.unique(np.concatenate(pts))
 
 
-def _fp_moment(model, name, n=20001):
+def _fp_moment(model, name, n=FP_GRID):
     e = _fp_grid(model, n)
     lp = exact.fp_log_stationary_density(model, e)
     if name == "well_std":
@@ -98,14 +151,29 @@ def _fp_moment(model, name, n=20001):
 
 
 def exact_value(model, name, *, of="chain", eps_in=None):
-    """The exact value of estimator ``name`` for the chain (``of="chain"``) or for its
-    diffusion approximation (``of="diffusion"``). ``eps_in`` is needed for "mfpt"."""
-    _check_estimator(name)
-    if of not in ("chain", "diffusion"):
-        raise ValueError(f"of must be 'chain' or 'diffusion', got {of!r}")
+    """The exact value of estimator ``name``.
+
+    Parameters
+    ----------
+    model : flux model
+    name : {"well_std", "second_moment", "mean_abs", "mfpt"}
+    of : {"chain", "diffusion"}
+        The chain's value (for the Gillespie simulation) or its diffusion
+        approximation's (Fokker-Planck; for the Langevin integrators).
+    eps_in : float, optional
+        The hysteresis threshold, in (0, 1/2); required for "mfpt".
+
+    Returns
+    -------
+    float
+    """
+    flux_model("model", model)
+    name = choice("name", name, ESTIMATORS)
+    of = choice("of", of, THEORIES)
     if name == "mfpt":
         if eps_in is None:
             raise ValueError("eps_in is required for the mfpt estimator")
+        eps_in = real("eps_in", eps_in, lo=0.0, hi=0.5, lo_open=True, hi_open=True)
         if of == "chain":
             lo, hi = threshold_states(model.N, eps_in)
             return exact.mfpt(model, hi, lo)
@@ -116,3 +184,6 @@ def exact_value(model, name, *, of="chain", eps_in=None):
         m = exact.stationary_moments(model)
         return m.second if name == "second_moment" else m.mean_abs
     return _fp_moment(model, name)
+
+
+__all__ = ["ESTIMATORS", "batch_means", "mfpt_estimate", "exact_value"]

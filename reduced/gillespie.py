@@ -1,8 +1,8 @@
 """Gillespie simulation of the two-compartment hopping model.
 
-The state is n = N_l in {0..N}; the left side emits one disc at rate F(n) (n -> n-1)
-and the right side at rate F(N-n) (n -> n+1), with F from any flux model
-(``shared/NOTES.md``, "The two-compartment reduced model"). ``eps = n/N - 1/2``.
+The state is n_left (``n`` in the formulas of the chain) in {0..N}; the left side emits
+one disc at rate F(n) (n -> n-1) and the right side at rate F(N-n) (n -> n+1), with F
+from any flux model (docs/physics.md, 'The chain'). ``eps = n/N - 1/2``.
 
 Rates and underflow
 -------------------
@@ -19,12 +19,21 @@ resolved (it happens less than once per 10^16 events). A state with R(n) = 0 exa
 (log F = -inf on both sides) would be truly absorbing; the model must not produce one
 and ``simulate`` raises if it does.
 
-Methods
--------
+Methods (:data:`METHODS`)
+-------------------------
 ``"ssa"``: the exact direct method (one uniform per event, reused for the holding
 time). ``"tau-leap"``: Poisson tau-leaping for large N with the error parameter
 ``tau_error`` (see :func:`leap_lengths`); exact SSA steps are taken in states where a
 leap would hold fewer than 10 events.
+
+Long runs
+---------
+The kernels run in chunks of at most ~2**24 events over all replicas (0.1-0.5 s) and
+return to Python in between, so Ctrl-C interrupts a run within about a second and
+``progress=True`` shows a bar (after a second; short runs show none). Chunks do not
+change the numbers. ``record="histogram"`` keeps a summary of bounded size instead of
+every sample (``reduced.recording``). The memory and the number of events a call
+implies are checked before anything is allocated (``reduced.validation``).
 """
 
 from dataclasses import dataclass
@@ -33,13 +42,15 @@ import time
 
 import numpy as np
 
-from . import _gillespie
+from . import _gillespie, _replicas, recording
 from ._seeding import SeedInfo, replica_states
-from .validation import positive, real
-from .switching import (SwitchingEvents, _check_eps_in, _switch_capacity, hysteresis_threshold,
-                        stable_asymmetry, threshold_states)
+from .switching import stable_asymmetry, threshold_states
+from .system import nearest_count
+from .validation import check_work, choice, flux_model, integer_array, real
 
 _LN2 = math.log(2.0)
+EXACT_BELOW = 10.0  # tau-leaping takes single SSA steps where a leap holds fewer events
+TABLE_BYTES = 160  # per state: the model's log rates, the tables and their temporaries
 
 
 @dataclass(frozen=True)
@@ -61,7 +72,11 @@ class ChainTables:
 
 def chain_tables(model):
     """Build the per-state rate tables from ``model.log_rates()`` (in log space)."""
+    N = flux_model("model", model)
     ld, lu = (np.asarray(x, dtype=float) for x in model.log_rates())
+    if ld.shape != (N + 1,) or lu.shape != (N + 1,):
+        raise ValueError(f"model.log_rates() must return two arrays of shape (N+1,) = ({N + 1},), "
+                         f"got {ld.shape} and {lu.shape}")
     if np.any(np.isnan(ld)) or np.any(np.isnan(lu)) or np.any(ld == np.inf) or np.any(lu == np.inf):
         raise ValueError("model.log_rates() must be finite or -inf")
     lR = np.logaddexp(ld, lu)
@@ -72,7 +87,7 @@ def chain_tables(model):
     ls = e * _LN2
     with np.errstate(under="ignore", over="ignore"):
         hold = np.minimum(np.exp(ls - lR), _gillespie.HOLD_MAX)
-        tabs = ChainTables(model.N, e, np.exp(ld - ls), np.exp(lu - ls), np.exp(lu - lR), hold)
+        tabs = ChainTables(N, e, np.exp(ld - ls), np.exp(lu - ls), np.exp(lu - lR), hold)
     return tabs
 
 
@@ -90,6 +105,7 @@ def leap_lengths(tabs, tau_error):
     local relaxation rate. With that bound the scheme is a stable Euler-like step:
     the relative bias of the within-well variance is about tau_error / 2 (tested).
     """
+    tau_error = _tau_error(tau_error)
     a_dn, a_up, N = tabs.a_dn, tabs.a_up, tabs.N
     n = np.arange(N + 1, dtype=float)
     drift = a_up - a_dn
@@ -102,9 +118,53 @@ def leap_lengths(tabs, tau_error):
             tau = np.minimum(tau, lim * lim / sig2)
         lam = np.abs(np.gradient(drift))
         tau = np.minimum(tau, tau_error / lam)
-    exact = ~(tau * sig2 >= 10.0)
+    exact = ~(tau * sig2 >= EXACT_BELOW)
     tau = np.where(exact, 0.0, tau)
     return tau, exact
+
+
+def _tau_error(tau_error):
+    return real("tau_error", tau_error, lo=0.0, hi=0.2, lo_open=True)
+
+
+class SSA:
+    """The exact direct method (``_gillespie.ssa``)."""
+
+    def __init__(self, tabs, tau_error):
+        self.tabs = tabs
+        with np.errstate(divide="ignore"):
+            self.inv_up = 1.0 / tabs.p_up
+            self.inv_dn = 1.0 / (1.0 - tabs.p_up)
+
+    def rate(self):
+        """Kernel iterations per unit of scaled time, per state."""
+        return self.tabs.a_dn + self.tabs.a_up
+
+    def __call__(self, carry, state, dt_s, n_samples, n_lo, n_hi, budget, rec, sw):
+        t = self.tabs
+        return _gillespie.ssa(carry, state, t.p_up, self.inv_up, self.inv_dn, t.hold, dt_s, n_samples,
+                              n_lo, n_hi, budget, *rec, *sw)
+
+
+class TauLeap:
+    """Poisson tau-leaping with the leap lengths of :func:`leap_lengths`
+    (``_gillespie.tau_leap``)."""
+
+    def __init__(self, tabs, tau_error):
+        self.tabs = tabs
+        self.tau, self.exact = leap_lengths(tabs, tau_error)
+
+    def rate(self):
+        with np.errstate(divide="ignore"):
+            return np.where(self.exact, self.tabs.a_dn + self.tabs.a_up, 1.0 / np.where(self.exact, 1.0, self.tau))
+
+    def __call__(self, carry, state, dt_s, n_samples, n_lo, n_hi, budget, rec, sw):
+        t = self.tabs
+        return _gillespie.tau_leap(carry, state, t.a_dn, t.a_up, self.tau, self.exact, t.p_up, t.hold, t.N, dt_s,
+                                   n_samples, n_lo, n_hi, budget, *rec, *sw)
+
+
+METHODS = {"ssa": SSA, "tau-leap": TauLeap}
 
 
 @dataclass(frozen=True)
@@ -113,10 +173,10 @@ class ChainResult:
 
     Attributes
     ----------
-    t : ndarray, shape (n_samples,)
-        Sampling times ``k * dt_sample``.
-    eps : ndarray, shape (n_replicas, n_samples)
-        eps = n/N - 1/2 at the sampling times.
+    t : ndarray, shape (n_samples,), or None
+        Sampling times ``k * dt_sample`` (None with ``record="histogram"``).
+    eps : ndarray, shape (n_replicas, n_samples), or None
+        eps = n/N - 1/2 at the sampling times (None with ``record="histogram"``).
     N : int
     method : str
     seed : SeedInfo
@@ -128,17 +188,23 @@ class ChainResult:
     clipped : ndarray
         Leaps whose increment was clipped to [0, N] (tau-leaping only).
     cpu_time : float
-        Process CPU time of the kernel call (all threads), seconds.
+        Process CPU time of the kernel calls (all threads), seconds.
     wall_time : float
-        Wall-clock time of the kernel call, seconds (compilation excluded when the
+        Wall-clock time of the kernel calls, seconds (compilation excluded when the
         kernel was already compiled or cached).
     switching : SwitchingEvents or None
         Entries into the states, recorded at every event (exact times for SSA); None
         when no threshold was given and the model has no asymmetric state.
+    summary : recording.Summary or None
+        The reduced record (``record="histogram"``), else None.
+    dt_sample : float
+        Sampling interval.
+    n_samples : int
+        Samples per replica.
     """
 
-    t: np.ndarray
-    eps: np.ndarray
+    t: object
+    eps: object
     N: int
     method: str
     seed: SeedInfo
@@ -148,15 +214,48 @@ class ChainResult:
     cpu_time: float
     wall_time: float
     switching: object
+    summary: object = None
+    dt_sample: float = math.nan
+    n_samples: int = 0
 
     @property
     def n(self):
-        """Particle number on the left, n = N (eps + 1/2), as integers."""
-        return np.rint((self.eps + 0.5) * self.N).astype(np.int64)
+        """n_left = N (eps + 1/2) at the sampling times, as integers (None without samples)."""
+        return None if self.eps is None else np.rint((self.eps + 0.5) * self.N).astype(np.int64)
+
+
+def _start_counts(n0, model, N, n_replicas):
+    """n_left per replica: ``n0`` (one integer or one per replica, in [0, N]) or, by
+    default, the count nearest the upper stable state eps* (N // 2 if there is none)."""
+    if n0 is None:
+        e = stable_asymmetry(model)
+        return np.full(n_replicas, N // 2 if e is None else nearest_count(N, e), dtype=np.int64)
+    a = integer_array("n0", n0, lo=0, hi=N)
+    if a.ndim > 1 or (a.ndim == 1 and a.size != n_replicas):
+        raise ValueError(f"n0 must be one integer or one per replica (n_replicas = {n_replicas}), "
+                         f"got shape {a.shape}")
+    return np.broadcast_to(a, (n_replicas,)).copy()
+
+
+def _expected_events(model, kernel, tabs, n0, t_end_s):
+    """Kernel iterations per replica, about: t_end times the larger of the start states'
+    rate and the stationary mean rate (from ``exact.log_stationary_distribution``; the
+    largest rate where that cannot be computed)."""
+    from .exact import log_stationary_distribution
+
+    rate = kernel.rate()
+    try:
+        with np.errstate(under="ignore"):
+            # not ``@``: a BLAS call leaves OpenBLAS threads spinning, which slows the
+            # kernel that follows (measured: tau-leaping at N = 1e5 took twice the CPU time)
+            mean = float(np.sum(np.exp(log_stationary_distribution(model)) * rate))
+    except (ValueError, FloatingPointError):
+        mean = float(rate.max())
+    return t_end_s * max(mean, float(rate[n0].max()))
 
 
 def simulate(model, t_end, dt_sample, *, n_replicas=1, n0=None, rng=None, method="ssa",
-             eps_in="auto", tau_error=0.03, max_switches=None):
+             eps_in="auto", tau_error=0.03, max_switches=None, record="samples", progress=True):
     """Simulate independent replicas of the hopping model.
 
     Parameters
@@ -170,14 +269,15 @@ def simulate(model, t_end, dt_sample, *, n_replicas=1, n0=None, rng=None, method
     n_replicas : int, optional
         Number of independent replicas (>= 1), run in parallel over the cores.
     n0 : int or array_like of int, optional
-        Initial n = N_l per replica, in [0, N]; default: the stable state eps* if any
-        (the upper one), else N // 2.
+        Initial n_left, one for all or one per replica, in [0, N]; default: the count
+        nearest the stable state eps* (the upper one; N if it is the wall), else N // 2.
     rng : None, int, numpy.random.SeedSequence or numpy.random.Generator
         Source of the replica streams, one child SeedSequence per replica (see
         ``ChainResult.seed``). Results for a given int seed are identical whatever the
         number of threads.
     method : {"ssa", "tau-leap"}
-        Exact SSA, or tau-leaping with error parameter ``tau_error`` (for N >~ 1e4).
+        Exact SSA, or tau-leaping with error parameter ``tau_error`` (for N >~ 1e4);
+        the keys of :data:`METHODS`.
     eps_in : "auto", float or None
         Hysteresis threshold for the switching events, in (0, 1/2); "auto" uses
         ``switching.hysteresis_threshold(model)``; None records none.
@@ -188,96 +288,77 @@ def simulate(model, t_end, dt_sample, *, n_replicas=1, n0=None, rng=None, method
         +tau_error/2 relative.
     max_switches : int, optional
         Switching entries stored per replica (default: 100000, fewer for many replicas
-        so that the buffers stay below 2**22 entries in all) (later ones are counted only).
+        so that the buffers stay below 2**22 entries in all); later ones are counted
+        only (``SwitchingEvents.complete`` is then False).
+    record : "samples", "histogram" or recording.Histogram
+        Keep every sample (``eps``), or a summary of bounded size (``summary``: a
+        histogram of n_left and block sums for ``reduced.estimators.batch_means``).
+    progress : bool
+        Show a tqdm progress bar on runs longer than a second.
 
     Returns
     -------
     ChainResult
     """
-    N = model.N
-    t_end = positive("t_end", t_end)
-    dt_sample = positive("dt_sample", dt_sample)
-    if dt_sample > t_end:
-        raise ValueError(f"dt_sample must lie in (0, t_end={t_end}], got {dt_sample!r}")
-    if isinstance(n_replicas, bool) or int(n_replicas) != n_replicas or n_replicas < 1:
-        raise ValueError(f"n_replicas must be an integer >= 1, got {n_replicas!r}")
-    n_replicas = int(n_replicas)
-    if method not in ("ssa", "tau-leap"):
-        raise ValueError(f"method must be 'ssa' or 'tau-leap', got {method!r}")
-    tau_error = real("tau_error", tau_error)
-    if not 0.0 < tau_error <= 0.2:
-        raise ValueError(f"tau_error must lie in (0, 0.2], got {tau_error!r}")
-    max_switches = _switch_capacity(max_switches, n_replicas)
-    if isinstance(eps_in, str):
-        if eps_in != "auto":
-            raise ValueError(f"eps_in must be 'auto', None or a float in (0, 1/2), got {eps_in!r}")
-        eps_in = hysteresis_threshold(model)
-    elif eps_in is not None:
-        eps_in = _check_eps_in(eps_in)
-    n_lo, n_hi = (-1, N + 1) if eps_in is None else threshold_states(N, eps_in)
-
-    if n0 is None:
-        e = stable_asymmetry(model)
-        start = N // 2 if e is None else int(round(N * (0.5 + e)))
-        n0 = np.full(n_replicas, start, dtype=np.int64)
-    else:
-        a = np.asarray(n0)
-        if a.dtype.kind not in "iu" and not np.all(a == np.round(a)):
-            raise ValueError("n0 must hold integers")
-        n0 = np.broadcast_to(a.astype(np.int64), (n_replicas,)).copy()
-        if np.any(n0 < 0) or np.any(n0 > N):
-            raise ValueError(f"n0 must lie in [0, N={N}], got {n0[(n0 < 0) | (n0 > N)][:3]}")
-
+    N = flux_model("model", model)
+    method = choice("method", method, tuple(METHODS))
+    t_end, dt_sample = _replicas.run_length(t_end, dt_sample)
+    n_replicas = _replicas.replicas(n_replicas)
+    tau_error = _tau_error(tau_error)
+    eps_in = _replicas.threshold(eps_in, model)
+    cap = _replicas.switch_capacity(max_switches, n_replicas, eps_in)
+    hist = recording.spec(record)
+    progress = _replicas.progress_flag(progress)
+    n_samples = math.floor(t_end / dt_sample * (1 + 1e-12)) + 1
+    plan = _replicas.Plan(n_replicas, n_samples, cap, hist, N + 1, 16,
+                          f"t_end / dt_sample = {n_samples - 1:.3g} samples x n_replicas = {n_replicas}",
+                          fixed_bytes=TABLE_BYTES * (N + 1.0))
+    n0 = _start_counts(n0, model, N, n_replicas)
     tabs = chain_tables(model)
     scale = tabs.time_scale
     t_end_s, dt_s = t_end * scale, dt_sample * scale
     if not (math.isfinite(t_end_s) and t_end_s < _gillespie.HOLD_MAX):
         raise ValueError(f"t_end * R_max = {t_end_s:g} exceeds the double range; shorten t_end")
-    n_samples = int(math.floor(t_end / dt_sample * (1 + 1e-12))) + 1
-    state, seed = replica_states(rng, n_replicas)
+    kernel = METHODS[method](tabs, tau_error)
+    per_replica = _expected_events(model, kernel, tabs, n0, t_end_s) + n_samples + _replicas.REPLICA_WORK
+    check_work(n_replicas * per_replica, f"t_end = {t_end:g} with n_replicas = {n_replicas}",
+               "shorten t_end or use fewer replicas")
 
-    out_n = np.empty((n_replicas, n_samples), dtype=np.int64)
-    cap = int(max_switches) if eps_in is not None else 1
-    sw_t = np.empty((n_replicas, cap))
-    sw_w = np.empty((n_replicas, cap), dtype=np.int8)
-    sw_count = np.zeros(n_replicas, dtype=np.int64)
-    events = np.zeros(n_replicas, dtype=np.int64)
-    leaps = np.zeros(n_replicas, dtype=np.int64)
-    clipped = np.zeros(n_replicas, dtype=np.int64)
+    state, seed = replica_states(rng, n_replicas)
+    n_lo, n_hi = (-1, N + 1) if eps_in is None else threshold_states(N, eps_in)
+    carry = _gillespie.new_carry(n0, n_lo, n_hi)
+    mode, out, h, mom, bounds = plan.arrays(np.int64)
+    shift = int(n0[0])
+    rec = (mode, out, h, mom, bounds, shift, 0.5 * N)
+    sw = plan.switch_buffers()
+    budget = _replicas.chunk(n_replicas)
     c0, w0 = time.process_time(), time.perf_counter()
-    if method == "ssa":
-        with np.errstate(divide="ignore"):
-            inv_up = 1.0 / tabs.p_up
-            inv_dn = 1.0 / (1.0 - tabs.p_up)
-        _gillespie.ssa(n0, state, tabs.p_up, inv_up, inv_dn, tabs.hold, dt_s, n_samples,
-                       n_lo, n_hi, out_n, sw_t, sw_w, sw_count, events)
-    else:
-        tau, exact = leap_lengths(tabs, tau_error)
-        _gillespie.tau_leap(n0, state, tabs.a_dn, tabs.a_up, tau, exact, tabs.p_up, tabs.hold,
-                            N, dt_s, n_samples, n_lo, n_hi, out_n, sw_t, sw_w, sw_count,
-                            events, leaps, clipped)
+    _replicas.run_chunks(lambda: kernel(carry, state, dt_s, n_samples, n_lo, n_hi, budget, rec, sw),
+                         lambda: float(carry["k"].sum() * dt_sample), n_replicas * n_samples * dt_sample,
+                         progress, "t")
     cpu, wall = time.process_time() - c0, time.perf_counter() - w0
 
-    switching = None
-    if eps_in is not None:
-        m = np.minimum(sw_count, cap)
-        switching = SwitchingEvents(
-            eps_in,
-            tuple(sw_t[r, : m[r]] / scale for r in range(n_replicas)),
-            tuple(sw_w[r, : m[r]].copy() for r in range(n_replicas)),
-            float((n_samples - 1) * dt_sample),
-            bool(np.all(sw_count <= cap)),
-        )
+    t_last = float((n_samples - 1) * dt_sample)
+    summary = None
+    if hist is not None:
+        edges = (np.arange(N + 2) - 0.5) / N - 0.5
+        summary = recording.summary_from_kernel(h, mom, bounds, edges=edges, scale=N, shift=shift, mid=0.5 * N,
+                                                dt_sample=dt_sample, n_samples=n_samples,
+                                                discard=hist.discard, outside=False)
     return ChainResult(
-        t=np.arange(n_samples) * dt_sample,
-        eps=out_n / N - 0.5,
+        t=None if hist is not None else np.arange(n_samples) * dt_sample,
+        eps=None if hist is not None else out / N - 0.5,
         N=N,
         method=method,
         seed=seed,
-        events=events,
-        leaps=leaps,
-        clipped=clipped,
+        events=carry["events"].copy(),
+        leaps=carry["leaps"].copy(),
+        clipped=carry["clipped"].copy(),
         cpu_time=cpu,
         wall_time=wall,
-        switching=switching,
+        switching=_replicas.switching_events(eps_in, *sw, carry["switches"], t_last, scale),
+        summary=summary,
+        dt_sample=dt_sample,
+        n_samples=n_samples,
     )
+

@@ -1,7 +1,8 @@
 """The Langevin (diffusion) approximation of the hopping model, integrated for many
 replicas.
 
-The Ito SDE of ``shared/NOTES.md`` (Kramers-Moyal; paper eqs. dte and xi):
+The Ito SDE of docs/physics.md, 'The Langevin equation' (Kramers-Moyal; paper eqs.
+dte and xi):
 
     d eps = [F(N_r) - F(N_l)] / N dt + sqrt(F(N_l) + F(N_r)) / N dW,
     N_l = N (1/2 + eps),  N_r = N (1/2 - eps),
@@ -32,6 +33,17 @@ Methods
     ``sdeint.itoEuler`` / ``sdeint.itoSRI2`` on a and b evaluated directly from the
     model (no table): the slow reference path. sdeint does not reflect; paths that
     leave [-1/2, 1/2] raise.
+
+:data:`METHODS` maps each name to its implementation.
+
+Long runs
+---------
+em and weak2 run in chunks of at most ~2**24 steps over all replicas and return to
+Python in between, so Ctrl-C interrupts within about a second and ``progress=True``
+shows a bar (after a second); chunks do not change the numbers. ``record="histogram"``
+keeps a summary of bounded size instead of every sample (``reduced.recording``). The
+memory and the number of steps a call implies are checked before anything is
+allocated.
 """
 
 from dataclasses import dataclass
@@ -40,22 +52,31 @@ import time
 
 import numpy as np
 
-from . import _langevin
+from . import _langevin, _replicas, recording
 from ._seeding import replica_states
-from .validation import positive
-from .switching import (SwitchingEvents, _check_eps_in, _switch_capacity, hysteresis_threshold,
-                        stable_asymmetry)
+from .switching import stable_asymmetry, switching_times
+from .validation import array, check_work, choice, flux_model, integer, positive
 
-METHODS = ("em", "weak2", "sdeint-euler", "sdeint-sri2")
+N_GRID = 2**14  # default intervals of the drift/noise table (interpolation error 3e-8 at mu = 6)
+GRID_BYTES = 96  # per grid point: a, b, the packed table and temporaries
+SDEINT_COST = 1e4  # an sdeint step (Python) costs about this many numba steps
+ON_GRID = 1e-9  # dt_sample / dt may miss an integer by this much (relative)
 
 
 def _drift_noise(model, eps):
-    """a(eps), b(eps) directly from the model's log rates (NOTES.md)."""
+    """a(eps), b(eps) directly from the model's log rates (docs/physics.md, 'The
+    Langevin equation')."""
     N = model.N
     eps = np.clip(np.asarray(eps, dtype=float), -0.5, 0.5)
     Fl = np.exp(model.log_rate(N * (0.5 + eps)))
     Fr = np.exp(model.log_rate(N * (0.5 - eps)))
     return (Fr - Fl) / N, np.sqrt(Fl + Fr) / N
+
+
+def _n_grid(n_grid):
+    n_grid = integer("n_grid", n_grid, lo=2)
+    _replicas.check_memory_bytes(GRID_BYTES * (n_grid + 1.0), f"n_grid = {n_grid}")
+    return n_grid
 
 
 @dataclass(frozen=True)
@@ -64,8 +85,8 @@ class SDETable:
 
     Attributes
     ----------
-    a, b : ndarray
-        Drift and noise amplitude at the grid points.
+    a, b : ndarray, shape (n_grid + 1,)
+        Drift and noise amplitude at the grid points (finite; b >= 0).
     source : object
         The flux model (or a description) they came from.
     """
@@ -74,28 +95,48 @@ class SDETable:
     b: np.ndarray
     source: object = None
 
+    def __post_init__(self):
+        a = array("a", self.a, ndim=1, min_size=3)
+        b = array("b", self.b, ndim=1, lo=0.0, shape=a.shape)
+        object.__setattr__(self, "a", a)
+        object.__setattr__(self, "b", b)
+
     @classmethod
-    def from_model(cls, model, n_grid=2**14):
-        """Tabulate the Ito SDE of the flux ``model``."""
+    def from_model(cls, model, n_grid=N_GRID):
+        """Tabulate the Ito SDE of the flux ``model`` on ``n_grid`` intervals (>= 2)."""
+        flux_model("model", model)
         e = cls._grid(n_grid)
         a, b = _drift_noise(model, e)
+        if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+            raise ValueError("model: its drift or noise is not finite on [-1/2, 1/2]")
         return cls(a, b, model)
 
     @classmethod
-    def from_functions(cls, drift, noise, n_grid=2**14, source="functions"):
+    def from_functions(cls, drift, noise, n_grid=N_GRID, source="functions"):
         """Tabulate arbitrary vectorised ``drift(eps)`` and ``noise(eps)`` on [-1/2, 1/2]."""
+        for name, f in (("drift", drift), ("noise", noise)):
+            if not callable(f):
+                raise ValueError(f"{name} must be a callable of eps (vectorised), got {f!r}")
         e = cls._grid(n_grid)
-        a = np.broadcast_to(np.asarray(drift(e), dtype=float), e.shape).copy()
-        b = np.broadcast_to(np.asarray(noise(e), dtype=float), e.shape).copy()
-        if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))) or np.any(b < 0):
-            raise ValueError("drift and noise must be finite on [-1/2, 1/2], noise >= 0")
+        a = cls._values("drift", drift, e)
+        b = cls._values("noise", noise, e)
+        if np.any(b < 0):
+            raise ValueError("noise must be >= 0 on [-1/2, 1/2]")
         return cls(a, b, source)
 
     @staticmethod
+    def _values(name, f, e):
+        try:
+            v = np.broadcast_to(np.asarray(f(e), dtype=float), e.shape).copy()
+        except (TypeError, ValueError) as err:
+            raise ValueError(f"{name}(eps) must return numbers broadcastable to eps: {err}") from None
+        if not np.all(np.isfinite(v)):
+            raise ValueError(f"{name} must be finite on [-1/2, 1/2]")
+        return v
+
+    @staticmethod
     def _grid(n_grid):
-        if isinstance(n_grid, bool) or int(n_grid) != n_grid or n_grid < 2:
-            raise ValueError(f"n_grid must be an integer >= 2, got {n_grid!r}")
-        return np.linspace(-0.5, 0.5, int(n_grid) + 1)
+        return np.linspace(-0.5, 0.5, _n_grid(n_grid) + 1)
 
     @property
     def n_grid(self):
@@ -109,15 +150,19 @@ class SDETable:
         return t
 
     def __call__(self, eps):
-        """Interpolated (a, b) at eps (what the kernels use)."""
-        e = np.clip(np.asarray(eps, dtype=float), -0.5, 0.5)
+        """Interpolated (a, b) at eps (what the kernels use); eps is clipped to [-1/2, 1/2]."""
+        e = np.clip(array("eps", eps), -0.5, 0.5)
         g = np.linspace(-0.5, 0.5, self.a.size)
         return np.interp(e, g, self.a), np.interp(e, g, self.b)
 
     def interpolation_error(self, n_test=10_001):
         """Max relative error of the interpolated a and b against the model at
-        midpoints-and-more (needs a flux model as source): (err_a, err_b), relative to
-        max|a| and max|b|."""
+        ``n_test`` points off the grid (needs a flux model as source): (err_a, err_b),
+        relative to max|a| and max|b|."""
+        n_test = integer("n_test", n_test, lo=2)
+        _replicas.check_memory_bytes(64.0 * n_test, f"n_test = {n_test}")
+        if not (callable(getattr(self.source, "log_rate", None)) and hasattr(self.source, "N")):
+            raise ValueError("interpolation_error needs a table made from a flux model (source)")
         e = np.linspace(-0.5, 0.5, n_test) + 0.37 / self.n_grid
         e = e[np.abs(e) < 0.5]
         a0, b0 = _drift_noise(self.source, e)
@@ -131,8 +176,10 @@ class PathResult:
 
     Attributes
     ----------
-    t : ndarray, shape (n_samples,)
-    eps : ndarray, shape (n_replicas, n_samples)
+    t : ndarray, shape (n_samples,), or None
+        Sampling times (None with ``record="histogram"``).
+    eps : ndarray, shape (n_replicas, n_samples), or None
+        eps at the sampling times (None with ``record="histogram"``).
     method : str
     dt : float
         Time step.
@@ -146,11 +193,17 @@ class PathResult:
     cpu_time, wall_time : float
         Process CPU time (all threads) and wall time of the integration, seconds.
     switching : SwitchingEvents or None
-        Entries into the states, checked at every step.
+        Entries into the states, checked at every step (sdeint: at every sample).
+    summary : recording.Summary or None
+        The reduced record (``record="histogram"``), else None.
+    dt_sample : float
+        Sampling interval.
+    n_samples : int
+        Samples per replica.
     """
 
-    t: np.ndarray
-    eps: np.ndarray
+    t: object
+    eps: object
     method: str
     dt: float
     seed: object
@@ -159,39 +212,122 @@ class PathResult:
     cpu_time: float
     wall_time: float
     switching: object
+    summary: object = None
+    dt_sample: float = math.nan
+    n_samples: int = 0
 
 
-def _sdeint_paths(table_or_model, method, x0, dt, n_steps, stride, dW, seed):
-    import sdeint
+@dataclass
+class _Run:
+    """Everything a method needs, prepared and checked by :func:`simulate`."""
 
-    if isinstance(table_or_model, SDETable):
-        ab = table_or_model
-    else:
-        ab = lambda y: _drift_noise(table_or_model, y)
+    table: SDETable
+    flux: object
+    x0: np.ndarray
+    dt: float
+    n_steps: int
+    stride: int
+    n_samples: int
+    dW: object
+    eps_in: object
+    seed: object
+    plan: object
+    hist: object
+    progress: bool
+    dt_sample: float
 
-    def f(y, t):
-        y = np.asarray(y, dtype=float)
-        if np.any(np.abs(y) > 0.5):
-            raise FloatingPointError("sdeint path left [-1/2, 1/2] (sdeint does not reflect)")
-        return ab(y)[0]
-
-    def G(y, t):
-        return ab(np.asarray(y, dtype=float))[1].reshape(1, 1)
-
-    tspan = np.linspace(0.0, n_steps * dt, n_steps + 1)
-    out = np.empty((x0.size, n_steps // stride + 1))
-    for r in range(x0.size):
-        gen = np.random.default_rng(seed.replica(r))
-        dw = (gen.normal(0.0, math.sqrt(dt), (n_steps, 1)) if dW is None else dW[r].reshape(-1, 1))
-        if method == "sdeint-euler":
-            y = sdeint.itoEuler(f, G, np.array([x0[r]]), tspan, dW=dw)
-        else:
-            y = sdeint.itoSRI2(f, G, np.array([x0[r]]), tspan, dW=dw, generator=gen)
-        out[r] = y[::stride, 0]
-    return out
+    @property
+    def t_last(self):
+        """Time of the last sample."""
+        return (self.n_samples - 1) * self.dt_sample
 
 
-def _check_step(model, dt, n_grid):
+class Numba:
+    """em and weak2: the chunked numba kernel ``_langevin.integrate``."""
+
+    cost = 1.0  # work units per step
+    summarizes = True
+
+    def __init__(self, scheme):
+        self.scheme = scheme
+
+    def __call__(self, run, state):
+        R = run.x0.shape[0]
+        e_in = math.inf if run.eps_in is None else run.eps_in
+        carry = _langevin.new_carry(run.x0, e_in, run.stride)
+        mode, out, h, mom, bounds = run.plan.arrays(float)
+        edges = np.zeros(2) if run.hist is None else run.hist.edges()
+        shift = float(run.x0[0])
+        sw = run.plan.switch_buffers()
+        dW = np.zeros((1, 1)) if run.dW is None else run.dW
+        tab = run.table.packed()
+        budget = _replicas.chunk(R)
+        _replicas.run_chunks(
+            lambda: _langevin.integrate(carry, state, tab, run.dt, run.n_steps, run.stride, self.scheme,
+                                        run.dW is not None, dW, e_in, budget, mode, out, h, edges, mom, bounds,
+                                        shift, *sw),
+            lambda: float(carry["j"].sum() * run.dt), R * run.n_steps * run.dt, run.progress, "t")
+        summary = None
+        if run.hist is not None:
+            summary = recording.summary_from_kernel(h, mom, bounds, edges=edges, scale=1.0, shift=shift, mid=0.0,
+                                                    dt_sample=run.dt_sample, n_samples=run.n_samples,
+                                                    discard=run.hist.discard, outside=True)
+        switching = _replicas.switching_events(run.eps_in, *sw, carry["switches"], run.t_last)
+        return (out if run.hist is None else None), summary, switching, carry["reflections"].copy(), \
+            int(carry["escaped"].sum())
+
+
+class Sdeint:
+    """sdeint's ``itoEuler`` / ``itoSRI2`` on a and b evaluated from the model (no
+    table), one replica at a time: the slow reference, which keeps its samples."""
+
+    cost = SDEINT_COST
+    summarizes = False
+
+    def __init__(self, name):
+        self.name = name
+
+    def __call__(self, run, state):
+        import sdeint
+
+        ab = run.table if run.flux is None else (lambda y: _drift_noise(run.flux, y))
+
+        def f(y, t):
+            y = np.asarray(y, dtype=float)
+            if np.any(np.abs(y) > 0.5):
+                raise FloatingPointError("sdeint path left [-1/2, 1/2] (sdeint does not reflect)")
+            return ab(y)[0]
+
+        def G(y, t):
+            return ab(np.asarray(y, dtype=float))[1].reshape(1, 1)
+
+        integrate = getattr(sdeint, self.name)
+        R = run.x0.size
+        tspan = np.linspace(0.0, run.n_steps * run.dt, run.n_steps + 1)
+        out = np.empty((R, run.n_samples))
+        bar = _replicas.bar(run.progress, R, "replica")
+        try:
+            for r in range(R):
+                gen = np.random.default_rng(run.seed.replica(r))
+                dw = (gen.normal(0.0, math.sqrt(run.dt), (run.n_steps, 1)) if run.dW is None
+                      else run.dW[r].reshape(-1, 1))
+                kw = {"generator": gen} if self.name == "itoSRI2" else {}
+                out[r] = integrate(f, G, np.array([run.x0[r]]), tspan, dW=dw, **kw)[:: run.stride, 0]
+                if bar is not None:
+                    bar.update(1)
+        finally:
+            if bar is not None:
+                bar.close()
+        t = np.arange(run.n_samples) * run.dt_sample
+        switching = None if run.eps_in is None else switching_times(out, t, run.eps_in)
+        return out, None, switching, np.zeros(R, dtype=np.int64), int(np.sum(np.abs(out) > 0.5))
+
+
+METHODS = {"em": Numba(_langevin.EM), "weak2": Numba(_langevin.WEAK2),
+           "sdeint-euler": Sdeint("itoEuler"), "sdeint-sri2": Sdeint("itoSRI2")}
+
+
+def check_step(model, dt, n_grid):
     """Refuse what would be a silent wrong answer at a stable state eps*:
 
     - a step longer than the linear relaxation time 1/|a'(eps*)|: beyond it the schemes
@@ -200,12 +336,12 @@ def _check_step(model, dt, n_grid):
     - a drift table coarser than the well: an interval 1/n_grid wider than the
       linear-noise std 1/sqrt(N s) (at large mu and N the well is a few 1e-6 wide).
 
-    |a'(eps*)| = F(N_l*) s / N with s the fixed point's stiffness
+    |a'(eps*)| = F(n_left*) s / N with s the fixed point's stiffness
     (``reduced.exact.FixedPoint``)."""
     from .exact import fixed_points
     N = model.N
     for p in fixed_points(model):
-        if p.stable:
+        if p.stable and math.isfinite(p.stiffness) and p.stiffness > 0:
             rate = float(np.exp(model.log_rate(np.array([N * (0.5 + p.eps)]))[0])) * p.stiffness / N
             if rate * dt > 1.0:
                 raise ValueError(f"dt = {dt:g} exceeds the relaxation time 1/|a'| = {1.0 / rate:.3g} of the "
@@ -218,8 +354,38 @@ def _check_step(model, dt, n_grid):
                                  f"use n_grid >= {2 ** math.ceil(math.log2(2.0 / sd))}")
 
 
+def _steps(t_end, dt, dt_sample, n_replicas):
+    """(dt, stride, n_steps): dt in (0, dt_sample], dt_sample = stride dt, n_steps =
+    round(t_end / dt) cut down to whole sampling intervals."""
+    dt = positive("dt", dt)
+    if dt > dt_sample:
+        raise ValueError(f"dt must lie in (0, dt_sample={dt_sample:g}], got {dt!r}")
+    # before rounding: t_end / dt may exceed every integer type (or be inf)
+    check_work(n_replicas * t_end / dt, f"t_end / dt = {t_end / dt:.3g} steps with n_replicas = {n_replicas}",
+               "shorten t_end, raise dt or use fewer replicas")
+    stride = round(dt_sample / dt)
+    if abs(stride * dt - dt_sample) > ON_GRID * dt_sample:
+        raise ValueError(f"dt_sample must be an integer multiple of dt, got {dt_sample!r} / {dt!r}")
+    n_steps = round(t_end / dt)
+    return dt, stride, n_steps - n_steps % stride
+
+
+def _start_eps(eps0, flux, n_replicas):
+    """eps per replica: ``eps0`` (one value or one per replica, in [-1/2, 1/2]) or, by
+    default, the upper stable state eps* (0 if the symmetric state is stable or there is
+    no flux model)."""
+    if eps0 is None:
+        e = None if flux is None else stable_asymmetry(flux)
+        return np.full(n_replicas, 0.0 if e is None else e)
+    x0 = array("eps0", eps0, lo=-0.5, hi=0.5, ndim_max=1)
+    if x0.ndim == 1 and x0.size != n_replicas:
+        raise ValueError(f"eps0 must be one value or one per replica (n_replicas = {n_replicas}), "
+                         f"got shape {x0.shape}")
+    return np.broadcast_to(x0, (n_replicas,)).copy()
+
+
 def simulate(model, t_end, dt, dt_sample, *, method="em", n_replicas=1, eps0=None, rng=None,
-             dW=None, eps_in="auto", n_grid=2**14, max_switches=None):
+             dW=None, eps_in="auto", n_grid=N_GRID, max_switches=None, record="samples", progress=True):
     """Integrate independent replicas of the Langevin equation.
 
     Parameters
@@ -233,13 +399,14 @@ def simulate(model, t_end, dt, dt_sample, *, method="em", n_replicas=1, eps0=Non
         Time step, in (0, dt_sample]; the number of steps is round(t_end / dt), cut
         down to whole sampling intervals.
     dt_sample : float
-        Sampling interval, an integer multiple of dt (to 1e-9 relative).
+        Sampling interval, in (0, t_end], an integer multiple of dt (to 1e-9 relative).
     method : {"em", "weak2", "sdeint-euler", "sdeint-sri2"}
+        The keys of :data:`METHODS`.
     n_replicas : int
         Number of independent replicas, >= 1 (parallel over cores for em/weak2).
     eps0 : float or array_like, optional
-        Initial eps per replica in [-1/2, 1/2]; default the upper stable state eps*
-        (0 if the symmetric state is stable).
+        Initial eps, one for all or one per replica, in [-1/2, 1/2]; default the upper
+        stable state eps* (1/2 if it is the wall; 0 if the symmetric state is stable).
     rng : None, int, SeedSequence or Generator
         Source of the replica streams (one child SeedSequence per replica).
     dW : array_like, shape (n_replicas, n_steps), optional
@@ -248,97 +415,65 @@ def simulate(model, t_end, dt, dt_sample, *, method="em", n_replicas=1, eps0=Non
     eps_in : "auto", float or None
         Hysteresis threshold for the switching events (see ``reduced.switching``).
     n_grid : int
-        Intervals of the drift/noise table (ignored when ``model`` is an SDETable).
+        Intervals of the drift/noise table, >= 2 (ignored when ``model`` is an SDETable).
     max_switches : int, optional
         Switching entries stored per replica (default: 100000, fewer for many replicas
         so that the buffers stay below 2**22 entries in all).
+    record : "samples", "histogram" or recording.Histogram
+        Keep every sample (``eps``), or (em, weak2) a summary of bounded size
+        (``summary``: a histogram of eps and block sums for
+        ``reduced.estimators.batch_means``).
+    progress : bool
+        Show a tqdm progress bar on runs longer than a second.
 
     Returns
     -------
     PathResult
     """
-    if method not in METHODS:
-        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
-    t_end = positive("t_end", t_end)
-    dt = positive("dt", dt)
-    dt_sample = positive("dt_sample", dt_sample)
-    if dt > dt_sample:
-        raise ValueError(f"dt must lie in (0, dt_sample={dt_sample}], got {dt!r}")
-    stride = int(round(dt_sample / dt))
-    if abs(stride * dt - dt_sample) > 1e-9 * dt_sample:
-        raise ValueError(f"dt_sample must be an integer multiple of dt, got {dt_sample!r} / {dt!r}")
-    if dt_sample > t_end:
-        raise ValueError(f"dt_sample must lie in (0, t_end={t_end}], got {dt_sample!r}")
-    if isinstance(n_replicas, bool) or int(n_replicas) != n_replicas or n_replicas < 1:
-        raise ValueError(f"n_replicas must be an integer >= 1, got {n_replicas!r}")
-    n_replicas = int(n_replicas)
-    n_steps = int(round(t_end / dt))
-    n_steps -= n_steps % stride  # whole sampling intervals
-
-    table = model if isinstance(model, SDETable) else SDETable.from_model(model, n_grid)
-    flux = None if isinstance(model, SDETable) else model
-    if flux is not None:
-        _check_step(flux, dt, table.n_grid)
-    if isinstance(eps_in, str):
-        if eps_in != "auto":
-            raise ValueError(f"eps_in must be 'auto', None or a float in (0, 1/2), got {eps_in!r}")
-        eps_in = None if flux is None else hysteresis_threshold(flux)
-    elif eps_in is not None:
-        eps_in = _check_eps_in(eps_in)
-    if eps0 is None:
-        e = None if flux is None else stable_asymmetry(flux)
-        x0 = np.full(n_replicas, 0.0 if e is None else e)
+    method = choice("method", method, tuple(METHODS))
+    impl = METHODS[method]
+    t_end, dt_sample = _replicas.run_length(t_end, dt_sample)
+    n_replicas = _replicas.replicas(n_replicas)
+    dt, stride, n_steps = _steps(t_end, dt, dt_sample, n_replicas)
+    if isinstance(model, SDETable):
+        flux, n_grid = None, model.n_grid
     else:
-        x0 = np.broadcast_to(np.asarray(eps0, dtype=float), (n_replicas,)).copy()
-        if not np.all(np.isfinite(x0)) or np.any(np.abs(x0) > 0.5):
-            raise ValueError("eps0 must lie in [-1/2, 1/2]")
-    if dW is not None:
-        dW = np.asarray(dW, dtype=float)
-        if dW.shape != (n_replicas, n_steps):
-            raise ValueError(f"dW must have shape (n_replicas, n_steps) = {(n_replicas, n_steps)}, got {dW.shape}")
-        if not np.all(np.isfinite(dW)):
-            raise ValueError("dW must be finite")
-    max_switches = _switch_capacity(max_switches, n_replicas)
-    state, seed = replica_states(rng, n_replicas)
-
+        flux_model("model", model)
+        flux, n_grid = model, _n_grid(n_grid)
+    eps_in = _replicas.threshold(eps_in, flux)
+    cap = _replicas.switch_capacity(max_switches, n_replicas, eps_in)
+    hist = recording.spec(record)
+    if hist is not None and not impl.summarizes:
+        raise ValueError(f"record='histogram' is available for em and weak2; method {method!r} is a "
+                         "reference that keeps its samples")
+    progress = _replicas.progress_flag(progress)
     n_samples = n_steps // stride + 1
-    cap = int(max_switches) if eps_in is not None else 1
-    sw_t = np.empty((n_replicas, cap))
-    sw_w = np.empty((n_replicas, cap), dtype=np.int8)
-    sw_count = np.zeros(n_replicas, dtype=np.int64)
-    refl = np.zeros(n_replicas, dtype=np.int64)
+    n_columns = 0 if hist is None else hist.edges().size + 1
+    plan = _replicas.Plan(n_replicas, n_samples, cap, hist, n_columns, 8,
+                          f"t_end / dt_sample = {n_samples - 1:.3g} samples x n_replicas = {n_replicas}",
+                          fixed_bytes=GRID_BYTES * (n_grid + 1.0))
+    check_work(n_replicas * (n_steps * impl.cost + _replicas.REPLICA_WORK),
+               f"t_end / dt = {n_steps:.3g} steps with n_replicas = {n_replicas}" +
+               ("" if impl.cost == 1 else f" (sdeint: ~{SDEINT_COST:g} times a numba step)"),
+               "shorten t_end, raise dt or use fewer replicas")
+    x0 = _start_eps(eps0, flux, n_replicas)
+    if dW is not None:
+        dW = array("dW", dW, shape=(n_replicas, n_steps))
+    table = model if flux is None else SDETable.from_model(flux, n_grid)
+    if flux is not None:
+        check_step(flux, dt, table.n_grid)
+    state, seed = replica_states(rng, n_replicas)
+    run = _Run(table, flux, x0, dt, n_steps, stride, n_samples, dW, eps_in, seed, plan, hist, progress,
+               dt_sample)
+
     c0, w0 = time.process_time(), time.perf_counter()
-    if method in ("em", "weak2"):
-        out = np.empty((n_replicas, n_samples))
-        scheme = _langevin.EM if method == "em" else _langevin.WEAK2
-        _langevin.integrate(x0, state, table.packed(), dt, n_steps, stride, scheme,
-                            dW is not None, np.zeros((1, 1)) if dW is None else dW,
-                            np.inf if eps_in is None else eps_in,
-                            out, sw_t, sw_w, sw_count, refl)
-    else:
-        out = _sdeint_paths(flux if flux is not None else table, method, x0, dt, n_steps,
-                            stride, dW, seed)
+    out, summary, switching, refl, escaped = impl(run, state)
     cpu, wall = time.process_time() - c0, time.perf_counter() - w0
-    if not np.all(np.abs(out) <= 0.5):  # a step overshot past the far wall: unstable dt
+    if escaped:  # a step overshot past the far wall: unstable dt
         slope = float(np.abs(np.gradient(table.a, 1.0 / table.n_grid)).max())
         raise FloatingPointError(f"a path left [-1/2, 1/2] (dt = {dt:g} against the drift's steepest "
                                  f"slope max|a'| = {slope:.3g}: dt * max|a'| = {dt * slope:.3g}); the scheme "
                                  "is unstable there, use dt well below 1/max|a'|")
-    t = np.arange(n_samples) * dt_sample
-
-    switching = None
-    if eps_in is not None:
-        if method.startswith("sdeint"):
-            from .switching import switching_times
-            switching = switching_times(out, t, eps_in)
-        else:
-            m = np.minimum(sw_count, cap)
-            switching = SwitchingEvents(
-                eps_in,
-                tuple(sw_t[r, : m[r]].copy() for r in range(n_replicas)),
-                tuple(sw_w[r, : m[r]].copy() for r in range(n_replicas)),
-                float(t[-1]),
-                bool(np.all(sw_count <= cap)),
-            )
-    used_seed = None if (dW is not None and method in ("em", "weak2")) else seed
-    return PathResult(t, out, method, dt, used_seed, n_steps, refl, cpu, wall, switching)
+    used_seed = None if (dW is not None and isinstance(impl, Numba)) else seed
+    return PathResult(None if out is None else np.arange(n_samples) * dt_sample, out, method, dt, used_seed,
+                      n_steps, refl, cpu, wall, switching, summary, dt_sample, n_samples)

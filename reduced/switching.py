@@ -1,6 +1,6 @@
 """Switching between the two asymmetric states of the granular Maxwell's demon.
 
-Above the pitchfork (mu > 4 in the simplified model) eps = N_l/N - 1/2 fluctuates
+Above the pitchfork (mu > 4 in the simplified model) eps = n_left/N - 1/2 fluctuates
 around +eps* or -eps* and now and then switches (paper, Fig. 4). Switching is defined
 with hysteresis, so that fluctuations near the saddle eps = 0 are not counted: the
 system *enters* the upper state when eps >= +eps_in and the lower one when
@@ -9,15 +9,18 @@ time between two successive entries, i.e. the first-passage time from +eps_in to
 -eps_in (or back), whose mean the exact chain and Fokker-Planck formulas give
 (``reduced.exact``). Thresholds should sit well past the saddle (the default is half
 way to the stable state), so that an entry is followed by a relaxation into the well
-rather than by a quick recrossing.
+rather than by a quick recrossing (docs/physics.md, 'Switching').
+
+A mean first-passage time, however it was estimated (residence times here, direct runs
+or forward flux sampling in ``reduced.splitting``), is a :class:`FirstPassage`.
 """
 
 from dataclasses import dataclass
-import math
 
 import numpy as np
 
-from .validation import real
+from .system import count_at_least
+from .validation import array, flux_model, instance, integer, probability, real
 
 
 @dataclass(frozen=True)
@@ -63,35 +66,22 @@ def stable_asymmetry(model):
 
 
 def hysteresis_threshold(model, fraction=0.5):
-    """Default threshold ``eps_in = fraction * eps*`` (None below the bifurcation)."""
-    fraction = real("fraction", fraction)
-    if not 0.0 < fraction < 1.0:
-        raise ValueError(f"fraction must lie in (0, 1), got {fraction!r}")
+    """Default threshold ``eps_in = fraction * eps*`` (None below the bifurcation);
+    ``fraction`` in (0, 1)."""
+    flux_model("model", model)
+    fraction = probability("fraction", fraction)
     e = stable_asymmetry(model)
     return None if e is None else fraction * e
 
 
 def threshold_states(N, eps_in):
-    """(n_lo, n_hi): the chain enters the upper state at n >= n_hi and the lower one at
-    n <= n_lo = N - n_hi, the particle numbers of the hysteresis thresholds +-eps_in."""
-    n_hi = int(math.ceil(N * (0.5 + eps_in) - 1e-9))
+    """(n_lo, n_hi): the chain enters the upper state at n_left >= n_hi and the lower one
+    at n_left <= n_lo = N - n_hi: the counts of the hysteresis thresholds +-eps_in, mirror
+    images of each other so that residences in both states are first passages of the
+    same length."""
+    N = integer("N", N, lo=1)
+    n_hi = count_at_least(N, real("eps_in", eps_in, lo=0.0, hi=0.5, lo_open=True, hi_open=True))
     return N - n_hi, n_hi
-
-
-def _switch_capacity(max_switches, n_replicas):
-    """Per-replica size of the simulations' entry buffers (validated)."""
-    if max_switches is None:
-        return max(64, min(100_000, 2**22 // n_replicas))
-    if isinstance(max_switches, bool) or int(max_switches) != max_switches or max_switches < 1:
-        raise ValueError(f"max_switches must be None or an integer >= 1, got {max_switches!r}")
-    return int(max_switches)
-
-
-def _check_eps_in(eps_in):
-    eps_in = real("eps_in", eps_in)
-    if not 0.0 < eps_in < 0.5:
-        raise ValueError(f"eps_in must lie in (0, 1/2), got {eps_in!r}")
-    return eps_in
 
 
 def switching_times(eps, t, eps_in):
@@ -100,7 +90,7 @@ def switching_times(eps, t, eps_in):
     Parameters
     ----------
     eps : array_like, shape (n_samples,) or (n_replicas, n_samples)
-        Trajectories of eps (from either model or the disc simulation).
+        Trajectories of eps (from either model or the disc simulation), in [-1/2, 1/2].
     t : array_like, shape (n_samples,)
         Sampling times, increasing.
     eps_in : float
@@ -109,14 +99,16 @@ def switching_times(eps, t, eps_in):
     Returns
     -------
     SwitchingEvents
-        A state held at the first sample is not an entry. An entry is dated at the first sample at or past the threshold; the sampling
-        interval bounds the error of each date (a residence time's error is the
-        difference of two such delays, zero on average).
+        A state held at the first sample is not an entry. An entry is dated at the first
+        sample at or past the threshold; the sampling interval bounds the error of each
+        date (a residence time's error is the difference of two such delays, zero on
+        average).
     """
-    eps_in = _check_eps_in(eps_in)
-    eps = np.atleast_2d(np.asarray(eps, dtype=float))
-    t = np.asarray(t, dtype=float)
-    if t.ndim != 1 or t.size != eps.shape[1]:
+    eps_in = real("eps_in", eps_in, lo=0.0, hi=0.5, lo_open=True, hi_open=True)
+    eps = array("eps", eps, lo=-0.5, hi=0.5, ndim_max=2, min_size=1)
+    eps = np.atleast_2d(eps)
+    t = array("t", t, ndim=1)
+    if t.size != eps.shape[1]:
         raise ValueError(f"t must be 1-D with one entry per sample ({eps.shape[1]}), got shape {t.shape}")
     if np.any(np.diff(t) <= 0):
         raise ValueError("t must be increasing")
@@ -151,7 +143,9 @@ def residence_times(events, state=None):
         The residence times; the time before the first entry and after the last one
         are censored and left out.
     """
-    if state not in (None, 1, -1):
+    instance("events", events, SwitchingEvents)
+    if not (state is None or (isinstance(state, (int, np.integer)) and not isinstance(state, bool)
+                              and state in (1, -1))):
         raise ValueError(f"state must be None, 1 or -1, got {state!r}")
     out = []
     for t, s in zip(events.t, events.state):
@@ -162,33 +156,67 @@ def residence_times(events, state=None):
     return np.concatenate(out) if out else np.empty(0)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class FirstPassage:
-    """Mean first-passage time estimate: ``mean`` with standard error ``stderr`` from
-    ``count`` independent residence times (successive residences of a Markov process
-    are independent, so the plain standard error applies)."""
+    """A mean first-passage time estimate, whatever the method; method-specific results
+    (``splitting.SplittingResult``, ``splitting.DirectResult``) add their own fields.
 
-    mean: float
+    Attributes
+    ----------
+    mfpt : float
+        The mean first-passage time (``inf`` beyond double precision; splitting results
+        carry its log).
+    stderr : float
+        Its standard error.
+    count : int
+        The independent samples the error rests on: residence times or runs (sd /
+        sqrt(count)), or splitting replicas (jackknife).
+    method : str
+        How it was estimated: "residence times", "direct" or "splitting".
+    work : int
+        Events or time steps simulated (0 when estimated from given times).
+    cpu_time, wall_time : float
+        Process CPU time (all threads) and wall time, seconds (0 from given times).
+    seed : SeedInfo or None
+        Where the random streams came from (None from given times).
+    """
+
+    mfpt: float
     stderr: float
     count: int
+    method: str = "residence times"
+    work: int = 0
+    cpu_time: float = 0.0
+    wall_time: float = 0.0
+    seed: object = None
+
+    @property
+    def rel_stderr(self):
+        """Relative standard error of the MFPT."""
+        return self.stderr / self.mfpt
 
 
 def mean_first_passage_time(times):
-    """Mean of residence times with its standard error (sd / sqrt(count)).
+    """Mean of first-passage (residence) times with its standard error (sd / sqrt(count)):
+    successive residences of a Markov process are independent.
 
     Parameters
     ----------
     times : array_like
-        Residence times, e.g. from :func:`residence_times`.
+        At least 2 times >= 0, e.g. from :func:`residence_times`.
+
+    Returns
+    -------
+    FirstPassage
     """
-    x = np.asarray(times, dtype=float).ravel()
+    x = array("times", times, lo=0.0).ravel()
     if x.size < 2:
         raise ValueError(f"times must hold at least 2 residence times, got {x.size}")
-    return FirstPassage(float(x.mean()), float(x.std(ddof=1) / np.sqrt(x.size)), int(x.size))
+    return FirstPassage(mfpt=float(x.mean()), stderr=float(x.std(ddof=1) / np.sqrt(x.size)), count=int(x.size))
 
 
 def survival_function(times):
-    """Empirical survival P(T > t) of the residence times: (sorted t, P).
-    Kramers escape makes it close to exponential, exp(-t / MFPT)."""
-    x = np.sort(np.asarray(times, dtype=float).ravel())
+    """Empirical survival P(T > t) of first-passage times (at least one, >= 0):
+    (sorted t, P). Kramers escape makes it close to exponential, exp(-t / MFPT)."""
+    x = np.sort(array("times", times, lo=0.0, min_size=1).ravel())
     return x, 1.0 - np.arange(1, x.size + 1) / x.size

@@ -44,5 +44,5 @@ def test_simulated_estimates_agree_with_their_exact_values():
 
 
 def test_unknown_estimator():
-    with pytest.raises(ValueError, match="estimator"):
+    with pytest.raises(ValueError, match="name"):
         exact_value(SimplifiedFlux(10, 5.0), "kurtosis")

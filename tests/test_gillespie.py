@@ -106,7 +106,7 @@ def test_ssa_mfpt_against_exact_chain():
     n_lo, n_hi = threshold_states(30, res.switching.eps_in)
     exact = nc.mfpt(m, n_hi, n_lo)  # from the entry state to the other threshold
     assert est.count > 1500
-    assert abs(est.mean - exact) < 3 * est.stderr
+    assert abs(est.mfpt - exact) < 3 * est.stderr
 
 
 def test_same_seed_same_result_and_thread_independence():

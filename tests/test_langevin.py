@@ -163,7 +163,7 @@ def test_langevin_mfpt_against_fokker_planck(method, dt):
     a, b = paper_drift_noise(N, mu)
     exact = nc.fp_mfpt(a, b, ein, -ein)
     assert est.count > 1200
-    assert abs(est.mean - exact) < 3 * est.stderr, (est, exact)
+    assert abs(est.mfpt - exact) < 3 * est.stderr, (est, exact)
 
 
 def test_same_seed_and_thread_independence():

@@ -33,7 +33,7 @@ def test_two_replicas_and_censoring():
 def test_mean_first_passage_time_of_exponential_times():
     x = np.random.default_rng(0).exponential(3.0, 20_000)
     est = mean_first_passage_time(x)
-    assert abs(est.mean - 3.0) < 3 * est.stderr
+    assert abs(est.mfpt - 3.0) < 3 * est.stderr
     assert abs(est.stderr - 3.0 / np.sqrt(x.size)) < 0.05 * est.stderr
     t, p = survival_function(x)
     assert np.all(np.diff(t) >= 0) and abs(np.interp(3.0, t, p) - np.exp(-1)) < 0.01

@@ -131,7 +131,7 @@ def _wp_task(args):
     if times.size < 2:
         return math.nan, math.nan, g.cpu_time, int(g.events.sum())
     fp = mean_first_passage_time(times)
-    return fp.mean, fp.stderr, g.cpu_time, int(g.events.sum())
+    return fp.mfpt, fp.stderr, g.cpu_time, int(g.events.sum())
 
 
 @stage("rare_error_vs_time", reads=("rare",), version=2)
@@ -319,7 +319,7 @@ def _rare_particles(settings, deps, ctx):
             "mu": system.mu(ps["h"], N / system.W),
             "T_chain_measured": math.exp(exact.log_mfpt(flux, nA, nB)),
             "T_chain_hydro": math.exp(exact.log_mfpt(hydro, nA, nB)),
-            "direct_passages": int(rt.size), "direct_mfpt": None if fp is None else fp.mean,
+            "direct_passages": int(rt.size), "direct_mfpt": None if fp is None else fp.mfpt,
             "direct_stderr": None if fp is None else fp.stderr, "direct_time": ps["t_measure"],
             "direct_cpu": direct["cpu_time"], "hist": direct["hist"], "measured": measured,
             "hydro_logF": hydro.log_rate(np.arange(N + 1, dtype=float)), "ffs": ffs}

@@ -294,7 +294,8 @@ def _g1b(rng):
     m = SimplifiedFlux(2, 20.0)
     T = exact.mfpt(m, 2, 0)
     r = gillespie.simulate(m, 300 * T, 3 * T, n_replicas=2, rng=rng, eps_in=0.25)
-    est, se, count = mfpt_estimate(r.switching)
+    fp = mfpt_estimate(r.switching)
+    est, se, count = fp.mfpt, fp.stderr, fp.count
     return abs(est - T), 4 * se, f"exact MFPT {T:.3g}, tolerance 4 SE ({count} residences)"
 
 

@@ -129,7 +129,8 @@ def _switching_sim(settings, deps, ctx):
             times = np.concatenate([residence_times(r.switching, state=s) for s in (1, -1)])
             if times.size < v["min_switches"]:  # too few for an honest standard error
                 continue
-            est, se, count = mfpt_estimate(r.switching)
+            fp = mfpt_estimate(r.switching)
+            est, se, count = fp.mfpt, fp.stderr, fp.count
             ks = stats.kstest(times, "expon", args=(0.0, exact_own))
             rows.append(dict(N=ex.N, mu=ex.mu, method=method, estimate=est, se=se, count=count,
                              exact_own=exact_own, z=(est - exact_own) / se, ks_stat=ks.statistic,

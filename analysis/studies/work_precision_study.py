@@ -145,7 +145,8 @@ def _tau_leap_rows(model, est, runs, tau_error, seed, kw):
         r = gillespie.simulate(model, t_end, kw["dt_sample"], n_replicas=kw["n_replicas"], rng=ss,
                                method="tau-leap", tau_error=tau_error, eps_in=eps_in)
         if est == "mfpt":
-            e, se, _ = mfpt_estimate(r.switching)
+            fp = mfpt_estimate(r.switching)
+            e, se = fp.mfpt, fp.stderr
         else:
             e, se = batch_means(r.eps, est, n_batches=kw["n_batches"], discard=kw["discard"])
         rows.append(dict(estimator=est, method="tau-leap", dt=np.nan, t_end=t_end, n_replicas=kw["n_replicas"],
