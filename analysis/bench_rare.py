@@ -64,7 +64,7 @@ def run_case(log10_target, rel_error, seed):
     ev_s, rate = ssa_rate(m)
     brute = (1.0 / rel_error ** 2) * 10.0 ** lt * rate / ev_s
     return {"target": f"1e{log10_target}", "N": m.N, "log10_exact": lt, "log10_est": r.log_mfpt / math.log(10),
-            "rel_se": r.rel_stderr, "z": z, "replicas": r.n_replicas, "n_trials": r.n_trials,
+            "rel_se": r.rel_stderr, "z": z, "replicas": r.count, "n_trials": r.n_trials,
             "interfaces": r.interfaces.size, "events": r.work, "cpu_s": r.cpu_time,
             "events_per_s": r.work / r.cpu_time, "ssa_events_per_s": ev_s, "brute_force_cpu_s": brute}
 

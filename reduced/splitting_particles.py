@@ -46,8 +46,9 @@ import math
 
 import numpy as np
 
+from .system import count_at_least, count_at_most
 from .validation import positive
-from .splitting import Dynamics, Trials, count_bounds
+from .splitting import Dynamics, Trials
 
 
 def _count(name, v, lo):
@@ -146,7 +147,7 @@ class ParticleDynamics(Dynamics):
         mx = np.empty(m)
         work = 0
         N = self.N
-        n_lo, n_hi = count_bounds(N, lo, hi)
+        n_lo, n_hi = count_at_most(N, lo), count_at_least(N, hi)
         for i, s in enumerate(states):
             self.perturb(s, rng)
             t0, c0 = s.t, s.counts["pair"]

@@ -58,7 +58,7 @@ def test_chain_standard_error_is_honest():
     for seed in range(40):
         r = splitting.splitting_mfpt(dyn, n_trials=600, n_replicas=16, rng=100 + seed, progress=False)
         ref = exact.mfpt(m, *_chain_states(r, N))
-        z.append((r.mfpt - ref) / r.mfpt_stderr)
+        z.append((r.mfpt - ref) / r.stderr)
     z = np.array(z)
     assert abs(z.mean()) < 0.5  # 2.8 sd of the mean of 40
     assert 0.7 < z.std(ddof=1) < 1.4
@@ -68,7 +68,7 @@ def test_direct_chain_first_passages_match_exact():
     m = SimplifiedFlux(20, 6.0)
     d = splitting.direct_mfpt(m, n_runs=4000, rng=3)
     ref = exact.mfpt(m, 1, 19)
-    assert abs(d.mfpt - ref) < 3.0 * d.mfpt_stderr and d.mfpt_stderr < 0.03 * ref
+    assert abs(d.mfpt - ref) < 3.0 * d.stderr and d.stderr < 0.03 * ref
 
 
 @pytest.mark.parametrize("N", [60, 200])  # Fokker-Planck MFPT 1.3e2 and 7.6e5
@@ -103,7 +103,7 @@ def test_double_well_against_quadrature():
     assert 1e2 < T < 1e4
     dyn = splitting.LangevinDynamics(table, 2e-3, method="weak2")
     r = splitting.splitting_mfpt(dyn, -c, c, n_trials=1000, n_replicas=16, rng=11, progress=False)
-    assert abs(r.mfpt - T) < 3.0 * r.mfpt_stderr and r.rel_stderr < 0.1
+    assert abs(r.mfpt - T) < 3.0 * r.stderr and r.rel_stderr < 0.1
     # continuous order parameter: the quantile rule gives p_i near p_target
     assert np.all((r.p_cond[:-1] > 0.1) & (r.p_cond[:-1] < 0.4))
 
@@ -113,7 +113,7 @@ def test_double_well_standard_error_is_honest():
     the time-step bias at dt = 2e-3 is ~1 %, a fifth of one SE here."""
     table, c, T = _double_well()
     dyn = splitting.LangevinDynamics(table, 2e-3, method="weak2")
-    z = np.array([(r.mfpt - T) / r.mfpt_stderr for r in (
+    z = np.array([(r.mfpt - T) / r.stderr for r in (
         splitting.splitting_mfpt(dyn, -c, c, n_trials=300, n_replicas=16, rng=200 + s, progress=False)
         for s in range(12))])
     assert abs(z.mean()) < 0.7  # 2.4 sd of the mean of 12
@@ -129,7 +129,7 @@ def test_same_seed_same_answer_whatever_the_threads(dyn, monkeypatch):
         numba.set_num_threads(1)
         a = splitting.splitting_mfpt(m, n_trials=200, n_replicas=3, rng=9, progress=False)
         numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-        monkeypatch.setattr(splitting, "PARALLEL_WORK", 0)  # every batch on the parallel driver
+        monkeypatch.setattr(splitting.dynamics, "PARALLEL_WORK", 0)  # every batch on the parallel driver
         b = splitting.splitting_mfpt(m, n_trials=200, n_replicas=3, rng=9, progress=False)
     finally:
         numba.set_num_threads(old)
@@ -147,9 +147,9 @@ def test_fixed_interfaces_and_budgets():
     # replica streams do not depend on whether the pilot ran: same answer
     assert f.log_mfpt == r.log_mfpt
     b = splitting.splitting_mfpt(m, n_trials=200, max_trajectories=1, rng=1, progress=False)
-    assert b.n_replicas == 8  # the minimum before a budget may stop
+    assert b.count == 8  # the minimum before a budget may stop
     e = splitting.splitting_mfpt(m, n_trials=200, rel_error=0.08, rng=1, progress=False)
-    assert e.rel_stderr <= 0.08 and e.n_replicas >= 16
+    assert e.rel_stderr <= 0.08 and e.count >= 16
 
 
 @pytest.mark.parametrize("kw, name", [

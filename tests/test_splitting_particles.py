@@ -64,8 +64,8 @@ def test_ffs_on_the_engine_agrees_with_direct_first_passages(template):
     # B, which is given, so its probability can be anything
     assert r.interfaces.size >= 2 and np.all(r.p_cond[:-1] < 0.5)
     diff = r.mfpt - direct.mfpt
-    assert abs(diff) < 3.0 * math.hypot(r.mfpt_stderr, direct.mfpt_stderr)
-    assert r.rel_stderr < 0.3 and direct.mfpt_stderr < 0.1 * direct.mfpt
+    assert abs(diff) < 3.0 * math.hypot(r.stderr, direct.stderr)
+    assert r.rel_stderr < 0.3 and direct.stderr < 0.1 * direct.mfpt
 
 
 def test_adapter_validation(template):

@@ -95,7 +95,7 @@ def _point_task(args):
             "log10_T": r.log_mfpt / LN10, "log10_T_se": r.log_stderr / LN10, "rel_se": r.log_stderr,
             "log10_exact_chain": ref_chain / LN10, "log10_exact_fp": ref_fp / LN10,
             "z": (math.exp(r.log_mfpt - ref) - 1.0) / r.log_stderr if r.log_stderr > 0 else math.nan,
-            "n_interfaces": r.interfaces.size, "n_trials": r.n_trials, "n_replicas": r.n_replicas,
+            "n_interfaces": r.interfaces.size, "n_trials": r.n_trials, "n_replicas": r.count,
             "trajectories": r.trajectories, "work": r.work, "cpu_time": r.cpu_time}
 
 
@@ -122,7 +122,7 @@ def _wp_task(args):
     if kind == "splitting":
         r = splitting.splitting_mfpt(model, nA / model.N - 0.5, nB / model.N - 0.5, n_trials=int(x),
                                      n_replicas=n_replicas, rng=seed, progress=False)
-        return r.mfpt, r.mfpt_stderr, r.cpu_time, r.work
+        return r.mfpt, r.stderr, r.cpu_time, r.work
     # brute force with the package's SSA: hysteresis entries at n_A and n_B, so that each
     # residence is a first passage n_A -> n_B (or its mirror image, with the same law)
     gillespie.simulate(model, 1e-9, 1e-9, rng=0)  # load the compiled kernel outside the timing
@@ -287,9 +287,9 @@ def _ffs_disc_task(args):
     dyn = ParticleDynamics(sim, ps["check_dt"], decorrelation=ps["decorrelation"], perturbation=ps["perturbation"])
     r = splitting.splitting_mfpt(dyn, nA / N - 0.5, nB / N - 0.5, n_trials=ps["n_trials"], n_pilot=ps["n_pilot"],
                                  n_replicas=ps["n_replicas"], p_target=ps["p_target"], rng=s_ffs, progress=False)
-    return {"mfpt": r.mfpt, "stderr": r.mfpt_stderr, "rel_se": r.rel_stderr, "interfaces": r.interfaces * N + N / 2,
+    return {"mfpt": r.mfpt, "stderr": r.stderr, "rel_se": r.rel_stderr, "interfaces": r.interfaces * N + N / 2,
             "p_cond": r.p_cond, "cpu_time": r.cpu_time, "pairs": r.work, "trajectories": r.trajectories,
-            "replicas": r.n_replicas}
+            "replicas": r.count}
 
 
 @stage("rare_particles", reads=("system", "rare_particles"), version=4)  # 4: trials stop on the crossing event
