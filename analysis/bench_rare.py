@@ -48,10 +48,10 @@ def case_for(log10_target, mu=MU):
 
 def ssa_rate(m):
     """(events per second on one core, mean total jump rate) from a short SSA run."""
-    gillespie.simulate(m, 1e-6, 1e-6, rng=0)
+    gillespie.simulate(m, 1e-6, 1e-6, rng=0, progress=False)
     ld, lu = m.log_rates()
     t = 2e7 / math.exp(np.logaddexp(ld, lu).max())  # ~1e7 events
-    r = gillespie.simulate(m, t, t, rng=1)
+    r = gillespie.simulate(m, t, t, rng=1, progress=False)
     return r.events.sum() / r.cpu_time, r.events.sum() / t
 
 

@@ -36,38 +36,44 @@ def throughput(quick):
     m = SimplifiedFlux(N, MU)
     out = {}
     t0 = time.perf_counter()
-    gillespie.simulate(m, 1.0, 0.5, rng=0)
-    gillespie.simulate(m, 1.0, 0.5, rng=0, method="tau-leap")
+    gillespie.simulate(m, 1.0, 0.5, rng=0, progress=False)
+    gillespie.simulate(m, 1.0, 0.5, rng=0, method="tau-leap", progress=False)
     out["ssa_first_call_s"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    langevin.simulate(m, 0.01, 1e-3, 1e-2, rng=0)
-    langevin.simulate(m, 0.01, 1e-3, 1e-2, rng=0, method="weak2")
+    langevin.simulate(m, 0.01, 1e-3, 1e-2, rng=0, progress=False)
+    langevin.simulate(m, 0.01, 1e-3, 1e-2, rng=0, method="weak2", progress=False)
     out["langevin_first_call_s"] = time.perf_counter() - t0
 
     t_ssa = 2e4 if quick else 1.5e5
-    rs = [_one_thread(lambda: gillespie.simulate(m, t_ssa, 10.0, rng=1)) for _ in range(3)]
+    rs = [_one_thread(lambda: gillespie.simulate(m, t_ssa, 10.0, rng=1, progress=False)) for _ in range(3)]
     out["ssa_events"] = int(rs[0].events.sum())
     out["ssa_per_core"] = max(r.events.sum() / r.cpu_time for r in rs)  # best of 3
+    # record="histogram" at a sample every ~4 events: what reducing on the fly costs
+    rs = [_one_thread(lambda: gillespie.simulate(m, t_ssa / 10, 0.01, rng=1, record="histogram", progress=False))
+          for _ in range(3)]
+    out["ssa_hist_per_core"] = max(r.events.sum() / r.cpu_time for r in rs)
+    rs = [_one_thread(lambda: gillespie.simulate(m, t_ssa / 10, 0.01, rng=1, progress=False)) for _ in range(3)]
+    out["ssa_dense_per_core"] = max(r.events.sum() / r.cpu_time for r in rs)
     k = numba.get_num_threads()
-    r = gillespie.simulate(m, t_ssa / k, 10.0, n_replicas=4 * k, rng=2)
+    r = gillespie.simulate(m, t_ssa / k, 10.0, n_replicas=4 * k, rng=2, progress=False)
     out["ssa_all"] = r.events.sum() / r.wall_time
 
     big = SimplifiedFlux(100_000, MU)
     r = _one_thread(lambda: gillespie.simulate(big, 0.2 if quick else 1.0, 1e-4, rng=3,
-                                               method="tau-leap", tau_error=0.03))
+                                               method="tau-leap", tau_error=0.03, progress=False))
     out["tau_leap_events_per_s"] = r.events.sum() / r.cpu_time
     out["tau_leap_events_per_leap"] = r.events.sum() / r.leaps.sum()
 
     t_l = 200.0 if quick else 1000.0
     for meth in ("em", "weak2"):
-        rs = [_one_thread(lambda: langevin.simulate(m, t_l, 1e-4, 0.01, method=meth, rng=4))
+        rs = [_one_thread(lambda: langevin.simulate(m, t_l, 1e-4, 0.01, method=meth, rng=4, progress=False))
               for _ in range(3)]
         out[f"{meth}_per_core"] = max(r.steps / r.cpu_time for r in rs)  # best of 3
-        r = langevin.simulate(m, t_l / k, 1e-4, 0.01, method=meth, n_replicas=4 * k, rng=5)
+        r = langevin.simulate(m, t_l / k, 1e-4, 0.01, method=meth, n_replicas=4 * k, rng=5, progress=False)
         out[f"{meth}_all"] = r.steps * 4 * k / r.wall_time
     n_sd = 500 if quick else 3000
     for meth, ours in (("sdeint-euler", "em"), ("sdeint-sri2", "weak2")):
-        r = langevin.simulate(m, n_sd * 1e-4, 1e-4, 1e-4 * 10, method=meth, rng=6)
+        r = langevin.simulate(m, n_sd * 1e-4, 1e-4, 1e-4 * 10, method=meth, rng=6, progress=False)
         out[f"{meth}_per_core"] = r.steps / r.cpu_time
         out[f"{ours}_over_{meth}"] = out[f"{ours}_per_core"] / out[f"{meth}_per_core"]
     out["sdeint-lean_per_core"] = _sdeint_lean(n_sd)
@@ -134,6 +140,8 @@ def main(argv=None):
           f"langevin em+weak2 {o['langevin_first_call_s']:.2f} s (excluded below)")
     print(f"SSA events/s per core      {o['ssa_per_core']:.3g}   ({o['ssa_events']:.3g} events, CPU time)")
     print(f"SSA events/s all threads   {o['ssa_all']:.3g}   (wall time)")
+    print(f"SSA events/s per core, a sample every ~4 events: record='samples' {o['ssa_dense_per_core']:.3g}, "
+          f"record='histogram' {o['ssa_hist_per_core']:.3g}")
     print(f"tau-leap N=1e5 SSA-equivalent events/s {o['tau_leap_events_per_s']:.3g}   per core, "
           f"{o['tau_leap_events_per_leap']:.0f} events/leap, tau_error 0.03")
     for meth in ("em", "weak2"):

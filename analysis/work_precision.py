@@ -22,9 +22,9 @@ COLUMNS = ["estimator", "method", "dt", "t_end", "n_replicas", "cpu_time", "esti
 def _run(model, method, dt, t_end, dt_sample, n_replicas, seed, eps_in):
     if method in ("ssa", "tau-leap"):
         return gillespie.simulate(model, t_end, dt_sample, n_replicas=n_replicas, rng=seed,
-                                  method=method, eps_in=eps_in)
+                                  method=method, eps_in=eps_in, progress=False)
     return langevin.simulate(model, t_end, dt, dt_sample, method=method, n_replicas=n_replicas,
-                             rng=seed, eps_in=eps_in)
+                             rng=seed, eps_in=eps_in, progress=False)
 
 
 def error_vs_time(model, estimator, runs, *, dt_sample, seed=0, n_replicas=2, eps_in=None,

@@ -109,7 +109,7 @@ def tau_leap(carry, state, a_dn, a_up, tau, exact, p_up, hold, N, dt_s, n_sample
     for r in prange(carry.shape[0]):
         c = carry[r]
         n, t, k, w, nsw, b = c.n, c.t, c.k, c.well, c.switches, c.block
-        ev, nl, nc = c.events, c.leaps, c.clipped
+        ev, n_leaps, n_clipped = c.events, c.leaps, c.clipped
         if k >= n_samples:
             continue
         s0, s1, s2, s3 = state[r, 0], state[r, 1], state[r, 2], state[r, 3]
@@ -142,10 +142,10 @@ def tau_leap(carry, state, a_dn, a_up, tau, exact, p_up, hold, N, dt_s, n_sample
                 ku, s0, s1, s2, s3 = poisson(a_up[n] * h, s0, s1, s2, s3)
                 kd, s0, s1, s2, s3 = poisson(a_dn[n] * h, s0, s1, s2, s3)
                 ev += ku + kd
-                nl += 1
+                n_leaps += 1
                 n += ku - kd
                 if n < 0 or n > N:
-                    nc += 1
+                    n_clipped += 1
                     n = 0 if n < 0 else N
                 if land:
                     t = ts
@@ -156,7 +156,7 @@ def tau_leap(carry, state, a_dn, a_up, tau, exact, p_up, hold, N, dt_s, n_sample
                     t += h
             w, nsw = enter(n, n_lo, n_hi, w, nsw, t, r, sw_t, sw_w)
         c.n, c.t, c.k, c.well, c.switches, c.block = n, t, k, w, nsw, b
-        c.events, c.leaps, c.clipped = ev, nl, nc
+        c.events, c.leaps, c.clipped = ev, n_leaps, n_clipped
         state[r, 0], state[r, 1], state[r, 2], state[r, 3] = s0, s1, s2, s3
         if k < n_samples:
             left += 1

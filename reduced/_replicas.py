@@ -81,17 +81,22 @@ class Plan:
     costs (the chain keeps counts and converts them to eps: 16); ``fixed_bytes`` what
     the run needs whatever the replicas (rate or drift tables)."""
 
-    def __init__(self, n_replicas, n_samples, cap, hist, n_columns, sample_bytes, what, fixed_bytes=0.0):
+    def __init__(self, n_replicas, n_samples, cap, hist, n_columns, sample_bytes, fixed_bytes=0.0, fixed_what=""):
         self.n_replicas, self.n_samples, self.cap, self.hist = n_replicas, n_samples, cap, hist
         self.n_columns = n_columns
         nbytes = fixed_bytes + n_replicas * (CARRY_BYTES + 9.0 * cap)
+        what = [f"n_replicas = {n_replicas}", f"max_switches = {cap}"]
         if hist is None:
             nbytes += float(sample_bytes) * n_replicas * n_samples
+            what.insert(0, f"t_end / dt_sample = {n_samples - 1:.3g} samples")
             hint = "record='histogram' keeps a summary whose size does not grow with t_end"
         else:
             nbytes += recording.summary_bytes(n_replicas, n_columns, hist.n_blocks)
+            what.append(f"record with {n_columns} bins and {hist.n_blocks} blocks")
             hint = ""
-        check_memory(nbytes, what, hint)
+        if fixed_what:
+            what.append(fixed_what)
+        check_memory(nbytes, ", ".join(what), hint)
         self.bounds = None if hist is None else recording.block_bounds(n_samples, hist)
 
     def arrays(self, dtype):

@@ -45,12 +45,13 @@ import numpy as np
 from . import _gillespie, _replicas, recording
 from ._seeding import SeedInfo, replica_states
 from .switching import stable_asymmetry, threshold_states
-from .system import nearest_count
-from .validation import check_work, choice, flux_model, integer_array, real
+from .system import eps_of_count, nearest_count
+from .validation import check_work, choice, flux_model, instance, integer_array, real
 
 _LN2 = math.log(2.0)
 EXACT_BELOW = 10.0  # tau-leaping takes single SSA steps where a leap holds fewer events
 TABLE_BYTES = 160  # per state: the model's log rates, the tables and their temporaries
+ON_GRID = 1e-12  # t_end / dt_sample may miss an integer by this much (relative) and still count
 
 
 @dataclass(frozen=True)
@@ -105,6 +106,7 @@ def leap_lengths(tabs, tau_error):
     local relaxation rate. With that bound the scheme is a stable Euler-like step:
     the relative bias of the within-well variance is about tau_error / 2 (tested).
     """
+    instance("tabs", tabs, ChainTables)
     tau_error = _tau_error(tau_error)
     a_dn, a_up, N = tabs.a_dn, tabs.a_up, tabs.N
     n = np.arange(N + 1, dtype=float)
@@ -309,10 +311,11 @@ def simulate(model, t_end, dt_sample, *, n_replicas=1, n0=None, rng=None, method
     cap = _replicas.switch_capacity(max_switches, n_replicas, eps_in)
     hist = recording.spec(record)
     progress = _replicas.progress_flag(progress)
-    n_samples = math.floor(t_end / dt_sample * (1 + 1e-12)) + 1
-    plan = _replicas.Plan(n_replicas, n_samples, cap, hist, N + 1, 16,
-                          f"t_end / dt_sample = {n_samples - 1:.3g} samples x n_replicas = {n_replicas}",
-                          fixed_bytes=TABLE_BYTES * (N + 1.0))
+    # before rounding: t_end / dt_sample may exceed every integer type (or be inf)
+    check_work(n_replicas * t_end / dt_sample, f"t_end / dt_sample = {t_end / dt_sample:.3g} samples with "
+               f"n_replicas = {n_replicas}", "use a longer dt_sample")
+    n_samples = math.floor(t_end / dt_sample * (1 + ON_GRID)) + 1
+    plan = _replicas.Plan(n_replicas, n_samples, cap, hist, N + 1, 16, TABLE_BYTES * (N + 1.0), f"model.N = {N}")
     n0 = _start_counts(n0, model, N, n_replicas)
     tabs = chain_tables(model)
     scale = tabs.time_scale
@@ -321,15 +324,13 @@ def simulate(model, t_end, dt_sample, *, n_replicas=1, n0=None, rng=None, method
         raise ValueError(f"t_end * R_max = {t_end_s:g} exceeds the double range; shorten t_end")
     kernel = METHODS[method](tabs, tau_error)
     per_replica = _expected_events(model, kernel, tabs, n0, t_end_s) + n_samples + _replicas.REPLICA_WORK
-    check_work(n_replicas * per_replica, f"t_end = {t_end:g} with n_replicas = {n_replicas}",
-               "shorten t_end or use fewer replicas")
+    check_work(n_replicas * per_replica, f"t_end = {t_end:g} at dt_sample = {dt_sample:g} with n_replicas = "
+               f"{n_replicas}", "shorten t_end or use fewer replicas")
 
     state, seed = replica_states(rng, n_replicas)
     n_lo, n_hi = (-1, N + 1) if eps_in is None else threshold_states(N, eps_in)
     carry = _gillespie.new_carry(n0, n_lo, n_hi)
-    mode, out, h, mom, bounds = plan.arrays(np.int64)
-    shift = int(n0[0])
-    rec = (mode, out, h, mom, bounds, shift, 0.5 * N)
+    rec = plan.arrays(np.int64) + (int(n0[0]), 0.5 * N)  # sums about the first start; |n - N/2| for |eps|
     sw = plan.switch_buffers()
     budget = _replicas.chunk(n_replicas)
     c0, w0 = time.process_time(), time.perf_counter()
@@ -337,17 +338,21 @@ def simulate(model, t_end, dt_sample, *, n_replicas=1, n0=None, rng=None, method
                          lambda: float(carry["k"].sum() * dt_sample), n_replicas * n_samples * dt_sample,
                          progress, "t")
     cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+    return _result(method, N, seed, carry, rec, hist, sw, eps_in, scale, dt_sample, n_samples, cpu, wall)
 
-    t_last = float((n_samples - 1) * dt_sample)
+
+def _result(method, N, seed, carry, rec, hist, sw, eps_in, scale, dt_sample, n_samples, cpu, wall):
+    """The ChainResult of a finished run: samples as eps or the summary, counters, entries."""
+    _, out, h, mom, bounds, shift, mid = rec
     summary = None
     if hist is not None:
-        edges = (np.arange(N + 2) - 0.5) / N - 0.5
-        summary = recording.summary_from_kernel(h, mom, bounds, edges=edges, scale=N, shift=shift, mid=0.5 * N,
+        edges = eps_of_count(np.arange(N + 2) - 0.5, N)  # half way between the counts
+        summary = recording.summary_from_kernel(h, mom, bounds, edges=edges, scale=N, shift=shift, mid=mid,
                                                 dt_sample=dt_sample, n_samples=n_samples,
                                                 discard=hist.discard, outside=False)
     return ChainResult(
         t=None if hist is not None else np.arange(n_samples) * dt_sample,
-        eps=None if hist is not None else out / N - 0.5,
+        eps=None if hist is not None else eps_of_count(out, N),
         N=N,
         method=method,
         seed=seed,
@@ -356,9 +361,9 @@ def simulate(model, t_end, dt_sample, *, n_replicas=1, n0=None, rng=None, method
         clipped=carry["clipped"].copy(),
         cpu_time=cpu,
         wall_time=wall,
-        switching=_replicas.switching_events(eps_in, *sw, carry["switches"], t_last, scale),
+        switching=_replicas.switching_events(eps_in, *sw, carry["switches"], float((n_samples - 1) * dt_sample),
+                                             scale),
         summary=summary,
         dt_sample=dt_sample,
         n_samples=n_samples,
     )
-

@@ -4,8 +4,8 @@ replicas.
 The Ito SDE of docs/physics.md, 'The Langevin equation' (Kramers-Moyal; paper eqs.
 dte and xi):
 
-    d eps = [F(N_r) - F(N_l)] / N dt + sqrt(F(N_l) + F(N_r)) / N dW,
-    N_l = N (1/2 + eps),  N_r = N (1/2 - eps),
+    d eps = [F(n_right) - F(n_left)] / N dt + sqrt(F(n_left) + F(n_right)) / N dW,
+    n_left = N (1/2 + eps),  n_right = N (1/2 - eps),
 
 with F from the same flux model as the chain (for ``SimplifiedFlux`` this is
 ``N [g(1/2-eps) - g(1/2+eps)] dt + sqrt(g(1/2-eps) + g(1/2+eps)) dW``). The noise is
@@ -96,6 +96,9 @@ class SDETable:
     source: object = None
 
     def __post_init__(self):
+        src = self.source
+        if not (src is None or isinstance(src, str) or callable(getattr(src, "log_rate", None))):
+            raise ValueError(f"source must be None, a description (str) or a flux model, got {self.source!r:.60}")
         a = array("a", self.a, ndim=1, min_size=3)
         b = array("b", self.b, ndim=1, lo=0.0, shape=a.shape)
         object.__setattr__(self, "a", a)
@@ -159,15 +162,17 @@ class SDETable:
         """Max relative error of the interpolated a and b against the model at
         ``n_test`` points off the grid (needs a flux model as source): (err_a, err_b),
         relative to max|a| and max|b|."""
-        n_test = integer("n_test", n_test, lo=2)
+        n_test = integer("n_test", n_test, lo=3)
         _replicas.check_memory_bytes(64.0 * n_test, f"n_test = {n_test}")
         if not (callable(getattr(self.source, "log_rate", None)) and hasattr(self.source, "N")):
             raise ValueError("interpolation_error needs a table made from a flux model (source)")
-        e = np.linspace(-0.5, 0.5, n_test) + 0.37 / self.n_grid
+        e = np.linspace(-0.5, 0.5, n_test) + 0.37 / self.n_grid  # off the grid points, where the error is
         e = e[np.abs(e) < 0.5]
         a0, b0 = _drift_noise(self.source, e)
         a1, b1 = self(e)
-        return np.abs(a1 - a0).max() / np.abs(a0).max(), np.abs(b1 - b0).max() / np.abs(b0).max()
+        scale_a, scale_b = np.abs(a0).max(), np.abs(b0).max()
+        return (np.abs(a1 - a0).max() / (scale_a if scale_a > 0 else 1.0),
+                np.abs(b1 - b0).max() / (scale_b if scale_b > 0 else 1.0))
 
 
 @dataclass(frozen=True)
@@ -449,11 +454,10 @@ def simulate(model, t_end, dt, dt_sample, *, method="em", n_replicas=1, eps0=Non
     progress = _replicas.progress_flag(progress)
     n_samples = n_steps // stride + 1
     n_columns = 0 if hist is None else hist.edges().size + 1
-    plan = _replicas.Plan(n_replicas, n_samples, cap, hist, n_columns, 8,
-                          f"t_end / dt_sample = {n_samples - 1:.3g} samples x n_replicas = {n_replicas}",
-                          fixed_bytes=GRID_BYTES * (n_grid + 1.0))
+    plan = _replicas.Plan(n_replicas, n_samples, cap, hist, n_columns, 8, GRID_BYTES * (n_grid + 1.0),
+                          f"n_grid = {n_grid}")
     check_work(n_replicas * (n_steps * impl.cost + _replicas.REPLICA_WORK),
-               f"t_end / dt = {n_steps:.3g} steps with n_replicas = {n_replicas}" +
+               f"t_end / dt = {n_steps:.3g} steps with n_replicas = {n_replicas} and method {method!r}" +
                ("" if impl.cost == 1 else f" (sdeint: ~{SDEINT_COST:g} times a numba step)"),
                "shorten t_end, raise dt or use fewer replicas")
     x0 = _start_eps(eps0, flux, n_replicas)

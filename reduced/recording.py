@@ -87,8 +87,8 @@ def block_bounds(n_samples, hist):
     ``numpy.array_split`` of samples ``discard..n_samples-1`` into ``n_blocks``."""
     n = n_samples - hist.discard
     if n < 2 * hist.n_blocks:
-        raise ValueError(f"record: the run has {n_samples} samples, {n} after discard = {hist.discard}; "
-                         f"n_blocks = {hist.n_blocks} needs at least {2 * hist.n_blocks}")
+        raise ValueError(f"record: the run has {n_samples} samples (t_end / dt_sample + 1), {n} after discard = "
+                         f"{hist.discard}; n_blocks = {hist.n_blocks} needs at least {2 * hist.n_blocks}")
     each, extra = divmod(n, hist.n_blocks)
     sizes = np.array([each + 1] * extra + [each] * (hist.n_blocks - extra), dtype=np.int64)
     return hist.discard + np.concatenate([[0], np.cumsum(sizes)])

@@ -109,7 +109,8 @@ def switching_times(eps, t, eps_in):
     eps = np.atleast_2d(eps)
     t = array("t", t, ndim=1)
     if t.size != eps.shape[1]:
-        raise ValueError(f"t must be 1-D with one entry per sample ({eps.shape[1]}), got shape {t.shape}")
+        raise ValueError(f"eps and t: t must be 1-D with one entry per sample of eps ({eps.shape[1]}), "
+                         f"got shape {t.shape}")
     if np.any(np.diff(t) <= 0):
         raise ValueError("t must be increasing")
     ts, ss = [], []

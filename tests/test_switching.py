@@ -36,7 +36,9 @@ def test_mean_first_passage_time_of_exponential_times():
     assert abs(est.mfpt - 3.0) < 3 * est.stderr
     assert abs(est.stderr - 3.0 / np.sqrt(x.size)) < 0.05 * est.stderr
     t, p = survival_function(x)
-    assert np.all(np.diff(t) >= 0) and abs(np.interp(3.0, t, p) - np.exp(-1)) < 0.01
+    assert abs(np.interp(3.0, t, p) - np.exp(-1)) < 0.01
+    t, p = survival_function([3.0, 1.0, 2.0])  # P(T > t) at the sorted times
+    assert np.array_equal(t, [1.0, 2.0, 3.0]) and np.allclose(p, [2 / 3, 1 / 3, 0.0])
 
 
 @pytest.mark.parametrize("mu", [4.02, 5.0, 8.0])
@@ -53,7 +55,7 @@ def test_stable_asymmetry_is_the_root_of_the_paper_bracket(mu):
 def test_no_asymmetric_state_below_the_pitchfork():
     assert stable_asymmetry(SimplifiedFlux(100, 3.5)) is None
     res = gillespie.simulate(SimplifiedFlux(50, 3.5), 5.0, 0.5, rng=1)
-    assert res.switching is None and np.all(np.abs(res.eps) < 0.5)
+    assert res.switching is None and np.all(res.n[:, 0] == 25)  # the default start: N // 2
 
 
 def test_on_the_fly_events_agree_with_sampled_trajectories():

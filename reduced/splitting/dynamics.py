@@ -136,12 +136,14 @@ def option(dyn, name):
 
 
 def run(dyn, states, lo, hi, streams, what):
-    """``dyn.run_until`` as :class:`Trials`; a trial stopped by its cap raises."""
+    """``dyn.run_until`` as :class:`Trials`; a trial stopped by its cap raises (a
+    ValueError: the cap, ``max_events``, ``max_steps`` or ``max_time`` of the dynamics, is
+    too small for the passage asked for)."""
     tr = Trials(*dyn.run_until(states, lo, hi, streams))
     code = np.asarray(tr.code)
     if np.any(code < 0):
-        raise RuntimeError(f"{what}: {int(np.sum(code < 0))} trial(s) hit the step cap; "
-                           "raise max_events/max_steps or move the states closer")
+        raise ValueError(f"max_events/max_steps: {int(np.sum(code < 0))} trial(s) of the {what} hit the "
+                         "dynamics' cap per trial; raise it or move the states closer")
     return tr
 
 

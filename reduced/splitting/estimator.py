@@ -97,7 +97,7 @@ from ..switching import FirstPassage, stable_asymmetry
 from ..system import eps_of_count, nearest_count
 from ..validation import array, check_memory, check_work, flag, integer, probability, real
 from . import budget as _budget
-from .dynamics import ChainDynamics, STATE_BYTES, as_dynamics, option, run
+from .dynamics import STATE_BYTES, as_dynamics, option, run
 
 BASIN_PATHS = 10  # long basin trajectories per replica for dynamics with memory
 LAMBDA0_FRACTION = 0.05  # continuous eps: lambda_0 = A + this fraction of (B - A)
@@ -105,6 +105,7 @@ MIN_STEP = 1e-3  # continuous eps: interfaces at least this fraction of (B - A) 
 ON_B = 1e-12  # an interface this close to B is B
 LOG_MAX = 709.0  # exp() overflows double precision above ~709.78
 LOG_NO_SHIFT = 700.0  # ln T beyond which the O(t_1) shift is below T's rounding
+REPLICA_OVERHEAD = 2e5  # a replica's Python and seeding cost (~2 ms), in events' worth
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -169,7 +170,8 @@ class SplittingResult(FirstPassage):
 
 def _default_states(dyn):
     """(-eps*, +eps*): the stable asymmetric states of the dynamics' flux model; for a
-    count the symmetric pair of grid points n_A = N - n_B, n_B = nearest to eps*."""
+    count (resolution 1/N) the symmetric pair of grid points n_A = N - n_B, n_B nearest
+    to eps*."""
     model = option(dyn, "model")
     if model is None:
         raise ValueError("eps_start and eps_target are needed for dynamics without a flux model")
@@ -177,9 +179,11 @@ def _default_states(dyn):
     if e is None:
         raise ValueError("the model has no asymmetric states (monostable, e.g. mu <= 4): "
                          "give eps_start and eps_target")
-    if isinstance(dyn, ChainDynamics):
-        nB = nearest_count(dyn.N, e)
-        return eps_of_count(dyn.N - nB, dyn.N), eps_of_count(nB, dyn.N)
+    resolution = option(dyn, "resolution")
+    if resolution > 0:
+        N = round(1.0 / resolution)
+        nB = nearest_count(N, e)
+        return eps_of_count(N - nB, N), eps_of_count(nB, N)
     return -e, e
 
 
@@ -218,6 +222,7 @@ def _pilot(dyn, A, B, lam0, p_target, n_pilot, seq, max_interfaces):
     st, gen = _streams(dyn, seq)
     tr = run(dyn, dyn.initial(A, n_pilot), -math.inf, lam0, st, "pilot basin runs")
     work, runs = tr.work, n_pilot
+    _check_pilot_work(work, n_pilot)
     pool = tr.states
     lams = [lam0]
     p_est = []
@@ -228,6 +233,7 @@ def _pilot(dyn, A, B, lam0, p_target, n_pilot, seq, max_interfaces):
         starts = dyn.take(pool, gen.integers(len(pool), size=n_pilot))
         tr = run(dyn, starts, A, B, st, "pilot trials")
         work, runs = work + tr.work, runs + n_pilot
+        _check_pilot_work(work, n_pilot)
         q = np.sort(tr.max_order)[::-1][k - 1]  # reached by a fraction >= p_target
         lam = option(dyn, "snap_up")(max(q, lams[-1] + step))
         if lam >= B - ON_B or len(lams) >= max_interfaces - 1:
@@ -236,10 +242,12 @@ def _pilot(dyn, A, B, lam0, p_target, n_pilot, seq, max_interfaces):
             break
         tr = run(dyn, dyn.take(pool, gen.integers(len(pool), size=n_pilot)), A, lam, st, "pilot trials")
         work, runs = work + tr.work, runs + n_pilot
+        _check_pilot_work(work, n_pilot)
         ok = np.flatnonzero(tr.code == 1)
         if ok.size == 0:
-            raise RuntimeError(f"no pilot trial reached eps = {lam:.6g} from {lams[-1]:.6g}; "
-                               "raise n_pilot")
+            raise ValueError(f"n_pilot, p_target: none of the {n_pilot} pilot trials reached eps = {lam:.6g} "
+                             f"from {lams[-1]:.6g} (placed where a fraction p_target = {p_target:g} of the "
+                             "previous ones went); raise n_pilot or p_target")
         pool = dyn.take(tr.states, ok)
         lams.append(lam)
         p_est.append(ok.size / n_pilot)
@@ -312,16 +320,18 @@ def _replica(dyn, A, lams, n_trials, seq):
 
 
 def _replica_terms(t1_ret, logp, D):
-    """(num_r, ln P_r): num = t_1 + sum_i prod_{j<i} p_j D_i, t_1 from the return states."""
-    reach = np.concatenate([[0.0], np.cumsum(logp)[:-1]])  # ln P(reach lambda_i)
+    """(num_r, ln P_r): num = t_1 + sum_i prod_{j<i} p_j D_i, t_1 from the return states
+    (no stages when lambda_0 is B: T = t_1)."""
+    reach = np.concatenate([[0.0], np.cumsum(logp)])[: logp.size]  # ln P(reach lambda_i)
     w = np.where(np.isfinite(reach), np.exp(reach), 0.0)
     return t1_ret + float(np.sum(w * D)), float(np.sum(logp))
 
 
-def _pooled(num, logP, shift=0.0):
-    """ln T, T = mean(num) / mean(P) + shift, and the jackknife standard error of ln T.
-    ``shift`` = t_1(start) - t_1(returns), the first cycle's different basin time
-    (O(t_1), negligible unless T is small; its own noise is ignored)."""
+def _pooled(num, logP, shift=0.0, error=True):
+    """ln T, T = mean(num) / mean(P) + shift, and the jackknife standard error of ln T
+    (inf without ``error``: it costs O(R) per call, so the replica loop asks for it only
+    when it needs it). ``shift`` = t_1(start) - t_1(returns), the first cycle's different
+    basin time (O(t_1), negligible unless T is small; its own noise is ignored)."""
     num = np.asarray(num, dtype=float)
     logP = np.asarray(logP, dtype=float)
     R = num.size
@@ -336,7 +346,7 @@ def _pooled(num, logP, shift=0.0):
         return math.log(math.exp(lr) + shift)
 
     lnT = log_T(math.log(num.mean()), math.log(P.mean()))
-    if R < 2:
+    if R < 2 or not error:
         return lnT, math.inf
     sn, sp = num.sum(), P.sum()
     if np.any(sp - P <= 0.0):
@@ -374,9 +384,16 @@ def _interfaces(dyn, A, B, interfaces, lambda0, p_target, n_pilot, seq, max_inte
 
 
 def _check_replica_work(bud, per_replica, trajectories, log_var):
+    per_replica = per_replica + REPLICA_OVERHEAD
     R = bud.expected_replicas(log_var, per_replica, trajectories)
-    check_work(R * per_replica, f"splitting_mfpt with n_trials = {bud.n_trials} and about {R:.3g} replicas",
+    check_work(R * per_replica, f"n_trials = {bud.n_trials} per interface with n_replicas = {bud.n_replicas} "
+               f"(about {R:.3g} expected from the budgets)",
                "give a budget (cpu_budget, max_trajectories), fewer replicas or a looser rel_error")
+
+
+def _check_pilot_work(work, n_pilot):
+    """The pilot's cost is known only as it runs: refuse once it exceeds the work limit."""
+    check_work(work, f"the pilot of n_pilot = {n_pilot} trials per interface", "lower n_pilot or move the states")
 
 
 class _Pool:
@@ -386,14 +403,17 @@ class _Pool:
         self.nums, self.logPs, self.succ, self.t1s, self.first = [], [], [], [], []
         self.lnT, self.se = math.nan, math.inf
 
-    def add(self, t1, t1r, logp, D, s):
+    def add(self, t1, t1r, logp, D, s, error):
         num, lP = _replica_terms(t1r, logp, D)
         self.nums.append(num)
         self.logPs.append(lP)
         self.succ.append(s)
         self.t1s.append(t1)
         self.first.append(t1 - t1r)
-        self.lnT, self.se = _pooled(self.nums, self.logPs, np.mean(self.first))
+        self.update(error)
+
+    def update(self, error=True):
+        self.lnT, self.se = _pooled(self.nums, self.logPs, np.mean(self.first), error)
 
 
 def _run_replicas(dyn, A, lams, bud, root, c0, work, runs, progress):
@@ -409,7 +429,7 @@ def _run_replicas(dyn, A, lams, bud, root, c0, work, runs, progress):
             t1, t1r, logp, D, s, w, n = _replica(dyn, A, lams, bud.n_trials, root.spawn(1)[0])
             if not pool.nums:  # the first replica's work is the estimate now (fixed interfaces: the only one)
                 _check_replica_work(bud, w, n, np.sum((1.0 - s / bud.n_trials) / np.maximum(s, 1)))
-            pool.add(t1, t1r, logp, D, s)
+            pool.add(t1, t1r, logp, D, s, error=bud.rel_error is not None or bar is not None)
             work, runs = work + w, runs + n
             if bar is not None:
                 bar.update(1)
@@ -417,6 +437,7 @@ def _run_replicas(dyn, A, lams, bud, root, c0, work, runs, progress):
     finally:
         if bar is not None:
             bar.close()
+    pool.update()
     return pool, work, runs
 
 
@@ -431,10 +452,10 @@ def _result(pool, dyn, A, B, lams, bud, n_pilot, work, runs, cpu, wall, info):
     log_p = (L + math.log(np.mean(np.exp(logPs - L)))) if finite_P.size else -math.inf
     with np.errstate(divide="ignore"):
         rep = np.log(np.array(pool.nums)) - logPs
-    rate = math.exp(-lnT) if lnT > -LOG_MAX else math.inf
+    rate = math.exp(-lnT) if lnT > -LOG_MAX else math.inf  # 0 when no replica reached B (T = inf)
     return SplittingResult(
         mfpt=T, stderr=T * se if se > 0 else 0.0, count=R, work=int(work), cpu_time=cpu, wall_time=wall, seed=info,
-        log_mfpt=lnT, log_stderr=se, rate=rate, rate_stderr=rate * se if se > 0 else 0.0,
+        log_mfpt=lnT, log_stderr=se, rate=rate, rate_stderr=rate * se if rate > 0 and se > 0 else 0.0,
         eps_start=A, eps_target=B, interfaces=lams, p_cond=p_cond, log_p=float(log_p),
         t_basin=float(np.mean(pool.t1s)), n_trials=bud.n_trials, n_pilot=n_pilot, trajectories=int(runs),
         replica_log_mfpt=rep, dynamics=type(dyn).__name__)
