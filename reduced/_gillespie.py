@@ -30,7 +30,8 @@ HOLD_MAX = 1e300
 # what a replica carries from one kernel call to the next
 CARRY = np.dtype([("n", np.int64), ("t", np.float64), ("k", np.int64), ("well", np.int64),
                   ("switches", np.int64), ("events", np.int64), ("leaps", np.int64),
-                  ("clipped", np.int64), ("block", np.int64)], align=True)
+                  ("clipped", np.int64), ("block", np.int64), ("pending", np.bool_),
+                  ("t_next", np.float64), ("up_next", np.int64)], align=True)
 
 
 def new_carry(n0, n_lo, n_hi):
@@ -60,11 +61,32 @@ def ssa_jump(u, t, p_up, inv_up, inv_dn, hold):
     return t - math.log((u - off) * inv) * hold, up
 
 
+@njit(cache=True)
+def _samples(mode, r, k, n, t_new, dt_s, n_samples, out, hist, mom, bounds, b, shift, mid):
+    """Keep n at the sampling times k dt_s < t_new; returns (k, b). A function of its
+    own, called (not inlined): the recording's arrays then stay out of the event loop's
+    registers (inlined, the loop took ~10 % more instructions per event)."""
+    ts = k * dt_s
+    while k < n_samples and ts < t_new:
+        b = keep(mode, r, k, n, n, out, hist, mom, bounds, b, shift, mid)
+        k += 1
+        ts = k * dt_s
+    return k, b
+
+
 @njit(cache=True, parallel=True)
 def ssa(carry, state, p_up, inv_up, inv_dn, hold, dt_s, n_samples, n_lo, n_hi, budget,
         mode, out, hist, mom, bounds, shift, mid, sw_t, sw_w):
-    """Direct-method SSA (:func:`ssa_jump`), one uniform per event, up to ``budget``
-    events per replica. Sample k is n(k dt_s)."""
+    """Direct-method SSA (:func:`ssa_jump`), one uniform per event, about ``budget``
+    events per replica and call. Sample k is n(k dt_s).
+
+    The event loop has a single comparison per event, of the jump time with the next
+    "look" tb = min(next sampling time, next budget check): a counter of its own cost
+    ~10 % of the instructions per event (measured with cachegrind: 141 against 129).
+    Budget checks come every ``budget`` units of kernel time, in which at most about
+    ``budget`` events happen, since every scaled rate is <= 1. A chunk that ends there
+    has drawn its next jump and not made it: the jump is carried (``pending``) and made
+    first in the next call, so chunk boundaries change no number."""
     left = 0
     for r in prange(carry.shape[0]):
         c = carry[r]
@@ -72,19 +94,31 @@ def ssa(carry, state, p_up, inv_up, inv_dn, hold, dt_s, n_samples, n_lo, n_hi, b
         if k >= n_samples:
             continue
         s0, s1, s2, s3 = state[r, 0], state[r, 1], state[r, 2], state[r, 3]
+        if c.pending:  # the jump the last chunk drew and did not make
+            t = c.t_next
+            n += 2 * c.up_next - 1
+            ev += 1
+            w, nsw = enter(n, n_lo, n_hi, w, nsw, t, r, sw_t, sw_w)
+            c.pending = False
         ts = k * dt_s  # the next sampling time
-        todo = budget
-        while todo > 0:
-            todo -= 1
+        ev_stop = ev + budget
+        t_check = t + budget  # the next budget check, in kernel time
+        tb = min(ts, t_check)
+        while True:
             u, s0, s1, s2, s3 = uniform(s0, s1, s2, s3)
             t_new, up = ssa_jump(u, t, p_up[n], inv_up[n], inv_dn[n], hold[n])
-            if t_new > ts:  # the jump happens after one or more sampling times
-                while k < n_samples and ts < t_new:
-                    b = keep(mode, r, k, n, n, out, hist, mom, bounds, b, shift, mid)
-                    k += 1
+            if t_new > tb:  # past a sampling time or a budget check: rare
+                if ts < t_new:
+                    k, b = _samples(mode, r, k, n, t_new, dt_s, n_samples, out, hist, mom, bounds, b, shift, mid)
                     ts = k * dt_s
                 if k >= n_samples:
                     break
+                if t_new > t_check:
+                    if ev >= ev_stop:
+                        c.pending, c.t_next, c.up_next = True, t_new, up
+                        break
+                    t_check = t_new + budget
+                tb = min(ts, t_check)
             t = t_new
             n += 2 * up - 1
             ev += 1

@@ -100,6 +100,15 @@ def step(tab, M, x, z, dt, sq, scheme):
     return y, False
 
 
+@njit(cache=True)
+def _sample(mode, r, k, x, out, hist, edges, mom, bounds, b, shift):
+    """Keep sample k of replica r; returns its block. A function of its own, called (not
+    inlined), and between the loops over steps: the recording's arrays then stay out of
+    the step loop's registers (inlined in it, the loop took 10 % more instructions per
+    step, measured with cachegrind)."""
+    return keep(mode, r, k, x, column(edges, x) if mode == HISTOGRAM else 0, out, hist, mom, bounds, b, shift, 0.0)
+
+
 @njit(cache=True, parallel=True)
 def integrate(carry, state, tab, dt, n_steps, stride, scheme, use_dw, dW, e_in, budget,
               mode, out, hist, edges, mom, bounds, shift, sw_t, sw_w):
@@ -127,22 +136,26 @@ def integrate(carry, state, tab, dt, n_steps, stride, scheme, use_dw, dW, e_in, 
             continue
         s0, s1, s2, s3 = state[r, 0], state[r, 1], state[r, 2], state[r, 3]
         if k == 0:
-            b = keep(mode, r, 0, x, column(edges, x) if mode == HISTOGRAM else 0,
-                     out, hist, mom, bounds, b, shift, 0.0)
+            b = _sample(mode, r, 0, x, out, hist, edges, mom, bounds, b, shift)
             k = 1
         j1 = min(n_steps, j0 + budget)
-        for j in range(j0, j1):
-            if use_dw:
-                z = dW[r, j]
-            else:
-                z, s0, s1, s2, s3 = increment(scheme, sq, sq3, s0, s1, s2, s3)
-            x, hit = step(tab, M, x, z, dt, sq, scheme)
-            nref += hit
-            w, nsw = enter(x, -e_in, e_in, w, nsw, (j + 1) * dt, r, sw_t, sw_w)
-            c -= 1  # countdown to the next sample (no integer division in the loop)
+        j = j0
+        while j < j1:
+            # the steps up to the next sample (c of them) or the chunk's end, with no
+            # sampling code in the loop
+            j2 = min(j + c, j1)
+            for i in range(j, j2):
+                if use_dw:
+                    z = dW[r, i]
+                else:
+                    z, s0, s1, s2, s3 = increment(scheme, sq, sq3, s0, s1, s2, s3)
+                x, hit = step(tab, M, x, z, dt, sq, scheme)
+                nref += hit
+                w, nsw = enter(x, -e_in, e_in, w, nsw, (i + 1) * dt, r, sw_t, sw_w)
+            c -= j2 - j  # countdown to the next sample
+            j = j2
             if c == 0:
-                b = keep(mode, r, k, x, column(edges, x) if mode == HISTOGRAM else 0,
-                         out, hist, mom, bounds, b, shift, 0.0)
+                b = _sample(mode, r, k, x, out, hist, edges, mom, bounds, b, shift)
                 if not abs(x) <= 0.5:  # past the far wall: an unstable step (simulate raises)
                     esc += 1
                 k += 1

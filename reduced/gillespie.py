@@ -157,6 +157,8 @@ class TauLeap:
         self.tau, self.exact = leap_lengths(tabs, tau_error)
 
     def rate(self):
+        """Kernel iterations per unit of scaled time, per state: events where steps are
+        exact, leaps elsewhere."""
         with np.errstate(divide="ignore"):
             return np.where(self.exact, self.tabs.a_dn + self.tabs.a_up, 1.0 / np.where(self.exact, 1.0, self.tau))
 
@@ -222,7 +224,8 @@ class ChainResult:
 
     @property
     def n(self):
-        """n_left = N (eps + 1/2) at the sampling times, as integers (None without samples)."""
+        """n_left = N (eps + 1/2) at the sampling times, as integers (None without samples);
+        rounding inverts ``system.eps_of_count`` exactly."""
         return None if self.eps is None else np.rint((self.eps + 0.5) * self.N).astype(np.int64)
 
 
@@ -239,7 +242,7 @@ def _start_counts(n0, model, N, n_replicas):
     return np.broadcast_to(a, (n_replicas,)).copy()
 
 
-def _expected_events(model, kernel, tabs, n0, t_end_s):
+def _expected_events(model, kernel, n0, t_end_s):
     """Kernel iterations per replica, about: t_end times the larger of the start states'
     rate and the stationary mean rate (from ``exact.log_stationary_distribution``; the
     largest rate where that cannot be computed)."""
@@ -323,7 +326,7 @@ def simulate(model, t_end, dt_sample, *, n_replicas=1, n0=None, rng=None, method
     if not (math.isfinite(t_end_s) and t_end_s < _gillespie.HOLD_MAX):
         raise ValueError(f"t_end * R_max = {t_end_s:g} exceeds the double range; shorten t_end")
     kernel = METHODS[method](tabs, tau_error)
-    per_replica = _expected_events(model, kernel, tabs, n0, t_end_s) + n_samples + _replicas.REPLICA_WORK
+    per_replica = _expected_events(model, kernel, n0, t_end_s) + n_samples + _replicas.REPLICA_WORK
     check_work(n_replicas * per_replica, f"t_end = {t_end:g} at dt_sample = {dt_sample:g} with n_replicas = "
                f"{n_replicas}", "shorten t_end or use fewer replicas")
 

@@ -37,7 +37,7 @@ def test_chunk_boundaries_change_no_number(monkeypatch):
     of the uncut run: the carried state is the whole state."""
     ref = _runs()
     monkeypatch.setattr(_replicas, "CHUNK", 1)
-    monkeypatch.setattr(_replicas, "MIN_CHUNK", 97)  # odd: boundaries fall anywhere
+    monkeypatch.setattr(_replicas, "MIN_CHUNK", 7)  # odd: boundaries fall anywhere
     cut = _runs()
     for i, (a, b) in enumerate(zip(ref, cut)):
         if a.eps is not None:
