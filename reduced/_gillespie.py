@@ -21,7 +21,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ._recording import keep
+from ._recording import HISTOGRAM, SAMPLES, keep
 from ._rng import poisson, uniform
 from ._switching import enter, initial_states
 
@@ -61,73 +61,92 @@ def ssa_jump(u, t, p_up, inv_up, inv_dn, hold):
     return t - math.log((u - off) * inv) * hold, up
 
 
-@njit(cache=True)
-def _samples(mode, r, k, n, t_new, dt_s, n_samples, out, hist, mom, bounds, b, shift, mid):
-    """Keep n at the sampling times k dt_s < t_new; returns (k, b). A function of its
-    own, called (not inlined): the recording's arrays then stay out of the event loop's
-    registers (inlined, the loop took ~10 % more instructions per event)."""
-    ts = k * dt_s
-    while k < n_samples and ts < t_new:
-        b = keep(mode, r, k, n, n, out, hist, mom, bounds, b, shift, mid)
-        k += 1
-        ts = k * dt_s
-    return k, b
-
-
 @njit(cache=True, parallel=True)
 def ssa(carry, state, p_up, inv_up, inv_dn, hold, dt_s, n_samples, n_lo, n_hi, budget,
         mode, out, hist, mom, bounds, shift, mid, sw_t, sw_w):
     """Direct-method SSA (:func:`ssa_jump`), one uniform per event, about ``budget``
-    events per replica and call. Sample k is n(k dt_s).
-
-    The event loop has a single comparison per event, of the jump time with the next
-    "look" tb = min(next sampling time, next budget check): a counter of its own cost
-    ~10 % of the instructions per event (measured with cachegrind: 141 against 129).
-    Budget checks come every ``budget`` units of kernel time, in which at most about
-    ``budget`` events happen, since every scaled rate is <= 1. A chunk that ends there
-    has drawn its next jump and not made it: the jump is carried (``pending``) and made
-    first in the next call, so chunk boundaries change no number."""
+    events per replica and call (:func:`_ssa_chunk`). Sample k is n(k dt_s)."""
     left = 0
     for r in prange(carry.shape[0]):
-        c = carry[r]
-        n, t, k, w, nsw, ev, b = c.n, c.t, c.k, c.well, c.switches, c.events, c.block
-        if k >= n_samples:
-            continue
-        s0, s1, s2, s3 = state[r, 0], state[r, 1], state[r, 2], state[r, 3]
-        if c.pending:  # the jump the last chunk drew and did not make
-            t = c.t_next
-            n += 2 * c.up_next - 1
-            ev += 1
-            w, nsw = enter(n, n_lo, n_hi, w, nsw, t, r, sw_t, sw_w)
-            c.pending = False
-        ts = k * dt_s  # the next sampling time
-        ev_stop = ev + budget
-        t_check = t + budget  # the next budget check, in kernel time
-        tb = min(ts, t_check)
-        while True:
-            u, s0, s1, s2, s3 = uniform(s0, s1, s2, s3)
-            t_new, up = ssa_jump(u, t, p_up[n], inv_up[n], inv_dn[n], hold[n])
-            if t_new > tb:  # past a sampling time or a budget check: rare
-                if ts < t_new:
-                    k, b = _samples(mode, r, k, n, t_new, dt_s, n_samples, out, hist, mom, bounds, b, shift, mid)
-                    ts = k * dt_s
-                if k >= n_samples:
-                    break
-                if t_new > t_check:
-                    if ev >= ev_stop:
-                        c.pending, c.t_next, c.up_next = True, t_new, up
-                        break
-                    t_check = t_new + budget
-                tb = min(ts, t_check)
-            t = t_new
-            n += 2 * up - 1
-            ev += 1
-            w, nsw = enter(n, n_lo, n_hi, w, nsw, t, r, sw_t, sw_w)
-        c.n, c.t, c.k, c.well, c.switches, c.events, c.block = n, t, k, w, nsw, ev, b
-        state[r, 0], state[r, 1], state[r, 2], state[r, 3] = s0, s1, s2, s3
-        if k < n_samples:
-            left += 1
+        if mode == SAMPLES:
+            left += _ssa_samples(r, carry, state, p_up, inv_up, inv_dn, hold, dt_s, n_samples, n_lo, n_hi, budget,
+                                 out, hist, mom, bounds, shift, mid, sw_t, sw_w)
+        else:
+            left += _ssa_histogram(r, carry, state, p_up, inv_up, inv_dn, hold, dt_s, n_samples, n_lo, n_hi,
+                                   budget, out, hist, mom, bounds, shift, mid, sw_t, sw_w)
     return left
+
+
+# One compiled replica loop per recording mode, without reference counting (numba's
+# _nrt=False: a chunk allocates nothing; with it on, SSA lost ~25 % per event): the mode is
+# then a constant, and the other mode's code and arrays leave the event loop (with the
+# mode a variable, the loop took 141 instead of 125 instructions per event, measured with
+# cachegrind; a called helper for the samples instead cost a fifth of the speed when
+# samples are dense).
+@njit(cache=True, _nrt=False)
+def _ssa_samples(r, carry, state, p_up, inv_up, inv_dn, hold, dt_s, n_samples, n_lo, n_hi, budget,
+                 out, hist, mom, bounds, shift, mid, sw_t, sw_w):
+    return _ssa_chunk(r, SAMPLES, carry, state, p_up, inv_up, inv_dn, hold, dt_s, n_samples, n_lo, n_hi, budget,
+                      out, hist, mom, bounds, shift, mid, sw_t, sw_w)
+
+
+@njit(cache=True, _nrt=False)
+def _ssa_histogram(r, carry, state, p_up, inv_up, inv_dn, hold, dt_s, n_samples, n_lo, n_hi, budget,
+                   out, hist, mom, bounds, shift, mid, sw_t, sw_w):
+    return _ssa_chunk(r, HISTOGRAM, carry, state, p_up, inv_up, inv_dn, hold, dt_s, n_samples, n_lo, n_hi, budget,
+                      out, hist, mom, bounds, shift, mid, sw_t, sw_w)
+
+
+@njit(inline="always")
+def _ssa_chunk(r, mode, carry, state, p_up, inv_up, inv_dn, hold, dt_s, n_samples, n_lo, n_hi, budget,
+               out, hist, mom, bounds, shift, mid, sw_t, sw_w):
+    """One replica's chunk; returns 1 if it is not finished.
+
+    The event loop has a single comparison per event, of the jump time with the next
+    "look" tb = min(next sampling time, next budget check) (a counter of its own cost
+    ~10 % of the instructions per event: 141 against 129). Budget checks come every
+    ``budget`` units of kernel time, in which at most about ``budget`` events happen,
+    since every scaled rate is <= 1. A chunk that ends there has drawn its next jump and
+    not made it: the jump is carried (``pending``) and made first in the next call, so
+    chunk boundaries change no number."""
+    c = carry[r]
+    n, t, k, w, nsw, ev, b = c.n, c.t, c.k, c.well, c.switches, c.events, c.block
+    if k >= n_samples:
+        return 0
+    s0, s1, s2, s3 = state[r, 0], state[r, 1], state[r, 2], state[r, 3]
+    if c.pending:  # the jump the last chunk drew and did not make
+        t = c.t_next
+        n += 2 * c.up_next - 1
+        ev += 1
+        w, nsw = enter(n, n_lo, n_hi, w, nsw, t, r, sw_t, sw_w)
+        c.pending = False
+    ts = k * dt_s  # the next sampling time
+    ev_stop = ev + budget
+    t_check = t + budget  # the next budget check, in kernel time
+    tb = min(ts, t_check)
+    while True:
+        u, s0, s1, s2, s3 = uniform(s0, s1, s2, s3)
+        t_new, up = ssa_jump(u, t, p_up[n], inv_up[n], inv_dn[n], hold[n])
+        if t_new > tb:  # past a sampling time or a budget check: rare
+            while k < n_samples and ts < t_new:
+                b = keep(mode, r, k, n, n, out, hist, mom, bounds, b, shift, mid)
+                k += 1
+                ts = k * dt_s
+            if k >= n_samples:
+                break
+            if t_new > t_check:
+                if ev >= ev_stop:
+                    c.pending, c.t_next, c.up_next = True, t_new, up
+                    break
+                t_check = t_new + budget
+            tb = min(ts, t_check)
+        t = t_new
+        n += 2 * up - 1
+        ev += 1
+        w, nsw = enter(n, n_lo, n_hi, w, nsw, t, r, sw_t, sw_w)
+    c.n, c.t, c.k, c.well, c.switches, c.events, c.block = n, t, k, w, nsw, ev, b
+    state[r, 0], state[r, 1], state[r, 2], state[r, 3] = s0, s1, s2, s3
+    return 1 if k < n_samples else 0
 
 
 @njit(cache=True, parallel=True)
@@ -141,57 +160,82 @@ def tau_leap(carry, state, a_dn, a_up, tau, exact, p_up, hold, N, dt_s, n_sample
     [0, N] are clipped (counted in ``clipped``)."""
     left = 0
     for r in prange(carry.shape[0]):
-        c = carry[r]
-        n, t, k, w, nsw, b = c.n, c.t, c.k, c.well, c.switches, c.block
-        ev, n_leaps, n_clipped = c.events, c.leaps, c.clipped
-        if k >= n_samples:
-            continue
-        s0, s1, s2, s3 = state[r, 0], state[r, 1], state[r, 2], state[r, 3]
-        if k == 0:
-            b = keep(mode, r, 0, n, n, out, hist, mom, bounds, b, shift, mid)
-            k = 1
-        ts = k * dt_s
-        todo = budget
-        while k < n_samples and todo > 0:
-            todo -= 1
-            if exact[n]:
-                u, s0, s1, s2, s3 = uniform(s0, s1, s2, s3)
-                v, s0, s1, s2, s3 = uniform(s0, s1, s2, s3)
-                t_new = t - math.log(v) * hold[n]
-                while k < n_samples and ts < t_new:
-                    b = keep(mode, r, k, n, n, out, hist, mom, bounds, b, shift, mid)
-                    k += 1
-                    ts = k * dt_s
-                if k >= n_samples:
-                    break
-                n += 1 if u < p_up[n] else -1
-                ev += 1
-                t = t_new
-            else:
-                h = tau[n]
-                land = False
-                if t + h >= ts:
-                    h = ts - t
-                    land = True
-                ku, s0, s1, s2, s3 = poisson(a_up[n] * h, s0, s1, s2, s3)
-                kd, s0, s1, s2, s3 = poisson(a_dn[n] * h, s0, s1, s2, s3)
-                ev += ku + kd
-                n_leaps += 1
-                n += ku - kd
-                if n < 0 or n > N:
-                    n_clipped += 1
-                    n = 0 if n < 0 else N
-                if land:
-                    t = ts
-                    b = keep(mode, r, k, n, n, out, hist, mom, bounds, b, shift, mid)
-                    k += 1
-                    ts = k * dt_s
-                else:
-                    t += h
-            w, nsw = enter(n, n_lo, n_hi, w, nsw, t, r, sw_t, sw_w)
-        c.n, c.t, c.k, c.well, c.switches, c.block = n, t, k, w, nsw, b
-        c.events, c.leaps, c.clipped = ev, n_leaps, n_clipped
-        state[r, 0], state[r, 1], state[r, 2], state[r, 3] = s0, s1, s2, s3
-        if k < n_samples:
-            left += 1
+        if mode == SAMPLES:
+            left += _tau_samples(r, carry, state, a_dn, a_up, tau, exact, p_up, hold, N, dt_s, n_samples, n_lo, n_hi,
+                                 budget, out, hist, mom, bounds, shift, mid, sw_t, sw_w)
+        else:
+            left += _tau_histogram(r, carry, state, a_dn, a_up, tau, exact, p_up, hold, N, dt_s, n_samples, n_lo,
+                                   n_hi, budget, out, hist, mom, bounds, shift, mid, sw_t, sw_w)
     return left
+
+
+@njit(cache=True, _nrt=False)
+def _tau_samples(r, carry, state, a_dn, a_up, tau, exact, p_up, hold, N, dt_s, n_samples, n_lo, n_hi, budget,
+                 out, hist, mom, bounds, shift, mid, sw_t, sw_w):
+    return _tau_chunk(r, SAMPLES, carry, state, a_dn, a_up, tau, exact, p_up, hold, N, dt_s, n_samples, n_lo, n_hi,
+                      budget, out, hist, mom, bounds, shift, mid, sw_t, sw_w)
+
+
+@njit(cache=True, _nrt=False)
+def _tau_histogram(r, carry, state, a_dn, a_up, tau, exact, p_up, hold, N, dt_s, n_samples, n_lo, n_hi, budget,
+                   out, hist, mom, bounds, shift, mid, sw_t, sw_w):
+    return _tau_chunk(r, HISTOGRAM, carry, state, a_dn, a_up, tau, exact, p_up, hold, N, dt_s, n_samples, n_lo,
+                      n_hi, budget, out, hist, mom, bounds, shift, mid, sw_t, sw_w)
+
+
+@njit(inline="always")
+def _tau_chunk(r, mode, carry, state, a_dn, a_up, tau, exact, p_up, hold, N, dt_s, n_samples, n_lo, n_hi, budget,
+               out, hist, mom, bounds, shift, mid, sw_t, sw_w):
+    """One replica's chunk of :func:`tau_leap`; returns 1 if it is not finished."""
+    c = carry[r]
+    n, t, k, w, nsw, b = c.n, c.t, c.k, c.well, c.switches, c.block
+    ev, n_leaps, n_clipped = c.events, c.leaps, c.clipped
+    if k >= n_samples:
+        return 0
+    s0, s1, s2, s3 = state[r, 0], state[r, 1], state[r, 2], state[r, 3]
+    if k == 0:
+        b = keep(mode, r, 0, n, n, out, hist, mom, bounds, b, shift, mid)
+        k = 1
+    ts = k * dt_s
+    todo = budget
+    while k < n_samples and todo > 0:
+        todo -= 1
+        if exact[n]:
+            u, s0, s1, s2, s3 = uniform(s0, s1, s2, s3)
+            v, s0, s1, s2, s3 = uniform(s0, s1, s2, s3)
+            t_new = t - math.log(v) * hold[n]
+            while k < n_samples and ts < t_new:
+                b = keep(mode, r, k, n, n, out, hist, mom, bounds, b, shift, mid)
+                k += 1
+                ts = k * dt_s
+            if k >= n_samples:
+                break
+            n += 1 if u < p_up[n] else -1
+            ev += 1
+            t = t_new
+        else:
+            h = tau[n]
+            land = False
+            if t + h >= ts:
+                h = ts - t
+                land = True
+            ku, s0, s1, s2, s3 = poisson(a_up[n] * h, s0, s1, s2, s3)
+            kd, s0, s1, s2, s3 = poisson(a_dn[n] * h, s0, s1, s2, s3)
+            ev += ku + kd
+            n_leaps += 1
+            n += ku - kd
+            if n < 0 or n > N:
+                n_clipped += 1
+                n = 0 if n < 0 else N
+            if land:
+                t = ts
+                b = keep(mode, r, k, n, n, out, hist, mom, bounds, b, shift, mid)
+                k += 1
+                ts = k * dt_s
+            else:
+                t += h
+        w, nsw = enter(n, n_lo, n_hi, w, nsw, t, r, sw_t, sw_w)
+    c.n, c.t, c.k, c.well, c.switches, c.block = n, t, k, w, nsw, b
+    c.events, c.leaps, c.clipped = ev, n_leaps, n_clipped
+    state[r, 0], state[r, 1], state[r, 2], state[r, 3] = s0, s1, s2, s3
+    return 1 if k < n_samples else 0

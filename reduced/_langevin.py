@@ -18,7 +18,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ._recording import HISTOGRAM, column, keep
+from ._recording import HISTOGRAM, SAMPLES, column, keep
 from ._rng import ZIG_X, ZIG_F, normal, three_point
 from ._switching import enter, initial_states
 
@@ -100,15 +100,6 @@ def step(tab, M, x, z, dt, sq, scheme):
     return y, False
 
 
-@njit(cache=True)
-def _sample(mode, r, k, x, out, hist, edges, mom, bounds, b, shift):
-    """Keep sample k of replica r; returns its block. A function of its own, called (not
-    inlined), and between the loops over steps: the recording's arrays then stay out of
-    the step loop's registers (inlined in it, the loop took 10 % more instructions per
-    step, measured with cachegrind)."""
-    return keep(mode, r, k, x, column(edges, x) if mode == HISTOGRAM else 0, out, hist, mom, bounds, b, shift, 0.0)
-
-
 @njit(cache=True, parallel=True)
 def integrate(carry, state, tab, dt, n_steps, stride, scheme, use_dw, dW, e_in, budget,
               mode, out, hist, edges, mom, bounds, shift, sw_t, sw_w):
@@ -124,45 +115,75 @@ def integrate(carry, state, tab, dt, n_steps, stride, scheme, use_dw, dW, e_in, 
     with three-point increments dW in {-1, 0, 1} sqrt(3 dt) (probabilities 1/6, 2/3,
     1/6; they match the Gaussian moments to the order the scheme needs) unless use_dw.
     """
+    left = 0
+    for r in prange(carry.shape[0]):
+        if mode == SAMPLES:
+            left += _samples_chunk(r, carry, state, tab, dt, n_steps, stride, scheme, use_dw, dW, e_in, budget,
+                                   out, hist, edges, mom, bounds, shift, sw_t, sw_w)
+        else:
+            left += _histogram_chunk(r, carry, state, tab, dt, n_steps, stride, scheme, use_dw, dW, e_in, budget,
+                                     out, hist, edges, mom, bounds, shift, sw_t, sw_w)
+    return left
+
+
+# One compiled replica loop per recording mode, without reference counting (numba's
+# _nrt=False: a chunk allocates nothing; with it on, EM lost ~20 % per step): the mode is
+# then a constant and the other mode's arrays leave the step loop (measured with
+# cachegrind: with the mode a variable and the sample kept inside the step loop, EM took
+# 174 instead of 158 instructions per step).
+@njit(cache=True, _nrt=False)
+def _samples_chunk(r, carry, state, tab, dt, n_steps, stride, scheme, use_dw, dW, e_in, budget,
+                   out, hist, edges, mom, bounds, shift, sw_t, sw_w):
+    return _chunk(r, SAMPLES, carry, state, tab, dt, n_steps, stride, scheme, use_dw, dW, e_in, budget,
+                  out, hist, edges, mom, bounds, shift, sw_t, sw_w)
+
+
+@njit(cache=True, _nrt=False)
+def _histogram_chunk(r, carry, state, tab, dt, n_steps, stride, scheme, use_dw, dW, e_in, budget,
+                     out, hist, edges, mom, bounds, shift, sw_t, sw_w):
+    return _chunk(r, HISTOGRAM, carry, state, tab, dt, n_steps, stride, scheme, use_dw, dW, e_in, budget,
+                  out, hist, edges, mom, bounds, shift, sw_t, sw_w)
+
+
+@njit(inline="always")
+def _chunk(r, mode, carry, state, tab, dt, n_steps, stride, scheme, use_dw, dW, e_in, budget,
+           out, hist, edges, mom, bounds, shift, sw_t, sw_w):
+    """One replica's chunk of :func:`integrate`; returns 1 if it is not finished. The
+    steps between two samples run in a loop of their own, with no sampling code in it."""
     M = tab.shape[0] - 1
     sq = math.sqrt(dt)
     sq3 = math.sqrt(3.0 * dt)
-    left = 0
-    for r in prange(carry.shape[0]):
-        cr = carry[r]
-        x, j0, k, c, w, nsw, nref, b = cr.x, cr.j, cr.k, cr.countdown, cr.well, cr.switches, cr.reflections, cr.block
-        esc = cr.escaped
-        if j0 >= n_steps:
-            continue
-        s0, s1, s2, s3 = state[r, 0], state[r, 1], state[r, 2], state[r, 3]
-        if k == 0:
-            b = _sample(mode, r, 0, x, out, hist, edges, mom, bounds, b, shift)
-            k = 1
-        j1 = min(n_steps, j0 + budget)
-        j = j0
-        while j < j1:
-            # the steps up to the next sample (c of them) or the chunk's end, with no
-            # sampling code in the loop
-            j2 = min(j + c, j1)
-            for i in range(j, j2):
-                if use_dw:
-                    z = dW[r, i]
-                else:
-                    z, s0, s1, s2, s3 = increment(scheme, sq, sq3, s0, s1, s2, s3)
-                x, hit = step(tab, M, x, z, dt, sq, scheme)
-                nref += hit
-                w, nsw = enter(x, -e_in, e_in, w, nsw, (i + 1) * dt, r, sw_t, sw_w)
-            c -= j2 - j  # countdown to the next sample
-            j = j2
-            if c == 0:
-                b = _sample(mode, r, k, x, out, hist, edges, mom, bounds, b, shift)
-                if not abs(x) <= 0.5:  # past the far wall: an unstable step (simulate raises)
-                    esc += 1
-                k += 1
-                c = stride
-        cr.x, cr.j, cr.k, cr.countdown, cr.well, cr.switches, cr.reflections, cr.block = x, j1, k, c, w, nsw, nref, b
-        cr.escaped = esc
-        state[r, 0], state[r, 1], state[r, 2], state[r, 3] = s0, s1, s2, s3
-        if j1 < n_steps:
-            left += 1
-    return left
+    cr = carry[r]
+    x, j0, k, c, w, nsw, nref, b = cr.x, cr.j, cr.k, cr.countdown, cr.well, cr.switches, cr.reflections, cr.block
+    esc = cr.escaped
+    if j0 >= n_steps:
+        return 0
+    s0, s1, s2, s3 = state[r, 0], state[r, 1], state[r, 2], state[r, 3]
+    if k == 0:
+        b = keep(mode, r, 0, x, column(edges, x) if mode == HISTOGRAM else 0, out, hist, mom, bounds, b, shift, 0.0)
+        k = 1
+    j1 = min(n_steps, j0 + budget)
+    j = j0
+    while j < j1:
+        j2 = min(j + c, j1)  # the steps up to the next sample (c of them) or the chunk's end
+        for i in range(j, j2):
+            if use_dw:
+                z = dW[r, i]
+            else:
+                z, s0, s1, s2, s3 = increment(scheme, sq, sq3, s0, s1, s2, s3)
+            x, hit = step(tab, M, x, z, dt, sq, scheme)
+            nref += hit
+            w, nsw = enter(x, -e_in, e_in, w, nsw, (i + 1) * dt, r, sw_t, sw_w)
+        c -= j2 - j  # countdown to the next sample
+        j = j2
+        if c == 0:
+            b = keep(mode, r, k, x, column(edges, x) if mode == HISTOGRAM else 0, out, hist, mom, bounds, b, shift,
+                     0.0)
+            if not abs(x) <= 0.5:  # past the far wall: an unstable step (simulate raises)
+                esc += 1
+            k += 1
+            c = stride
+    cr.x, cr.j, cr.k, cr.countdown, cr.well, cr.switches, cr.reflections, cr.block = x, j1, k, c, w, nsw, nref, b
+    cr.escaped = esc
+    state[r, 0], state[r, 1], state[r, 2], state[r, 3] = s0, s1, s2, s3
+    return 1 if j1 < n_steps else 0

@@ -1,9 +1,10 @@
-"""Splitting (forward flux sampling) estimates of the mean first-passage time between
-the two asymmetric states, far beyond direct simulation.
+"""The splitting estimator: forward flux sampling of the mean first-passage time between
+the two asymmetric states, far beyond direct simulation (docs/physics.md, 'Forward flux
+sampling').
 
 Above the pitchfork the demon switches between eps ~ -eps* and +eps* (paper, Fig. 4)
-at a rate that falls like exp(-N dS) (docs/physics.md, 'Forward flux sampling'): for the simplified model at
-mu = 6, N = 200 the mean first-passage time is ~1e20 time units. This module estimates
+at a rate that falls like exp(-N dS): for the simplified model at mu = 6, N = 200 the
+mean first-passage time is ~1e20 time units. This module estimates
 it, with an honest standard error, for any dynamics that can be advanced until its
 order parameter eps leaves an interval, copied, and read as eps.
 
