@@ -26,6 +26,7 @@ N_LANES = 64  # random streams per batch; fixed, so results do not depend on thr
 PARALLEL_WORK = 200_000  # expected events/steps in a batch above which lanes go parallel
 CHUNK = 2**24  # events or steps per kernel call over all lanes: 0.1-0.5 s on one core
 STATE_BYTES = 64  # per trial: start and end state, duration, code, maximum, work
+LOG_WORK_CAP = 700.0  # ln of expected work is capped here: far beyond any work limit, below exp overflow
 
 
 class Trials(NamedTuple):
@@ -240,7 +241,7 @@ class ChainDynamics(Dynamics):
             rate = float(np.sum(np.exp(log_stationary_distribution(self.model)) * self._rate)) * self._scale
         except (ValueError, FloatingPointError):
             return None
-        return math.exp(min(lt + math.log(rate), 700.0))  # 700: far beyond any work limit, below overflow
+        return math.exp(min(lt + math.log(rate), LOG_WORK_CAP))
 
     def run_until(self, states, lo, hi, streams):
         N = self.N
@@ -320,7 +321,7 @@ class LangevinDynamics(Dynamics):
             lt = log_fp_mfpt(self.model, eps_start, eps_target)
         except (ValueError, FloatingPointError):
             return None
-        return math.exp(min(lt - math.log(self.dt), 700.0))
+        return math.exp(min(lt - math.log(self.dt), LOG_WORK_CAP))
 
     def run_until(self, states, lo, hi, streams):
         m = len(states)
