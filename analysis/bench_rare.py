@@ -23,13 +23,14 @@ import numpy as np
 from reduced import exact, gillespie, splitting
 from reduced.models import SimplifiedFlux
 from reduced.switching import stable_asymmetry
+from reduced.system import nearest_count
 
 MU = 6.0
 TARGETS = (6, 12, 20)
 
 
 def _states(m):
-    nB = int(round(m.N * (0.5 + stable_asymmetry(m))))
+    nB = nearest_count(m.N, stable_asymmetry(m))
     return m.N - nB, nB
 
 
