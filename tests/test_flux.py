@@ -4,13 +4,13 @@ import numpy as np
 import pytest
 
 from reduced import System
-from reduced import _cache
+from reduced import cache as disk_cache
 from reduced.flux import HydroFlux, flux_table, log_slit_flux, slit_flux
 from reduced.hydro import solve_profile
 
 
 def _constant_T_flux(s, nbar_side, nbar, h):
-    """C Nbar_side^2 exp(-mu (Nbar_side/Nbar)^2) from the raw parameters (NOTES.md)."""
+    """C Nbar_side^2 exp(-mu (Nbar_side/Nbar)^2) from the raw parameters (docs/physics.md, 'The slit flux')."""
     D = 4 * math.sqrt(math.pi) * s.r * (1 - s.e)
     C = s.S * s.g * D / (2 * math.sqrt(2 * math.pi) * s.v_b)
     mu = 4 * math.pi * s.g * h * s.r**2 * (1 - s.e) ** 2 * nbar**2 / s.v_b**2
@@ -21,7 +21,7 @@ def _constant_T_flux(s, nbar_side, nbar, h):
 def test_constant_temperature_flux_is_the_closed_form(e, h):
     s = System(e=e, S=0.07)
     nb = np.array([3.0, 50.0, 112.5, 225.0])
-    np.testing.assert_allclose(slit_flux(s, nb, h, theory="constant-T"),
+    np.testing.assert_allclose(slit_flux(s, nb, h, theory="simplified"),
                                _constant_T_flux(s, nb, 225.0, h), rtol=1e-12)
 
 
@@ -76,7 +76,7 @@ def test_table_is_cached_and_a_corrupt_entry_is_recomputed(tmp_path):
     third = flux_table(s, nb, 0.5, cache=tmp_path)
     assert not third.from_cache
     np.testing.assert_array_equal(third.log_flux, first.log_flux)
-    assert _cache.load("flux", first.key, tmp_path) is not None
+    assert disk_cache.load("flux", first.key, tmp_path) is not None
 
 
 def test_hydro_flux_model_rates():
