@@ -349,7 +349,8 @@ def _result(method, N, seed, carry, rec, hist, sw, eps_in, scale, dt_sample, n_s
     _, out, h, mom, bounds, shift, mid = rec
     summary = None
     if hist is not None:
-        edges = eps_of_count(np.arange(N + 2) - 0.5, N)  # half way between the counts
+        # half way between the counts (not counts, so not through eps_of_count)
+        edges = (np.arange(N + 2) - 0.5) / N - 0.5
         summary = recording.summary_from_kernel(h, mom, bounds, edges=edges, scale=N, shift=shift, mid=mid,
                                                 dt_sample=dt_sample, n_samples=n_samples,
                                                 discard=hist.discard, outside=False)

@@ -339,7 +339,9 @@ def check_step(model, dt, n_grid):
       do not approximate the SDE (Euler-Maruyama is unstable for |a'| dt > 2 and its
       stationary variance is off by 1/(1 - |a'| dt / 2) below);
     - a drift table coarser than the well: an interval 1/n_grid wider than the
-      linear-noise std 1/sqrt(N s) (at large mu and N the well is a few 1e-6 wide).
+      linear-noise std 1/sqrt(N s) (at large mu and N the well is a few 1e-6 wide);
+      not for a well at the wall (``at_wall``: closer to it than double precision
+      resolves), where the reflection holds the path at eps = +-1/2 for any table.
 
     |a'(eps*)| = F(n_left*) s / N with s the fixed point's stiffness
     (``reduced.exact.FixedPoint``)."""
@@ -353,7 +355,7 @@ def check_step(model, dt, n_grid):
                                  f"stable state eps = {p.eps:.4g}: the integrators need dt * |a'| <= 1 "
                                  "(use dt well below it; the bias grows like |a'| dt)")
             sd = 1.0 / math.sqrt(N * p.stiffness)
-            if 1.0 / n_grid > sd:
+            if 1.0 / n_grid > sd and not p.at_wall:
                 raise ValueError(f"n_grid = {n_grid} is too coarse for the stable state eps = {p.eps:.6g}: its "
                                  f"width (std {sd:.3g}) is below the table interval {1.0 / n_grid:.3g}; "
                                  f"use n_grid >= {2 ** math.ceil(math.log2(2.0 / sd))}")

@@ -171,13 +171,10 @@ def test_the_memory_a_call_implies_is_refused_before_allocation():
     assert time.perf_counter() - t0 < 5.0  # refused, not attempted (SeedSequence.spawn of 1e9 takes minutes)
 
 
-def test_a_stable_state_at_the_wall_is_the_default_start(monkeypatch):
+def test_a_stable_state_at_the_wall_is_the_default_start():
     """At mu = 200 the stable state is the wall n_left = N (its exit rate F(N) = N^2 e^-200
     is zero for any run); the default starts are N and eps = 1/2, and the runs stay."""
     m = SimplifiedFlux(30, 200.0)
-    for mod in (gillespie, langevin):
-        monkeypatch.setattr(mod, "stable_asymmetry", lambda model: 0.5)
-    monkeypatch.setattr(_replicas, "hysteresis_threshold", lambda model: 0.25)
     r = gillespie.simulate(m, 100.0, 1.0, n_replicas=2, rng=1, progress=False)
     assert np.all(r.n == 30) and np.all(r.events == 0) and r.switching.eps_in == 0.25
     lv = langevin.simulate(m, 1.0, 1e-3, 0.1, n_replicas=2, rng=1, progress=False)
