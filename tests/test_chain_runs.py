@@ -14,10 +14,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from reduced import _replicas, gillespie, langevin, recording, splitting
+from reduced import _replicas, exact, gillespie, langevin, recording, splitting
 from reduced.estimators import batch_means
 from reduced.models import SimplifiedFlux
 from reduced.splitting import dynamics as sdyn
+from reduced.system import count_at_least, count_at_most
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -245,3 +246,36 @@ def test_a_duck_typed_dynamics_returning_a_tuple_is_enough():
     b = splitting.splitting_mfpt(Duck(), n_trials=100, n_replicas=3, rng=5, progress=False)
     assert a.log_mfpt == b.log_mfpt and np.array_equal(a.interfaces, b.interfaces)
     assert a.dynamics == "ChainDynamics" and b.dynamics == "Duck"
+
+
+def test_a_duck_typed_dynamics_may_omit_the_optional_methods():
+    """Only the five required methods: the optional ones (snap_up, expected_work, ...)
+    take the defaults of Dynamics. direct_mfpt then gives the chain adapter's numbers bit
+    for bit (expected_work only guards the call), and splitting_mfpt on continuous
+    interfaces the exact chain's mean first-passage time within 4 standard errors."""
+    m = SimplifiedFlux(30, 6.0)
+    inner = sdyn.ChainDynamics(m)
+
+    class Minimal:
+        def initial(self, eps, size):
+            return inner.initial(eps, size)
+
+        def order(self, states):
+            return inner.order(states)
+
+        def take(self, states, idx):
+            return inner.take(states, idx)
+
+        def streams(self, seq):
+            return inner.streams(seq)
+
+        def run_until(self, states, lo, hi, streams):
+            return tuple(inner.run_until(states, lo, hi, streams))
+
+    A, B = -0.3, 0.3
+    a = splitting.direct_mfpt(inner, A, B, n_runs=50, rng=3)
+    b = splitting.direct_mfpt(Minimal(), A, B, n_runs=50, rng=3)
+    assert a.mfpt == b.mfpt and a.stderr == b.stderr
+    r = splitting.splitting_mfpt(Minimal(), A, B, n_trials=200, n_replicas=4, rng=6, progress=False)
+    exact_T = exact.mfpt(m, count_at_most(30, A), count_at_least(30, B))
+    assert abs(r.mfpt - exact_T) < 4 * r.stderr, (r.mfpt, r.stderr, exact_T)

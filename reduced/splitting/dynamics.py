@@ -132,8 +132,12 @@ def as_dynamics(dynamics):
 
 
 def option(dyn, name):
-    """An optional attribute of the contract, with the default of :class:`Dynamics`."""
-    return getattr(dyn, name, getattr(Dynamics, name))
+    """An optional attribute of the contract, with the default of :class:`Dynamics`
+    (a default method bound to ``dyn``, so that a duck-typed dynamics may omit it)."""
+    if hasattr(dyn, name):
+        return getattr(dyn, name)
+    default = getattr(Dynamics, name)
+    return default.__get__(dyn) if callable(default) else default
 
 
 def run(dyn, states, lo, hi, streams, what):
