@@ -23,13 +23,14 @@ import numpy as np
 from reduced import exact, gillespie, splitting
 from reduced.models import SimplifiedFlux
 from reduced.switching import stable_asymmetry
+from reduced.system import nearest_count
 
 MU = 6.0
 TARGETS = (6, 12, 20)
 
 
 def _states(m):
-    nB = int(round(m.N * (0.5 + stable_asymmetry(m))))
+    nB = nearest_count(m.N, stable_asymmetry(m))
     return m.N - nB, nB
 
 
@@ -48,10 +49,10 @@ def case_for(log10_target, mu=MU):
 
 def ssa_rate(m):
     """(events per second on one core, mean total jump rate) from a short SSA run."""
-    gillespie.simulate(m, 1e-6, 1e-6, rng=0)
+    gillespie.simulate(m, 1e-6, 1e-6, rng=0, progress=False)
     ld, lu = m.log_rates()
     t = 2e7 / math.exp(np.logaddexp(ld, lu).max())  # ~1e7 events
-    r = gillespie.simulate(m, t, t, rng=1)
+    r = gillespie.simulate(m, t, t, rng=1, progress=False)
     return r.events.sum() / r.cpu_time, r.events.sum() / t
 
 
@@ -64,7 +65,7 @@ def run_case(log10_target, rel_error, seed):
     ev_s, rate = ssa_rate(m)
     brute = (1.0 / rel_error ** 2) * 10.0 ** lt * rate / ev_s
     return {"target": f"1e{log10_target}", "N": m.N, "log10_exact": lt, "log10_est": r.log_mfpt / math.log(10),
-            "rel_se": r.rel_stderr, "z": z, "replicas": r.n_replicas, "n_trials": r.n_trials,
+            "rel_se": r.rel_stderr, "z": z, "replicas": r.count, "n_trials": r.n_trials,
             "interfaces": r.interfaces.size, "events": r.work, "cpu_s": r.cpu_time,
             "events_per_s": r.work / r.cpu_time, "ssa_events_per_s": ev_s, "brute_force_cpu_s": brute}
 

@@ -92,7 +92,7 @@ def _point_task(args):
             "log10_T": r.log_mfpt / LN10, "log10_T_se": r.log_stderr / LN10, "rel_se": r.log_stderr,
             "log10_exact_chain": ref_chain / LN10, "log10_exact_fp": ref_fp / LN10,
             "z": (math.exp(r.log_mfpt - ref) - 1.0) / r.log_stderr if r.log_stderr > 0 else math.nan,
-            "n_interfaces": r.interfaces.size, "n_trials": r.n_trials, "n_replicas": r.n_replicas,
+            "n_interfaces": r.interfaces.size, "n_trials": r.n_trials, "n_replicas": r.count,
             "trajectories": r.trajectories, "work": r.work, "cpu_time": r.cpu_time}
 
 
@@ -119,7 +119,7 @@ def _wp_task(args):
     if kind == "splitting":
         r = splitting.splitting_mfpt(model, nA / model.N - 0.5, nB / model.N - 0.5, n_trials=int(x),
                                      n_replicas=n_replicas, rng=seed, progress=False)
-        return r.mfpt, r.mfpt_stderr, r.cpu_time, r.work
+        return r.mfpt, r.stderr, r.cpu_time, r.work
     # brute force with the package's SSA: hysteresis entries at n_A and n_B, so that each
     # residence is a first passage n_A -> n_B (or its mirror image, with the same law)
     gillespie.simulate(model, 1e-9, 1e-9, rng=0)  # load the compiled kernel outside the timing
@@ -128,7 +128,7 @@ def _wp_task(args):
     if times.size < 2:
         return math.nan, math.nan, g.cpu_time, int(g.events.sum())
     fp = mean_first_passage_time(times)
-    return fp.mean, fp.stderr, g.cpu_time, int(g.events.sum())
+    return fp.mfpt, fp.stderr, g.cpu_time, int(g.events.sum())
 
 
 @stage("rare_error_vs_time", reads=("rare",))
@@ -233,9 +233,9 @@ def _ffs_disc_task(args):
     dyn = ParticleDynamics(sim, ps["check_dt"], decorrelation=ps["decorrelation"], perturbation=ps["perturbation"])
     r = splitting.splitting_mfpt(dyn, nA / N - 0.5, nB / N - 0.5, n_trials=ps["n_trials"], n_pilot=ps["n_pilot"],
                                  n_replicas=ps["n_replicas"], p_target=ps["p_target"], rng=s_ffs, progress=False)
-    return {"mfpt": r.mfpt, "stderr": r.mfpt_stderr, "rel_se": r.rel_stderr, "interfaces": r.interfaces * N + N / 2,
+    return {"mfpt": r.mfpt, "stderr": r.stderr, "rel_se": r.rel_stderr, "interfaces": r.interfaces * N + N / 2,
             "p_cond": r.p_cond, "cpu_time": r.cpu_time, "pairs": r.work, "trajectories": r.trajectories,
-            "replicas": r.n_replicas}
+            "replicas": r.count}
 
 
 def windowed_predictions(settings, ctx, system, N, nA, nB):
@@ -294,7 +294,7 @@ def _rare_particles(settings, deps, ctx):
             "mu": system.mu(ps["h"], N / system.W),
             "T_chain_measured": math.exp(exact.log_mfpt(flux, nA, nB)),
             "T_chain_hydro": math.exp(exact.log_mfpt(hydro, nA, nB)),
-            "direct_passages": int(rt.size), "direct_mfpt": None if fp is None else fp.mean,
+            "direct_passages": int(rt.size), "direct_mfpt": None if fp is None else fp.mfpt,
             "direct_stderr": None if fp is None else fp.stderr, "direct_time": ps["t_measure"],
             "direct_cpu": direct["cpu_time"], "hist": direct["hist"], "measured": measured,
             "hydro_logF": hydro.log_rate(np.arange(N + 1, dtype=float)), "ffs": ffs}
