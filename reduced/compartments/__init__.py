@@ -1,0 +1,47 @@
+"""K compartments: the granular Maxwell's demon with more than two boxes.
+
+Eggers' demon (PRL 83, 5322 (1999)) has two compartments joined by a slit; the flux
+through it, F(n) of the emitting side (paper eq. (stat); eq. (dte) with the constant
+temperature profile), rises with n for a dilute gas and falls once the gas is so dense
+that it cools and sinks below the slit. Van der Meer, van der Weele and Lohse (PRE 63,
+061304 (2001)) put K compartments in a row: each compartment loses F(N_k) through each
+of its slits. Beyond K = 2 the clustering transition is no longer a pitchfork: the
+one-peaked (clustered) states appear at a saddle-node, below the point mu = K^2 where
+the uniform state loses stability, so the two coexist and the transition is hysteretic,
+more so as K grows.
+
+Modules
+-------
+``geometry``
+    :class:`Geometry` (K, row or ring, slit heights) and :class:`Compartments` (a
+    geometry and the flux model of each slit; ``case`` "product" or "generator").
+``meanfield``
+    The flow ``dN_k/dt = sum_s [F(N_j) - F(N_k)]``, its Jacobian and eigenvalues on
+    sum dN = 0, and the stationary states (uniform, one-peaked, multi-peaked, every
+    arrangement) of one shared flux.
+``bifurcation``
+    Diagrams against mu (simplified flux in reduced units) and against h (any flux
+    route), every saddle-node located by a root solve; :func:`saddle_node_mu`.
+``law``
+    The exact stationary law of the hopping chain: product form (a zero-range process)
+    by log-space convolution; :func:`cluster_fraction_distribution`, the law of
+    max_k N_k / N.
+``lattice``
+    The chain on the composition lattice: sparse generator, the law when the product
+    form fails (receiver-dependent or differently shaped slit fluxes), exact mean
+    first-passage times (GTH elimination).
+"""
+
+from .geometry import CASES, Compartments, Geometry, compartments
+from .meanfield import eigenvalues, flow, jacobian, stationary_states
+from .bifurcation import Bifurcation, bifurcation_h, bifurcation_mu, saddle_node_mu, table_log_flux
+from .law import (ClusterLaw, StationaryLaw, cluster_fraction_distribution, cluster_law, stationary_law,
+                  time_stationary_law)
+from .lattice import CompositionLattice, FirstPassage, cluster_passage, generator, lattice_law, mfpt
+
+__all__ = ["Geometry", "Compartments", "compartments", "CASES",
+           "flow", "jacobian", "eigenvalues", "stationary_states",
+           "Bifurcation", "bifurcation_mu", "bifurcation_h", "saddle_node_mu", "table_log_flux",
+           "StationaryLaw", "stationary_law", "ClusterLaw", "cluster_law", "cluster_fraction_distribution",
+           "time_stationary_law",
+           "CompositionLattice", "generator", "lattice_law", "FirstPassage", "mfpt", "cluster_passage"]
