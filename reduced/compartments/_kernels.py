@@ -1,0 +1,232 @@
+"""Private numba kernels of the hopping chain on K compartments (``simulate.py``
+validates and documents). Plain arrays in, no validation.
+
+Channels: slit s joining compartments a = slits[s, 0] and b = slits[s, 1] carries two
+channels, c = 2 s (a -> b) and c = 2 s + 1 (b -> a). The rate of channel c out of a
+compartment holding n_from into one holding n_to is ``tab[row[c], n_from * m_from +
+n_to * m_to]``: (m_from, m_to) = (1, 0) for fluxes of the emitter alone (one row per
+distinct model, indexed by n_from), (N + 1, 1) for receiver-dependent fluxes (a row per
+model over the square of pairs). Rates are in units of R_max, a power of two >= every
+channel's largest rate, so each is <= 1 and time runs in units of 1/R_max (exact to
+convert back).
+
+Chunks, as in ``reduced._gillespie``: a call advances each replica by at most about
+``budget`` events and returns the number of replicas not finished; a jump drawn and not
+made at a chunk's end (or at the run's end) is carried (``pending``) and made first by
+the next call, so chunks change no number, and a continued run with the same model is
+the one long run. Sample k of a call is taken at ``t0 + (k0 + k) dt_s``.
+"""
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .._gillespie import ssa_jump
+from .._recording import SAMPLES, keep
+from .._rng import poisson, uniform
+
+CARRY = np.dtype([("t", np.float64), ("k", np.int64), ("events", np.int64), ("leaps", np.int64),
+                  ("clipped", np.int64), ("block", np.int64), ("pending", np.bool_), ("t_next", np.float64),
+                  ("c_next", np.int64)], align=True)
+
+
+@njit(inline="always")
+def _keep_sample(mode, r, k, counts, out, hist, mom, bounds, b, shift, mid):
+    """Sample k of replica r: the counts (``SAMPLES``) or, reduced, the largest count."""
+    if mode == SAMPLES:
+        for j in range(out.shape[2]):
+            out[r, k, j] = counts[j]
+        return b
+    m = counts[0]
+    for j in range(1, counts.shape[0]):
+        m = max(m, counts[j])
+    return keep(mode, r, k, m, m, out, hist, mom, bounds, b, shift, mid)
+
+
+@njit(cache=True)
+def _samples(mode, r, k, counts, t_new, t0, k0, dt_s, n_samples, out, hist, mom, bounds, b, shift, mid):
+    """Keep the counts at every sampling time before t_new; returns (k, b). Called, not
+    inlined, so that the recording's arrays stay out of the event loop."""
+    ts = t0 + (k0 + k) * dt_s
+    while k < n_samples and ts < t_new:
+        b = _keep_sample(mode, r, k, counts, out, hist, mom, bounds, b, shift, mid)
+        k += 1
+        ts = t0 + (k0 + k) * dt_s
+    return k, b
+
+
+@njit(inline="always")
+def _rate(tab, row, src, dst, m_from, m_to, cnt, c):
+    return tab[row[c], cnt[src[c]] * m_from + cnt[dst[c]] * m_to]
+
+
+@njit(inline="always")
+def _total(rates, n_ch):
+    """The sum of the channel rates, in two interleaved partial sums (half the latency of
+    one chain of additions; n_ch is even)."""
+    a = 0.0
+    b = 0.0
+    for j in range(0, n_ch, 2):
+        a += rates[j]
+        b += rates[j + 1]
+    return a + b
+
+
+@njit(inline="always")
+def _update(rates, tab, row, src, dst, m_from, m_to, cnt, c, touch):
+    """After a jump through channel c: the rates of the channels it changed."""
+    for j in range(touch.shape[1]):
+        q = touch[c, j]
+        rates[q] = _rate(tab, row, src, dst, m_from, m_to, cnt, q)
+
+
+@njit(cache=True, parallel=True)
+def ssa(carry, counts, state, tab, row, src, dst, m_from, m_to, touch, t0, k0, dt_s, n_samples, budget,
+        mode, out, hist, mom, bounds, shift, mid):
+    """Direct-method SSA on the compositions, one uniform per event: u R (R the total
+    rate) picks the channel by the cumulative rates, and u rescaled within the chosen
+    channel (uniform again, conditionally) gives the holding time -log(u') / R. After a
+    jump only the channels whose rates it changed (``touch[c]``, padded to a fixed width
+    with a channel out of the always empty compartment K, rate 0) are looked up again;
+    R is re-summed from the channel rates (not updated by differences, which would lose
+    the small rates of a clustered state to cancellation). The search is branch-free:
+    the channel is a coin flip the branch predictor loses."""
+    left = 0
+    n_ch = src.shape[0] - 1  # without the padding channel
+    for r in prange(carry.shape[0]):
+        cr = carry[r]
+        k = cr.k
+        if k >= n_samples:
+            continue
+        t, ev, b = cr.t, cr.events, cr.block
+        cnt = counts[r]
+        rates = np.empty(n_ch + 1)
+        for c in range(n_ch + 1):
+            rates[c] = _rate(tab, row, src, dst, m_from, m_to, cnt, c)
+        s0, s1, s2, s3 = state[r, 0], state[r, 1], state[r, 2], state[r, 3]
+        if cr.pending:  # the jump the last call drew and did not make, after the samples before it
+            k, b = _samples(mode, r, k, cnt, cr.t_next, t0, k0, dt_s, n_samples, out, hist, mom, bounds, b,
+                            shift, mid)
+            if k >= n_samples:
+                cr.k, cr.block = k, b
+                continue
+            c = cr.c_next
+            t = cr.t_next
+            cnt[src[c]] -= 1
+            cnt[dst[c]] += 1
+            ev += 1
+            _update(rates, tab, row, src, dst, m_from, m_to, cnt, c, touch)
+            cr.pending = False
+        ts = t0 + (k0 + k) * dt_s
+        ev_stop = ev + budget
+        span = budget / n_ch  # at most ~budget events in this much kernel time (each rate <= 1)
+        t_check = t + span
+        tb = min(ts, t_check)
+        while True:
+            total = _total(rates, n_ch)
+            u, s0, s1, s2, s3 = uniform(s0, s1, s2, s3)
+            x = u * total
+            c = 0
+            below = 0.0
+            acc = 0.0
+            for j in range(n_ch):
+                acc += rates[j]
+                low = acc <= x
+                c += low
+                below = acc if low else below
+            if c >= n_ch:  # x rounded up to R (or R = 0: no jump is ever made)
+                if total > 0.0:
+                    continue
+                t_new = math.inf
+                c = 0
+            else:
+                v = min(max((x - below) / rates[c], 5e-324), 1.0)
+                t_new = t - math.log(v) / total
+            if t_new > tb:  # past a sampling time or a budget check: rare
+                if ts < t_new:
+                    k, b = _samples(mode, r, k, cnt, t_new, t0, k0, dt_s, n_samples, out, hist, mom, bounds, b,
+                                    shift, mid)
+                    ts = t0 + (k0 + k) * dt_s
+                if k >= n_samples:
+                    cr.pending, cr.t_next, cr.c_next = True, t_new, c
+                    break
+                if t_new > t_check:
+                    if ev >= ev_stop:
+                        cr.pending, cr.t_next, cr.c_next = True, t_new, c
+                        break
+                    t_check = t_new + span
+                tb = min(ts, t_check)
+            t = t_new
+            cnt[src[c]] -= 1
+            cnt[dst[c]] += 1
+            ev += 1
+            _update(rates, tab, row, src, dst, m_from, m_to, cnt, c, touch)
+        cr.t, cr.k, cr.events, cr.block = t, k, ev, b
+        state[r, 0], state[r, 1], state[r, 2], state[r, 3] = s0, s1, s2, s3
+        if k < n_samples:
+            left += 1
+    return left
+
+
+@njit(cache=True, parallel=True)
+def ssa_two(carry, counts, state, p_up, inv_up, inv_dn, hold, t0, k0, dt_s, n_samples, budget,
+            mode, out, hist, mom, bounds, shift, mid):
+    """K = 2 in a row: the two-compartment chain's own step (``reduced._gillespie.ssa_jump``
+    on the tables of ``reduced.gillespie.chain_tables``, n = counts[0] = n_left), so the
+    random stream is consumed as ``reduced.gillespie.simulate`` consumes it and a fresh
+    run gives its trajectories exactly. Channel 1 (compartment 1 -> 0) is "up"."""
+    left = 0
+    for r in prange(carry.shape[0]):
+        cr = carry[r]
+        k = cr.k
+        if k >= n_samples:
+            continue
+        t, ev, b = cr.t, cr.events, cr.block
+        cnt = counts[r]
+        n = cnt[0]
+        s0, s1, s2, s3 = state[r, 0], state[r, 1], state[r, 2], state[r, 3]
+        if cr.pending:
+            k, b = _samples(mode, r, k, cnt, cr.t_next, t0, k0, dt_s, n_samples, out, hist, mom, bounds, b,
+                            shift, mid)
+            if k >= n_samples:
+                cr.k, cr.block = k, b
+                continue
+            t = cr.t_next
+            n += 2 * cr.c_next - 1
+            ev += 1
+            cr.pending = False
+        cnt[0], cnt[1] = n, cnt[0] + cnt[1] - n
+        ts = t0 + (k0 + k) * dt_s
+        ev_stop = ev + budget
+        t_check = t + budget
+        tb = min(ts, t_check)
+        while True:
+            u, s0, s1, s2, s3 = uniform(s0, s1, s2, s3)
+            t_new, up = ssa_jump(u, t, p_up[n], inv_up[n], inv_dn[n], hold[n])
+            if t_new > tb:
+                if ts < t_new:
+                    tot = cnt[0] + cnt[1]
+                    cnt[0], cnt[1] = n, tot - n
+                    k, b = _samples(mode, r, k, cnt, t_new, t0, k0, dt_s, n_samples, out, hist, mom, bounds, b,
+                                    shift, mid)
+                    ts = t0 + (k0 + k) * dt_s
+                if k >= n_samples:
+                    cr.pending, cr.t_next, cr.c_next = True, t_new, up
+                    break
+                if t_new > t_check:
+                    if ev >= ev_stop:
+                        cr.pending, cr.t_next, cr.c_next = True, t_new, up
+                        break
+                    t_check = t_new + budget
+                tb = min(ts, t_check)
+            t = t_new
+            n += 2 * up - 1
+            ev += 1
+        tot = cnt[0] + cnt[1]
+        cnt[0], cnt[1] = n, tot - n
+        cr.t, cr.k, cr.events, cr.block = t, k, ev, b
+        state[r, 0], state[r, 1], state[r, 2], state[r, 3] = s0, s1, s2, s3
+        if k < n_samples:
+            left += 1
+    return left
