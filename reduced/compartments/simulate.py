@@ -80,10 +80,10 @@ def _padded(lists, pad):
 class Tables:
     """The rate tables of one ``Compartments`` for the kernels (log space -> scaled)."""
 
-    def __init__(self, comp):
+    def __init__(self, comp, general=False):
         self.comp = comp
         K, N, slits = comp.K, comp.N, comp.slits
-        self.two = K == 2 and not comp.ring and not comp.pair
+        self.two = K == 2 and not comp.ring and not comp.pair and not general
         n_ch = 2 * comp.n_slits
         # channel 2 s: a -> b through slit s, 2 s + 1: b -> a; then one padding channel out
         # of a padding compartment K that stays empty (rate 0), so that every index list
