@@ -230,3 +230,117 @@ def ssa_two(carry, counts, state, p_up, inv_up, inv_dn, hold, t0, k0, dt_s, n_sa
         if k < n_samples:
             left += 1
     return left
+
+
+# a lane's current trial for the first-passage kernels: its index, elapsed time (kernel
+# units), order parameter j = sum_k w_k N_k and its running maximum, events so far
+TRIAL_CARRY = np.dtype([("i", np.int64), ("t", np.float64), ("j", np.int64), ("top", np.int64),
+                        ("events", np.int64)], align=True)
+
+
+@njit(cache=True)
+def _lane(L, start, lanes, carry, cur, tab, row, src, dst, m_from, m_to, touch, w, lo, hi, max_events, budget,
+          c_out, t_out, code_out, max_out, ev_out):
+    """The trials of lane L (trials L, L + n_lanes, ...), exact SSA as :func:`ssa`, at
+    most ``budget`` events: a trial ends when j >= hi (code 1) or j <= lo (code 0),
+    checked before every jump, or at ``max_events`` (code -1). ``cur[L]`` holds the
+    current trial's counts (with the padding compartment). Returns 1 if trials are left."""
+    n_lanes = lanes.shape[0]
+    m = start.shape[0]
+    n_ch = src.shape[0] - 1
+    cr = carry[L]
+    i, t, j, top, ev = cr.i, cr.t, cr.j, cr.top, cr.events
+    if i >= m:
+        return 0
+    cnt = cur[L]
+    rates = np.empty(n_ch + 1)
+    for c in range(n_ch + 1):
+        rates[c] = _rate(tab, row, src, dst, m_from, m_to, cnt, c)
+    s0, s1, s2, s3 = lanes[L, 0], lanes[L, 1], lanes[L, 2], lanes[L, 3]
+    todo = budget
+    while i < m:
+        code = -1
+        paused = False
+        while True:
+            if j >= hi:
+                code = 1
+                break
+            if j <= lo:
+                code = 0
+                break
+            if ev >= max_events:
+                break
+            if todo == 0:
+                paused = True
+                break
+            todo -= 1
+            total = _total(rates, n_ch)
+            if not total > 0.0:  # nothing can move: the trial is stuck for ever
+                ev = max_events
+                break
+            u, s0, s1, s2, s3 = uniform(s0, s1, s2, s3)
+            x = u * total
+            c = 0
+            below = 0.0
+            acc = 0.0
+            for q in range(n_ch):
+                acc += rates[q]
+                low = acc <= x
+                c += low
+                below = acc if low else below
+            if c >= n_ch:
+                continue
+            v = min(max((x - below) / rates[c], 5e-324), 1.0)
+            t -= math.log(v) / total
+            a, b2 = src[c], dst[c]
+            cnt[a] -= 1
+            cnt[b2] += 1
+            j += w[b2] - w[a]
+            ev += 1
+            if j > top:
+                top = j
+            _update(rates, tab, row, src, dst, m_from, m_to, cnt, c, touch)
+        if paused:
+            break
+        for k in range(cnt.shape[0]):
+            c_out[i, k] = cnt[k]
+        t_out[i] = t
+        code_out[i] = code
+        max_out[i] = top
+        ev_out[i] = ev
+        i += n_lanes
+        if i < m:
+            j = 0
+            for k in range(cnt.shape[0]):
+                cnt[k] = start[i, k]
+                j += w[k] * cnt[k]
+            for c in range(n_ch + 1):
+                rates[c] = _rate(tab, row, src, dst, m_from, m_to, cnt, c)
+            t = 0.0
+            top = j
+            ev = 0
+    cr.i, cr.t, cr.j, cr.top, cr.events = i, t, j, top, ev
+    lanes[L, 0], lanes[L, 1], lanes[L, 2], lanes[L, 3] = s0, s1, s2, s3
+    return 1 if i < m else 0
+
+
+@njit(cache=True)
+def trials(start, lanes, carry, cur, tab, row, src, dst, m_from, m_to, touch, w, lo, hi, max_events, budget,
+           c_out, t_out, code_out, max_out, ev_out):
+    """All lanes in this thread (small batches)."""
+    left = 0
+    for L in range(lanes.shape[0]):
+        left += _lane(L, start, lanes, carry, cur, tab, row, src, dst, m_from, m_to, touch, w, lo, hi, max_events,
+                      budget, c_out, t_out, code_out, max_out, ev_out)
+    return left
+
+
+@njit(cache=True, parallel=True)
+def trials_parallel(start, lanes, carry, cur, tab, row, src, dst, m_from, m_to, touch, w, lo, hi, max_events,
+                    budget, c_out, t_out, code_out, max_out, ev_out):
+    """Lanes over the numba threads; the same numbers as :func:`trials`."""
+    left = 0
+    for L in prange(lanes.shape[0]):
+        left += _lane(L, start, lanes, carry, cur, tab, row, src, dst, m_from, m_to, touch, w, lo, hi, max_events,
+                      budget, c_out, t_out, code_out, max_out, ev_out)
+    return left

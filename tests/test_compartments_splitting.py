@@ -1,0 +1,54 @@
+"""The cluster's hop from one end of a row to the other: direct SSA first passages and
+forward flux sampling (reduced.compartments.splitting) against the exact mean
+first-passage time of the composition lattice."""
+
+import numpy as np
+import pytest
+
+from reduced.compartments import compartments, mfpt
+from reduced.compartments.splitting import CompartmentDynamics, cluster_start, order
+from reduced.models import SimplifiedFlux
+from reduced.splitting import direct_mfpt, splitting_mfpt
+
+
+@pytest.fixture(scope="module")
+def hop():
+    N = 16
+    c = compartments(3, SimplifiedFlux(N, 8.0))
+    d = CompartmentDynamics(c)
+    exact = mfpt(c, d.start, lambda st: order(st, 3, N) >= d.eps_target - 1e-12)
+    return d, exact.mfpt
+
+
+def test_order_and_start():
+    c = compartments(4, SimplifiedFlux(12, 20.0))
+    assert order([12, 0, 0, 0]) == -0.5 and order([0, 0, 0, 12]) == 0.5
+    assert order([3, 3, 3, 3]) == 0.0
+    s = cluster_start(c)
+    assert s.sum() == 12 and s[0] == s.max()
+
+
+def test_direct_passages_against_lattice(hop):
+    d, exact = hop
+    r = direct_mfpt(d, d.eps_start, d.eps_target, n_runs=1000, rng=1)
+    assert abs(r.mfpt - exact) < 4 * r.stderr, (r.mfpt, r.stderr, exact)
+    assert r.stderr < 0.05 * exact
+
+
+def test_ffs_against_lattice(hop):
+    d, exact = hop
+    f = splitting_mfpt(d, d.eps_start, d.eps_target, n_trials=400, n_replicas=16, rng=2, progress=False)
+    assert abs(f.mfpt - exact) < 4 * f.stderr, (f.mfpt, f.stderr, exact)
+    assert f.stderr < 0.2 * exact
+
+
+def test_trials_conserve_and_stop():
+    c = compartments(3, SimplifiedFlux(20, 6.0))
+    d = CompartmentDynamics(c, start=[20, 0, 0])
+    st = d.initial(-0.5, 50)
+    tr = d.run_until(st, -np.inf, 0.0, d.streams(np.random.SeedSequence(3)))
+    ends = np.asarray(tr[0])
+    np.testing.assert_array_equal(ends.sum(axis=1), 20)
+    assert np.all(tr[2] == 1) and np.all(d.order(ends) >= 0.0) and np.all(d.order(ends) < 0.0 + 1.0 / 40 + 1e-12)
+    with pytest.raises(ValueError, match="start"):
+        CompartmentDynamics(c, start=[10, 10, 1])
