@@ -16,6 +16,8 @@ import numba
 import numpy as np
 
 from reduced import gillespie, langevin
+from reduced.compartments import compartments
+from reduced.compartments.simulate import simulate as simulate_k
 from reduced.models import SimplifiedFlux
 
 from .work_precision import error_vs_time
@@ -57,6 +59,16 @@ def throughput(quick):
     k = numba.get_num_threads()
     r = gillespie.simulate(m, t_ssa / k, 10.0, n_replicas=4 * k, rng=2, progress=False)
     out["ssa_all"] = r.events.sum() / r.wall_time
+
+    # K = 5 compartments in a row, N = 1000 (reduced.compartments.simulate), mu = 10:
+    # between the saddle-node (8.6) and the uniform state's instability (25), from the
+    # uniform state (~2e5 events per time unit)
+    c5 = compartments(5, SimplifiedFlux(1000, 10.0))
+    simulate_k(c5, 1.0, 0.5, rng=0, progress=False)
+    t_k = 100.0 if quick else 1000.0
+    rs = [_one_thread(lambda: simulate_k(c5, t_k, 100.0, rng=1, progress=False)) for _ in range(3)]
+    out["ssa_k5_events"] = int(rs[0].events.sum())
+    out["ssa_k5_per_core"] = max(r.events.sum() / r.cpu_time for r in rs)  # best of 3
 
     big = SimplifiedFlux(100_000, MU)
     r = _one_thread(lambda: gillespie.simulate(big, 0.2 if quick else 1.0, 1e-4, rng=3,
@@ -142,6 +154,8 @@ def main(argv=None):
     print(f"SSA events/s all threads   {o['ssa_all']:.3g}   (wall time)")
     print(f"SSA events/s per core, a sample every ~4 events: record='samples' {o['ssa_dense_per_core']:.3g}, "
           f"record='histogram' {o['ssa_hist_per_core']:.3g}")
+    print(f"SSA K=5 row, N=1000, mu=10: events/s per core {o['ssa_k5_per_core']:.3g}   "
+          f"({o['ssa_k5_events']:.3g} events, CPU time, best of 3)")
     print(f"tau-leap N=1e5 SSA-equivalent events/s {o['tau_leap_events_per_s']:.3g}   per core, "
           f"{o['tau_leap_events_per_leap']:.0f} events/leap, tau_error 0.03")
     for meth in ("em", "weak2"):
