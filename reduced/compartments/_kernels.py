@@ -24,7 +24,7 @@ from numba import njit, prange
 
 from .._gillespie import ssa_jump
 from .._recording import SAMPLES, keep
-from .._rng import poisson, uniform
+from .._rng import uniform
 
 CARRY = np.dtype([("t", np.float64), ("k", np.int64), ("events", np.int64), ("leaps", np.int64),
                   ("clipped", np.int64), ("block", np.int64), ("pending", np.bool_), ("t_next", np.float64),
