@@ -182,3 +182,45 @@ def test_interrupt_reaches_python(tmp_path):
                          cwd=str(__import__("pathlib").Path(__file__).resolve().parents[1]))
     assert "interrupted" in out.stdout, out.stderr
     assert float(out.stdout.split()[-1]) < 6.0
+
+
+def test_tau_leap_against_exact_law_at_large_N():
+    """K = 3, N = 1e4, mu = 5 (one uniform state): the mean and variance of max_k N_k / N
+    by tau-leaping (tau_error = 0.03) against the exact product-form law. Tau-leaping's
+    bias of the variance is about +tau_error / 2 (relative; measured +1.7 %), which
+    moves the mean by about (E - 1/3) tau_error / 4 = 4e-5; allowed for beside 4.5
+    standard errors (16 replicas as batches)."""
+    N, te = 10_000, 0.03
+    c = compartments(3, SimplifiedFlux(N, 5.0))
+    f, p = cluster_fraction_distribution(c)
+    mean = float(f @ p)
+    var = float(f * f @ p) - mean**2
+    run = simulate(c, 2.0, 1e-3, n_replicas=16, rng=5, method="tau-leap", tau_error=te, progress=False)
+    assert run.leaps.sum() > 1e6 and run.events.sum() > 10 * run.leaps.sum()  # it leapt, many events a leap
+    x = run.cluster[:, 100:]
+    m, v = x.mean(axis=1), x.var(axis=1)
+    se_m, se_v = m.std(ddof=1) / 4, v.std(ddof=1) / 4
+    assert abs(m.mean() - mean) < 4.5 * se_m + (mean - 1 / 3) * te / 4, (m.mean(), mean, se_m)
+    assert abs(v.mean() / var - 1) < 4.5 * se_v / var + te / 2 * 1.5, (v.mean() / var, se_v / var)
+    np.testing.assert_array_equal(run.counts.sum(axis=2), N)
+    assert run.counts.min() >= 0
+
+
+@pytest.mark.parametrize("K, ring", [(2, False), (3, False), (4, True)])
+def test_tau_leap_split_run_is_the_long_run(K, ring):
+    N = 3000
+    c = compartments(K, SimplifiedFlux(N, 5.0 if K == 2 else K * K + 3.0), ring=ring)
+    one = simulate(c, 1.0, 0.01, n_replicas=2, rng=4, method="tau-leap", progress=False)
+    a = simulate(c, 0.37, 0.01, n_replicas=2, rng=4, method="tau-leap", progress=False)
+    b = simulate(c, 0.63, 0.01, start=a.final, method="tau-leap", progress=False)
+    np.testing.assert_array_equal(np.concatenate([a.counts, b.counts], axis=1), one.counts)
+    np.testing.assert_array_equal(a.events + b.events, one.events)
+    assert one.leaps.sum() > 0
+    np.testing.assert_array_equal(one.counts.sum(axis=2), N)
+
+
+@pytest.mark.parametrize("tau_error", [0.0, 0.3, math.nan, "big"])
+def test_tau_leap_hostile_error_parameter(tau_error):
+    c = compartments(3, SimplifiedFlux(30, 5.0))
+    assert meets_contract(lambda: simulate(c, 2.0, 1.0, method="tau-leap", tau_error=tau_error, progress=False),
+                          "tau_error") is None

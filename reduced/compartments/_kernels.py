@@ -24,7 +24,7 @@ from numba import njit, prange
 
 from .._gillespie import ssa_jump
 from .._recording import SAMPLES, keep
-from .._rng import uniform
+from .._rng import poisson, uniform
 
 CARRY = np.dtype([("t", np.float64), ("k", np.int64), ("events", np.int64), ("leaps", np.int64),
                   ("clipped", np.int64), ("block", np.int64), ("pending", np.bool_), ("t_next", np.float64),
@@ -343,4 +343,166 @@ def trials_parallel(start, lanes, carry, cur, tab, row, src, dst, m_from, m_to, 
     for L in prange(lanes.shape[0]):
         left += _lane(L, start, lanes, carry, cur, tab, row, src, dst, m_from, m_to, touch, w, lo, hi, max_events,
                       budget, c_out, t_out, code_out, max_out, ev_out)
+    return left
+
+
+EXACT_BELOW = 10.0  # tau-leaping takes single SSA steps where a leap would hold fewer events
+
+
+@njit(inline="always")
+def _leap_length(rates, tab, row, src, dst, m_from, m_to, cnt, n_ch, K, N, tau_error):
+    """The leap length at the current state (kernel time), the rule of
+    ``reduced.gillespie.leap_lengths`` per compartment: the expected change and the
+    standard deviation of every N_q in a leap at most max(tau_error N_q / 2, 1) (Cao,
+    Gillespie & Petzold 2006, g = 2 since F grows like n^2 at small n), and the leap at
+    most tau_error / lambda, lambda = max_q sum over the channels touching q of |dF/dn|
+    (a Gershgorin bound on the drift's Jacobian: a leap shorter than every local
+    relaxation time, so the scheme is a stable Euler-like step)."""
+    tau = math.inf
+    lam = 0.0
+    for q in range(K):
+        mu = 0.0
+        sig2 = 0.0
+        g = 0.0
+        for c in range(n_ch):
+            if src[c] == q or dst[c] == q:
+                r = rates[c]
+                if src[c] == q:
+                    mu -= r
+                else:
+                    mu += r
+                sig2 += r
+                a = cnt[src[c]]
+                b = cnt[dst[c]]
+                if a < N:  # |dF/dn| of the channel's emitter (and receiver, for pair fluxes)
+                    g += abs(tab[row[c], (a + 1) * m_from + b * m_to] - r)
+                if m_to != 0 and b < N:
+                    g += abs(tab[row[c], a * m_from + (b + 1) * m_to] - r)
+        lam = max(lam, g)
+        lim = max(tau_error * cnt[q] / 2.0, 1.0)
+        if mu != 0.0:
+            tau = min(tau, lim / abs(mu))
+        if sig2 > 0.0:
+            tau = min(tau, lim * lim / sig2)
+    if lam > 0.0:
+        tau = min(tau, tau_error / lam)
+    return tau
+
+
+@njit(cache=True, parallel=True)
+def tau_leap(carry, counts, state, tab, row, src, dst, m_from, m_to, tau_error, t0, k0, dt_s, n_samples, budget,
+             mode, out, hist, mom, bounds, shift, mid):
+    """Poisson tau-leaping on the compositions, at most ``budget`` leaps or exact steps
+    per replica and call. Each leap of length h (:func:`_leap_length`, shortened to end
+    on the next sampling time, so samples are the state at their time exactly) draws a
+    Poisson(rate_c h) number of jumps for every channel c. A compartment left below 0 is
+    clipped: the jumps out of it are undone (from its first channels on) until it holds
+    0, which keeps sum N; such a leap counts in ``clipped``. Where a leap would hold
+    fewer than EXACT_BELOW events the kernel takes one exact SSA step instead (channel
+    and holding time from two uniforms); a step drawn past the run's end is carried
+    (``pending``) and made first by the next call, as in :func:`ssa`."""
+    left = 0
+    n_ch = src.shape[0] - 1
+    for r in prange(carry.shape[0]):
+        cr = carry[r]
+        k = cr.k
+        if k >= n_samples:
+            continue
+        t, ev, b, n_leaps, n_clip = cr.t, cr.events, cr.block, cr.leaps, cr.clipped
+        cnt = counts[r]
+        K = cnt.shape[0] - 1
+        N = 0
+        for q in range(K):
+            N += cnt[q]
+        rates = np.empty(n_ch + 1)
+        jumps = np.empty(n_ch, np.int64)
+        s0, s1, s2, s3 = state[r, 0], state[r, 1], state[r, 2], state[r, 3]
+        if cr.pending:
+            k, b = _samples(mode, r, k, cnt, cr.t_next, t0, k0, dt_s, n_samples, out, hist, mom, bounds, b,
+                            shift, mid)
+            if k >= n_samples:
+                cr.k, cr.block = k, b
+                continue
+            c = cr.c_next
+            t = cr.t_next
+            cnt[src[c]] -= 1
+            cnt[dst[c]] += 1
+            ev += 1
+            cr.pending = False
+        todo = budget
+        while k < n_samples and todo > 0:
+            todo -= 1
+            ts = t0 + (k0 + k) * dt_s
+            if ts <= t:  # a sample due now (the start of a fresh run)
+                b = _keep_sample(mode, r, k, cnt, out, hist, mom, bounds, b, shift, mid)
+                k += 1
+                continue
+            for c in range(n_ch + 1):
+                rates[c] = _rate(tab, row, src, dst, m_from, m_to, cnt, c)
+            total = _total(rates, n_ch)
+            tau = _leap_length(rates, tab, row, src, dst, m_from, m_to, cnt, n_ch, K, N, tau_error)
+            if not tau * total >= EXACT_BELOW:
+                u, s0, s1, s2, s3 = uniform(s0, s1, s2, s3)
+                v, s0, s1, s2, s3 = uniform(s0, s1, s2, s3)
+                x = u * total
+                c = 0
+                acc = 0.0
+                for j in range(n_ch):
+                    acc += rates[j]
+                    c += acc <= x
+                if c >= n_ch:
+                    if total > 0.0:
+                        continue
+                    t_new = math.inf
+                    c = 0
+                else:
+                    t_new = t - math.log(v) / total
+                k, b = _samples(mode, r, k, cnt, t_new, t0, k0, dt_s, n_samples, out, hist, mom, bounds, b,
+                                shift, mid)
+                if k >= n_samples:
+                    cr.pending, cr.t_next, cr.c_next = True, t_new, c
+                    break
+                cnt[src[c]] -= 1
+                cnt[dst[c]] += 1
+                ev += 1
+                t = t_new
+                continue
+            h = tau
+            land = False
+            if t + h >= ts:
+                h = ts - t
+                land = True
+            for c in range(n_ch):
+                jumps[c], s0, s1, s2, s3 = poisson(rates[c] * h, s0, s1, s2, s3)
+                cnt[src[c]] -= jumps[c]
+                cnt[dst[c]] += jumps[c]
+            clipped = False
+            again = True
+            while again:  # undo jumps out of compartments left below 0
+                again = False
+                for q in range(K):
+                    if cnt[q] < 0:
+                        clipped = True
+                        for c in range(n_ch):
+                            if src[c] == q and jumps[c] > 0 and cnt[q] < 0:
+                                u_ = min(jumps[c], -cnt[q])
+                                jumps[c] -= u_
+                                cnt[q] += u_
+                                cnt[dst[c]] -= u_
+                                if cnt[dst[c]] < 0:
+                                    again = True
+            for c in range(n_ch):
+                ev += jumps[c]
+            n_leaps += 1
+            n_clip += clipped
+            if land:
+                t = ts
+                b = _keep_sample(mode, r, k, cnt, out, hist, mom, bounds, b, shift, mid)
+                k += 1
+            else:
+                t += h
+        cr.t, cr.k, cr.events, cr.block, cr.leaps, cr.clipped = t, k, ev, b, n_leaps, n_clip
+        state[r, 0], state[r, 1], state[r, 2], state[r, 3] = s0, s1, s2, s3
+        if k < n_samples:
+            left += 1
     return left

@@ -37,6 +37,19 @@ Long runs, as ``reduced.gillespie``: chunks of ~2**24 events return to Python (C
 max_k N_k and its block sums (``reduced.recording``; the Summary's "eps" there is the
 cluster fraction max_k N_k / N) instead of every composition; memory and work are
 checked before anything is allocated.
+
+``"tau-leap"``: Poisson tau-leaping for large N (``_kernels.tau_leap``): a leap of
+length tau draws a Poisson number of jumps for every channel. The leap rule is
+``reduced.gillespie.leap_lengths``' applied per compartment at the current state (the
+expected change and standard deviation of every N_k at most max(tau_error N_k / 2, 1),
+after Cao, Gillespie and Petzold, J. Chem. Phys. 124, 044109 (2006)), and tau at most
+tau_error / lambda, lambda = max_k sum over the channels touching k of |dF/dn| (a
+Gershgorin bound on the drift's Jacobian: a leap shorter than the fastest local
+relaxation, so the scheme is a stable Euler-like step; the relative bias of the
+stationary variance is about tau_error / 2). Leaps end on the sampling times. Where a
+leap would hold fewer than 10 events the kernel takes exact SSA steps. A compartment
+left below 0 by a leap is clipped by undoing jumps out of it (sum N is kept; such leaps
+count in ``ChainRun.clipped``). A split tau-leap run is the long run too.
 """
 
 from dataclasses import dataclass
@@ -48,7 +61,7 @@ import numpy as np
 from .. import _recording, _replicas, recording
 from .._gillespie import HOLD_MAX
 from .._seeding import SeedInfo, replica_states
-from ..validation import check_memory, choice, instance, integer_array
+from ..validation import check_memory, choice, instance, integer_array, real
 from . import _kernels
 from .geometry import Compartments
 
@@ -256,7 +269,9 @@ def _start_counts(comp, n0, n_replicas):
 class SSA:
     """The exact direct method (``_kernels.ssa``; ``_kernels.ssa_two`` for K = 2 in a row)."""
 
-    def __init__(self, tabs):
+    general = False  # K = 2 in a row runs on the two-compartment chain's tables
+
+    def __init__(self, tabs, tau_error):
         self.tabs = tabs
 
     def __call__(self, carry, counts, state, t0, k0, dt_s, n_samples, budget, rec):
@@ -268,7 +283,23 @@ class SSA:
                             t0, k0, dt_s, n_samples, budget, *rec)
 
 
-METHODS = {"ssa": SSA}
+class TauLeap:
+    """Poisson tau-leaping (``_kernels.tau_leap``) with the leap rule of
+    ``_kernels._leap_length`` and error parameter ``tau_error``."""
+
+    general = True
+
+    def __init__(self, tabs, tau_error):
+        self.tabs = tabs
+        self.tau_error = tau_error
+
+    def __call__(self, carry, counts, state, t0, k0, dt_s, n_samples, budget, rec):
+        tb = self.tabs
+        return _kernels.tau_leap(carry, counts, state, tb.tab, tb.row, tb.src, tb.dst, tb.m_from, tb.m_to,
+                                 self.tau_error, t0, k0, dt_s, n_samples, budget, *rec)
+
+
+METHODS = {"ssa": SSA, "tau-leap": TauLeap}
 
 
 def _resume(start, comp, dt_sample, tabs):
@@ -297,7 +328,7 @@ def _resume(start, comp, dt_sample, tabs):
 
 
 def simulate(compartments, t_end, dt_sample, *, n_replicas=1, n0=None, rng=None, start=None, method="ssa",
-             record="samples", progress=True):
+             tau_error=0.03, record="samples", progress=True):
     """Simulate independent replicas of the hopping chain on K compartments.
 
     Parameters
@@ -322,8 +353,13 @@ def simulate(compartments, t_end, dt_sample, *, n_replicas=1, n0=None, rng=None,
     start : ChainState, optional
         Continue a run (``ChainRun.final``) of the same K and N, with these flux models
         (see the module docstring).
-    method : {"ssa"}
-        The keys of :data:`METHODS`.
+    method : {"ssa", "tau-leap"}
+        The keys of :data:`METHODS`: the exact SSA, or tau-leaping (for N >~ 1e4).
+    tau_error : float
+        Tau-leaping's error parameter in (0, 0.2] (see the module docstring): the
+        relative change of every N_k and the fraction of the fastest local relaxation
+        time a leap may take. The stationary variance is biased by about tau_error / 2
+        (relative).
     record : "samples", "histogram" or recording.Histogram
         Keep every composition (``counts``), or per replica the histogram of max_k N_k
         and its block sums (``summary``), whose size does not grow with t_end.
@@ -358,7 +394,8 @@ def simulate(compartments, t_end, dt_sample, *, n_replicas=1, n0=None, rng=None,
     n_samples = math.floor(t_end / dt_sample * (1 + ON_GRID)) + (1 if start is None else 0)
     plan = _replicas.Plan(n_replicas, n_samples, 1, hist, N + 1, SAMPLE_BYTES * K,
                           8.0 * 3 * (2 * comp.n_slits) * (N + 1), f"N = {N}, K = {K}")
-    tabs = Tables(comp)
+    tau_error = real("tau_error", tau_error, lo=0.0, hi=0.2, lo_open=True)
+    tabs = Tables(comp, general=METHODS[method].general)
     scale = tabs.time_scale
     t_end_s, dt_s = t_end * scale, dt_sample * scale
     if not (math.isfinite(t_end_s) and t_end_s < HOLD_MAX):
@@ -382,7 +419,7 @@ def simulate(compartments, t_end, dt_sample, *, n_replicas=1, n0=None, rng=None,
         counts = np.concatenate([counts, np.zeros((n_replicas, 1), np.int64)], axis=1)
     first = counts[0].max()
     rec = (mode, out, h, mom, bounds, float(first), 0.0)
-    kernel = METHODS[method](tabs)
+    kernel = METHODS[method](tabs, tau_error)
     budget = _replicas.chunk(n_replicas)
     c0, w0 = time.process_time(), time.perf_counter()
     _replicas.run_chunks(lambda: kernel(carry, counts, state, t0, k0, dt_s, n_samples, budget, rec),
@@ -426,7 +463,8 @@ class Ramp:
     final: ChainState
 
 
-def ramp(schedule, dt_sample, *, n_replicas=1, n0=None, rng=None, start=None, method="ssa", progress=True):
+def ramp(schedule, dt_sample, *, n_replicas=1, n0=None, rng=None, start=None, method="ssa", tau_error=0.03,
+         progress=True):
     """Run a schedule of piecewise constant chains: each piece ``(compartments,
     duration)`` continues where the previous one ended (:class:`ChainState`), e.g. the
     flux models of slowly rising, then falling slit heights.
@@ -438,7 +476,7 @@ def ramp(schedule, dt_sample, *, n_replicas=1, n0=None, rng=None, start=None, me
         ``dt_sample``).
     dt_sample : float
         Sampling interval.
-    n_replicas, n0, rng, start, method, progress :
+    n_replicas, n0, rng, start, method, tau_error, progress :
         As :func:`simulate` (for the first piece).
 
     Returns
@@ -458,10 +496,10 @@ def ramp(schedule, dt_sample, *, n_replicas=1, n0=None, rng=None, start=None, me
     for i, (comp, duration) in enumerate(pieces):
         if runs or start is not None:
             r = simulate(comp, duration, dt_sample, start=runs[-1].final if runs else start, method=method,
-                         n_replicas=None, progress=progress)
+                         tau_error=tau_error, n_replicas=None, progress=progress)
         else:
             r = simulate(comp, duration, dt_sample, n_replicas=n_replicas, n0=n0, rng=rng, method=method,
-                         progress=progress)
+                         tau_error=tau_error, progress=progress)
         runs.append(r)
     piece = np.concatenate([np.full(r.n_samples, i) for i, r in enumerate(runs)])
     return Ramp(np.concatenate([r.t for r in runs]), np.concatenate([r.counts for r in runs], axis=1), piece,
