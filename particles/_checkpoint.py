@@ -1,9 +1,10 @@
 """Checkpoints of a :class:`particles.Simulation`: writing, reading and refusing.
 
 A checkpoint is an ``.npz`` archive holding a format tag (``format``: name and version),
-the run's settings (``meta``, JSON), the recorded eps series (``eps``) and every array of
-the engine's :class:`particles._state.State` under its own name. It is written to a
-temporary file and renamed, so a reader never sees half a file.
+the run's settings (``meta``, JSON), the recorded samples (``eps``: time and the
+occupation of every compartment) and every array of the engine's
+:class:`particles._state.State` under its own name. It is written to a temporary file
+and renamed, so a reader never sees half a file.
 
 Reading trusts nothing: numba kernels do not check bounds, so a file whose arrays were cut,
 edited or corrupted could read out of bounds, run silently wrong or crash the process.
@@ -15,14 +16,18 @@ edited or corrupted could read out of bounds, run silently wrong or crash the pr
   parameter arrays than the ones stored;
 * an array of the wrong dtype or shape (against N and the grid of the settings), with
   NaN or infinite entries where none can be, or out of its range;
-* a state that breaks the invariants the engine keeps: discs inside the box and outside
-  the divider, no two overlapping (a k-d tree, O(N log N)), side / channel / cell flags
-  and the cell lists agreeing with the positions, the event queue and its tournament tree
-  consistent, n_left equal to the discs on the left and inside the window.
+* a state that breaks the invariants the engine keeps: discs inside the box, inside
+  their own compartment and outside the dividers unless in a slit channel that bounds
+  it, no two overlapping (a k-d tree, O(N log N); periodic in a ring), side / channel /
+  cell flags and the cell lists agreeing with the positions, the event queue and its
+  tournament tree consistent, the occupations equal to the discs in each compartment
+  and n_left inside the window.
 
-Files of format version 1 (written before the tag existed, with the engine's old array
-names) are converted on reading and then checked the same way; their horizontal-impulse
-ledger (new in version 2) starts at zero.
+Older files are converted on reading and then checked the same way: format version 1
+(written before the tag existed, with the engine's old array names; its
+horizontal-impulse ledger starts at zero) and version 2 (two compartments or the column,
+before K compartments: one n_left instead of the occupations, crossings of the right
+side indexed by n_left).
 """
 
 import json
@@ -30,13 +35,19 @@ import os
 
 import numpy as np
 
+from reduced.system import System
 from reduced.validation import memory_limit
 
 from . import _layout as L
-from ._state import FIELDS, FLOAT_FIELDS, State, shapes, tree_width
+from ._state import FIELDS, FLOAT_FIELDS, dividers_of, shapes, state_type, tree_width
 
 FORMAT = "sanddemon.particles.Simulation"
-VERSION = 2
+VERSION = 3
+_V2_FIELDS = frozenset(("x", "z", "vx", "vz", "t_disc", "t_collided", "version", "side",
+                        "in_slit", "cell", "cell_next", "cell_prev", "cell_head",
+                        "event_time", "event_kind", "event_arg", "partner_version",
+                        "next_time", "next_kind", "next_arg", "tree", "prm", "iprm", "slits",
+                        "clock", "ist", "counts", "prof", "occ_time", "crossed", "reflected"))
 _MAX_META_BYTES = 1 << 20  # the settings are a few hundred bytes of JSON
 _HEADER_BYTES = 4096  # allowance for an .npy header above the data it describes
 _OVERLAP_TOL = 1e-6  # relative to r: round-off contacts of a valid run are ~1e-12 r
@@ -55,8 +66,8 @@ class CheckpointError(ValueError):
 
 
 def write(path, meta, state, eps):
-    """Write ``state`` (a State), ``meta`` (JSON-able settings) and ``eps`` ((2, n)
-    array) to ``path`` atomically."""
+    """Write ``state`` (a State or RingState), ``meta`` (JSON-able settings) and the
+    samples ``eps`` ((1 + K, n) array) to ``path`` atomically."""
     tmp = f"{os.fspath(path)}.{os.getpid()}.tmp.npz"
     tag = json.dumps({"format": FORMAT, "version": VERSION})
     try:
@@ -69,33 +80,88 @@ def write(path, meta, state, eps):
 
 
 def read(path, validate_meta, expected_parameters):
-    """(meta, State, eps) from ``path``.
+    """(meta, state, samples) from ``path``.
 
     ``validate_meta(meta)`` returns the settings cleaned by the constructor's rules (or
-    raises ValueError); ``expected_parameters(meta)`` the (prm, iprm, slits) arrays they
-    imply. Raises :class:`CheckpointError` for anything else than a valid checkpoint;
-    a missing or unreadable path raises the usual OSError."""
+    raises ValueError); ``expected_parameters(meta)`` the (prm, iprm, slits, bounds,
+    links) arrays they imply. Raises :class:`CheckpointError` for anything else than a
+    valid checkpoint; a missing or unreadable path raises the usual OSError."""
     where = os.fspath(path)
     tag, meta, arrays, eps = _read_raw(where)
     version = tag["version"]
-    if version == 1:
-        full = [0, meta["N"]] if meta.get("mode") == "two-compartment" else [meta["N"]] * 2
-        meta = dict(meta, window=full)
     try:
+        if version < 3:
+            meta = _meta_from_v2(meta, version)
         clean = validate_meta(meta)
     except (ValueError, TypeError, KeyError) as err:
         raise CheckpointError(f"{where}: invalid sanddemon checkpoint: its settings are "
                               f"invalid: {err}") from None
-    if version == 1:
+    fixed = expected_parameters(clean)
+    if version < 3:
         try:
-            arrays = _from_v1(arrays, clean)
-        except (ValueError, IndexError):
-            raise _bad(where, "its version-1 parameter arrays have unexpected shapes") from None
-    prm, iprm, slits = expected_parameters(clean)
-    _check_arrays(where, clean, arrays, eps, prm, iprm, slits)
-    state = State(**{k: arrays[k] for k in FIELDS})
+            if version == 1:
+                arrays = _from_v1(arrays, clean)
+            arrays, eps = _from_v2(arrays, eps, clean, fixed)
+        except (ValueError, IndexError, TypeError):
+            raise _bad(where, f"its version-{version} arrays have unexpected shapes") from None
+    _check_arrays(where, clean, arrays, eps, fixed)
+    state = state_type(clean["ring"])(**{k: arrays[k] for k in FIELDS})
     _check_state(where, clean, state)
     return clean, state, eps
+
+
+def _meta_from_v2(meta, version):
+    """The settings of a version-1 or -2 file (two compartments or the column) in the
+    current form: K, ring, the initial counts, no pair tables; version 1 had no window."""
+    m = dict(meta)
+    N = m.get("N")
+    two = m.get("mode") == "two-compartment"
+    if version == 1:
+        m["window"] = [0, N] if two else [N, N]
+    n_left = m.pop("n_left", None)
+    if not isinstance(n_left, int) or isinstance(n_left, bool):
+        raise ValueError(f"meta.n_left must be an integer, got {n_left!r}")
+    m.update(K=2 if two else 1, ring=False, pair_rates=False,
+             n_initial=[n_left, N - n_left] if two else [n_left])
+    return m
+
+
+def _from_v2(a, eps, meta, fixed):
+    """Arrays of format version 2 (one divider at most) re-laid out as version 3."""
+    _, _, _, bounds, links = fixed
+    K, N = meta["K"], meta["N"]
+    two = K == 2
+    out = dict(a)
+    prm, iprm, clock, ist = (np.asarray(out[k]) for k in ("prm", "iprm", "clock", "ist"))
+    if prm.shape != (13,) or iprm.shape != (9,) or clock.shape != (12,) or ist.shape != (8,):
+        raise ValueError("parameter arrays")
+    out["prm"] = np.concatenate([prm, [K * System(**meta["system"]).W]])
+    mode = {1: 2, 0: 1}.get(int(iprm[2]), -1)  # version 2's MODE_TWO, MODE_COLUMN
+    out["iprm"] = np.array([iprm[0], iprm[1], mode, 0, *iprm[3:9], 0], dtype=iprm.dtype)
+    out["clock"] = clock[[0, 2, 3, 4, 5, 7, 8, 9, 10, 11]]
+    out["ist"] = ist[1:]
+    D = dividers_of(K, False)
+    out["t_changed"] = np.full(K, clock[1])
+    out["max_offset"] = np.full(D, clock[6])
+    n_left = ist[0]
+    out["occupation"] = np.array([n_left, N - n_left] if two else [n_left], dtype=ist.dtype)
+    out["bounds"], out["links"] = bounds.copy(), links.copy()
+    out["prof"] = out["prof"][:K]
+    occ = out["occ_time"]
+    out["occ_time"] = np.stack([occ, occ[::-1]]) if two else occ[None]
+    for k in ("crossed", "reflected"):  # version 2 indexed both sides by n_left
+        v = out[k]
+        out[k] = np.stack([v[:, 0], v[:, 1, ::-1]], axis=1) if v.ndim == 3 else v
+    for kind, arg in (("event_kind", "event_arg"), ("next_kind", "next_arg")):
+        # version 2 did not say which face a divider event was for: the side it moves to
+        hit = out[kind] == L.EV_DIVIDER
+        out[arg] = np.where(hit, (np.asarray(out["vx"]) > 0).astype(np.int64), out[arg])
+    out["pair_time"] = np.zeros((0, 0, 0))
+    out["pair_crossed"] = np.zeros((0, 2, 0, 0), np.int64)
+    out["t_pair"] = np.zeros(0)
+    if eps.ndim == 2 and eps.shape[0] == 2:
+        eps = np.vstack([eps, N - eps[1:2]]) if two else eps
+    return out, eps
 
 
 def _not_ours(where, why):
@@ -120,10 +186,10 @@ def _read_raw(where):
                 if not (isinstance(tag, dict) and tag.get("format") == FORMAT):
                     raise _not_ours(where, f"format tag {str(tag)[:80]!r}")
                 version = tag.get("version")
-                if version != VERSION:
+                if version not in (2, VERSION) or isinstance(version, bool):
                     raise CheckpointError(f"{where}: sanddemon checkpoint of format version "
-                                          f"{version!r}; this version reads 1 and {VERSION}")
-                names = set(FIELDS)
+                                          f"{version!r}; this version reads 1 to {VERSION}")
+                names = set(FIELDS) if version == VERSION else set(_V2_FIELDS)
             elif files >= _V1_ARRAYS | {"meta", "eps"}:
                 tag, names = {"format": FORMAT, "version": 1}, _V1_ARRAYS
             else:
@@ -179,9 +245,9 @@ def _from_v1(a, meta):
     for k, extra in (("clock", 2), ("counts", 1)):
         v = out[k]
         out[k] = np.concatenate([v, np.zeros(extra, v.dtype)]) if v.ndim == 1 else v
-    if out["ist"].shape == (L.N_IST,):  # version 1 kept the last call's buffer fill
+    if out["ist"].shape == (8,):  # version 1 kept the last call's buffer fill (ist[1])
         out["ist"] = out["ist"].copy()
-        out["ist"][L.EPS_FILL] = 0
+        out["ist"][1] = 0
     cross = out.pop("cross_out")
     out["crossed"] = cross[None] if two else np.zeros((0,) + cross.shape, cross.dtype)
     out["reflected"] = np.zeros_like(out["crossed"])
@@ -192,85 +258,101 @@ def _bad(where, what):
     return CheckpointError(f"{where}: invalid sanddemon checkpoint: {what}")
 
 
-def _check_arrays(where, meta, a, eps, prm, iprm, slits):
+def _check_arrays(where, meta, a, eps, fixed):
     """dtype, shape, finiteness and ranges of every array; the fixed parameters as the
     settings imply them."""
-    N = meta["N"]
+    prm, iprm, slits, bounds, links = fixed
+    N, K, ring = meta["N"], meta["K"], meta["ring"]
+    D = dividers_of(K, ring)
     cells = int(iprm[L.NX] * iprm[L.NZ])
-    want = shapes(N, tree_width(N), cells, int(iprm[L.NPROF]), slits.shape[0])
+    want = shapes(N, tree_width(N), cells, int(iprm[L.NPROF]), K, ring, meta["pair_rates"])
     for k in FIELDS:
         v = a[k]
         dtype = np.float64 if k in FLOAT_FIELDS else np.int64
         if v.dtype != dtype:
             raise _bad(where, f"{k} has dtype {v.dtype}, expected {np.dtype(dtype)}")
         if v.shape != want[k]:
-            raise _bad(where, f"{k} has shape {v.shape}, expected {want[k]} for N = {N} and "
-                              f"the grid of its settings")
-    for k, ref in (("prm", prm), ("iprm", iprm), ("slits", slits)):
+            raise _bad(where, f"{k} has shape {v.shape}, expected {want[k]} for N = {N}, "
+                              f"K = {K} and the grid of its settings")
+    for k, ref in (("prm", prm), ("iprm", iprm), ("slits", slits), ("bounds", bounds),
+                   ("links", links)):
         if not np.array_equal(a[k], ref):
-            raise _bad(where, f"{k} does not match the settings in meta (N, h, system, grid, "
-                              f"window, ...)")
-    for k in ("x", "z", "vx", "vz", "t_disc", "clock", "prof", "occ_time"):
+            raise _bad(where, f"{k} does not match the settings in meta (N, K, h, system, "
+                              f"grid, window, ...)")
+    for k in ("x", "z", "vx", "vz", "t_disc", "clock", "t_changed", "max_offset", "prof",
+              "occ_time", "pair_time", "t_pair"):
         if not np.all(np.isfinite(a[k])):
             raise _bad(where, f"{k} holds NaN or infinite values")
     t = a["clock"][L.T]
     if not t >= 0.0 or not np.all(a["t_disc"] <= t):
         raise _bad(where, "disc clocks t_disc lie after the simulation time")
+    if np.any(a["t_changed"] > t) or np.any(a["t_pair"] > t):
+        raise _bad(where, "occupation clocks t_changed or t_pair lie after the simulation time")
     if np.any(np.isnan(a["t_collided"])) or np.any(a["t_collided"] > t):
         raise _bad(where, "t_collided holds NaN or times after the simulation time")
-    for k, lo, hi in (("version", 0, None), ("side", 0, 1), ("in_slit", 0, 1),
+    for k, lo, hi in (("version", 0, None), ("side", 0, K - 1), ("in_slit", 0, D),
                       ("cell", 0, cells - 1), ("cell_next", -1, N - 1),
                       ("cell_prev", -1, N - 1), ("cell_head", -1, N - 1),
                       ("event_kind", L.EV_PAIR, L.EV_EXIT), ("next_kind", 0, L.EV_CELL),
                       ("partner_version", 0, None), ("tree", 0, tree_width(N) - 1),
-                      ("counts", 0, None), ("crossed", 0, None), ("reflected", 0, None)):
+                      ("counts", 0, None), ("occupation", 0, N), ("crossed", 0, None),
+                      ("reflected", 0, None), ("pair_crossed", 0, None)):
         v = a[k]
         if v.size and (v.min() < lo or (hi is not None and v.max() > hi)):
             raise _bad(where, f"{k} holds values outside [{lo}, {hi if hi is not None else 'inf'}]")
-    if np.any(a["prof"] < 0) or np.any(a["occ_time"] < 0):
-        raise _bad(where, "negative profile sums or occupation times")
+    if (np.any(a["prof"] < 0) or np.any(a["occ_time"] < 0) or np.any(a["pair_time"] < 0)
+            or np.any(a["max_offset"] < 0)):
+        raise _bad(where, "negative profile sums, occupation times or slit offsets")
     ist = a["ist"]
-    if ist[L.EPS_FILL] != 0 or min(ist[L.SAMPLE_K], ist[L.PROF_SAMPLES], ist[L.VIOLATIONS]) < 0:
+    if ist[L.FILL] != 0 or min(ist[L.SAMPLE_K], ist[L.PROF_SAMPLES], ist[L.VIOLATIONS]) < 0:
         raise _bad(where, "ist holds invalid counters")
     if not (-1 <= ist[L.LAST_J] < N and -1 <= ist[L.LAST_KIND] <= L.EV_CELL and 0 <= ist[L.LAST_I] < N):
         raise _bad(where, "ist holds an invalid last event")
-    if eps.dtype != np.float64 or eps.ndim != 2 or eps.shape[0] != 2:
-        raise _bad(where, f"eps has dtype {eps.dtype} and shape {eps.shape}, expected float64 (2, n)")
+    if eps.dtype != np.float64 or eps.ndim != 2 or eps.shape[0] != 1 + K:
+        raise _bad(where, f"eps has dtype {eps.dtype} and shape {eps.shape}, expected float64 "
+                          f"({1 + K}, n)")
     if not np.all(np.isfinite(eps)) or np.any(np.diff(eps[0]) <= 0) or np.any(eps[0] > t):
         raise _bad(where, "eps holds non-finite or unordered sample times")
-    if np.any((eps[1] < 0) | (eps[1] > N) | (eps[1] != np.round(eps[1]))):
-        raise _bad(where, "eps holds n_left values that are not counts in [0, N]")
+    n = eps[1:]
+    if np.any((n < 0) | (n > N) | (n != np.round(n))) or np.any(n.sum(axis=0) != N):
+        raise _bad(where, "eps holds occupations that are not counts in [0, N] summing to N")
 
 
 def _check_state(where, meta, s):
     """The invariants of a running engine (see the module docstring)."""
-    N = meta["N"]
+    N, K, ring = meta["N"], meta["K"], meta["ring"]
     prm, iprm = s.prm, s.iprm
     r, g, t = prm[L.R], prm[L.G], s.clock[L.T]
-    two = iprm[L.MODE] == L.MODE_TWO
     tol = _OVERLAP_TOL * r
     dt = t - s.t_disc
     x = s.x + s.vx * dt
     z = s.z + (s.vz - 0.5 * g * dt) * dt
     if np.any(z < r - tol) or np.any(x < prm[L.XLO] - tol) or np.any(x > prm[L.XHI] + tol):
         raise _bad(where, "a disc centre lies outside the box")
-    n_left = int(np.sum(s.side == 0)) if two else N
-    if s.ist[L.N_LEFT] != n_left:
-        raise _bad(where, f"n_left = {s.ist[L.N_LEFT]} but {n_left} discs are on the left")
+    held = np.bincount(s.side, minlength=K)
+    if not np.array_equal(s.occupation, held):
+        raise _bad(where, f"the occupations {s.occupation.tolist()} disagree with the discs "
+                          f"in each compartment {held.tolist()}")
+    n_left = int(held[0])
     if not iprm[L.WIN_LO] <= n_left <= iprm[L.WIN_HI]:
         raise _bad(where, f"n_left = {n_left} lies outside the window")
-    if two:
-        h, half = s.slits[0]
-        right = s.side == 1
-        if np.any(right & (x < -tol)) or np.any(~right & (x > tol)):
+    if K > 1:
+        b = s.bounds[s.side]
+        if np.any((x < b[:, L.LINE_LO] - tol) | (x > b[:, L.LINE_HI] + tol)):
             raise _bad(where, "a side flag disagrees with its disc's position")
-        chan = s.in_slit == 1
-        if np.any(chan & ((np.abs(x) > r + tol) | (np.abs(z - h) > half + tol))):
+        chan = s.in_slit > 0
+        d = np.where(chan, s.in_slit - 1, 0)
+        ends = s.links[s.side]
+        high = chan & (ends[:, L.LINK_HI] == d)
+        if np.any(chan & ~high & (ends[:, L.LINK_LO] != d)):
+            raise _bad(where, "a disc is flagged in the slit channel of a divider that does "
+                              "not bound its compartment")
+        off = np.where(high, b[:, L.LINE_HI] - x, x - b[:, L.LINE_LO])
+        h, half = s.slits[d, L.SLIT_H], s.slits[d, L.SLIT_HALF]
+        if np.any(chan & ((off > r + tol) | (np.abs(z - h) > half + tol))):
             raise _bad(where, "a disc flagged inside the slit channel lies outside it")
-        if np.any(~chan & (np.abs(x) < r - tol)):
+        if np.any(~chan & ((x < b[:, L.FACE_LO] - tol) | (x > b[:, L.FACE_HI] + tol))):
             raise _bad(where, "a disc centre lies inside the divider")
-    elif np.any(s.side != 0) or np.any(s.in_slit != 0):
-        raise _bad(where, "side or channel flags set in column mode")
     nx, nz = iprm[L.NX], iprm[L.NZ]
     ix, iz = s.cell % nx, s.cell // nx
     x0 = prm[L.X0] + ix * prm[L.CW]
@@ -280,13 +362,27 @@ def _check_state(where, meta, s):
         raise _bad(where, f"disc {int(np.argmax(off))} is not in the cell it is listed in")
     _check_cells(where, s, N)
     if N > 1:
-        from scipy.spatial import cKDTree
-        pairs = cKDTree(np.column_stack([x, z])).query_pairs(2.0 * r - tol, output_type="ndarray")
-        if len(pairs):
-            i, j = pairs[0]
-            d = float(np.hypot(x[i] - x[j], z[i] - z[j]))
-            raise _bad(where, f"discs {i} and {j} overlap (distance {d:.6g} < 2r = {2 * r:g})")
+        _check_overlap(where, x, z, r, tol, prm[L.PERIOD] if ring else None, prm[L.X0])
     _check_queue(where, s, N, t)
+
+
+def _check_overlap(where, x, z, r, tol, period, x0):
+    """No two discs closer than 2r (less a round-off tolerance); through the seam of a
+    ring."""
+    from scipy.spatial import cKDTree
+    if period is None:
+        tree = cKDTree(np.column_stack([x, z]))
+    else:
+        top = float(z.max()) + 8.0 * r  # z is not periodic: a box taller than the gas
+        tree = cKDTree(np.column_stack([np.mod(x - x0, period), z]), boxsize=[period, 2 * top])
+    pairs = tree.query_pairs(2.0 * r - tol, output_type="ndarray")
+    if len(pairs):
+        i, j = pairs[0]
+        dx = x[i] - x[j]
+        if period is not None:
+            dx -= period * np.round(dx / period)
+        d = float(np.hypot(dx, z[i] - z[j]))
+        raise _bad(where, f"discs {i} and {j} overlap (distance {d:.6g} < 2r = {2 * r:g})")
 
 
 def _check_cells(where, s, N):

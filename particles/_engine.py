@@ -3,8 +3,8 @@
 A disc's position and velocity are valid at its own clock ``t_disc`` (discs are advanced
 only when they take part in an event); ``version`` counts changes of its trajectory, so
 a scheduled pair event whose partner's version moved on is stale (lazy invalidation);
-``side`` (0 left / column, 1 right) and ``in_slit`` (inside the slit channel |x| < r)
-are kept as discrete flags, never re-derived from round-off positions.
+``side`` (the compartment) and ``in_slit`` (inside a slit channel |x - x_d| < r) are
+kept as discrete flags, never re-derived from round-off positions.
 
 Each disc keeps only its earliest physical event (``event_*``) and, combined with
 leaving its cell, its next event (``next_*``); a tournament tree over the discs gives
@@ -12,17 +12,27 @@ the global next event. On entering a cell a disc scans only the three newly adja
 cells. Cells of width >= 2r and height >= 2r bound the pair search to 3 x 3 cells; the
 top row is open upwards.
 
-Geometry of the divider (two-compartment mode) as the region barred to disc CENTRES:
-the rectangles |x| < r, z < h - S/2 and |x| < r, z > h + S/2. A centre meets their
-vertical faces at x = +-r (bounce unless |z - h| < S/2, then it enters the channel) and,
-inside the channel, their horizontal ends z = h -+ S/2 (the slit edges, a vz bounce).
-So a centre crosses x = 0 exactly when |z - h| < S/2: the effusion opening is S itself.
+Geometry of a divider d at x = x_d as the region barred to disc CENTRES: the rectangles
+|x - x_d| < r, z < h_d - S/2 and |x - x_d| < r, z > h_d + S/2. A centre meets their
+vertical faces at x = x_d -+ r (bounce unless |z - h_d| < S/2, then it enters the
+channel) and, inside the channel, their horizontal ends z = h_d -+ S/2 (the slit edges,
+a vz bounce). So a centre crosses x = x_d exactly when |z - h_d| < S/2: the effusion
+opening is S itself. A disc in compartment k meets only the two boundaries of k (a side
+wall or a divider face each, ``bounds`` and ``links``), so K compartments cost a disc
+what two did.
 
-Window: a crossing of x = 0 that would take n_left outside ``[WIN_LO, WIN_HI]`` is
-reflected instead: the disc's vx is reversed at x = 0 inside the channel, as if a
-mirror closed the slit for that one passage. Speeds are unchanged, so the kinetic
-energy is exact; the horizontal impulse -2 vx is booked in ``clock[SLIT_IMPULSE_X]``.
-With the full window [0, N] no crossing is ever reflected.
+Ring: the K-th divider sits at the ends of the period (x_lo = x0 and x_hi = x0 + period
+are one line); a disc crossing it is carried to the other end, and discs near the two
+ends see each other through the seam (the pair search wraps, collisions use the nearest
+image). No disc reaches the seam except through that slit, so cell crossings never wrap.
+A ring's state is a ``RingState``: :func:`is_ring` is a compile-time constant, and the
+kernels of a row contain none of this.
+
+Window (two compartments): a crossing that would take n_left (compartment 0) outside
+``[WIN_LO, WIN_HI]`` is reflected instead: the disc's vx is reversed at x = x_d inside
+the channel, as if a mirror closed the slit for that one passage. Speeds are unchanged,
+so the kinetic energy is exact; the horizontal impulse -2 vx is booked in
+``clock[SLIT_IMPULSE_X]``. With the full window [0, N] no crossing is ever reflected.
 
 Speed: the kernels allocate nothing, so they are compiled without numba's reference
 counting (``_nrt=False``; otherwise every array handed to a helper costs atomic
@@ -37,20 +47,35 @@ import math
 
 import numpy as np
 from numba import njit
+from numba.extending import overload
 
 from ._events import INF, fall_time, line_time, pair_time, rise_time
 from ._layout import (C_CUT, C_ENTRY, C_GRAZE, C_REFLECT, C_STALE, C_TC, CH, CHECK,
-                      COLL_LOSS, CW, DTS, DZP, E, EDGE_IMPULSE, EPS_FILL, EV_CELL, EV_CROSS,
-                      EV_DIVIDER, EV_EDGE, EV_EXIT, EV_FLOOR, EV_PAIR, EV_WALL,
-                      FLOOR_ENERGY, FLOOR_IMPULSE, G, LAST_I, LAST_J, LAST_KIND, M,
-                      MAX_OVERLAP, MAX_SLIT_Z, MODE, MODE_COLUMN, N_LEFT, NPROF, NX, NZ,
-                      PROF_SAMPLES, R, SAMPLE_K, SLIT_H, SLIT_HALF, SLIT_IMPULSE_X, STATIC,
-                      T, T_OCC, TC, VB, VEL, VIOLATIONS, WALL_IMPULSE_X, WIN_HI, WIN_LO,
-                      X0, XHI, XLO)
+                      COLL_LOSS, CW, DTS, DZP, E, EDGE_IMPULSE, EV_CELL, EV_CROSS,
+                      EV_DIVIDER, EV_EDGE, EV_EXIT, EV_FLOOR, EV_PAIR, EV_WALL, FACE_HI,
+                      FACE_LO, FILL, FLOOR_ENERGY, FLOOR_IMPULSE, G, LAST_I, LAST_J,
+                      LAST_KIND, LINE_HI, LINE_LO, LINK_HI, LINK_LO, M, MAX_OVERLAP, NCOMP,
+                      NPROF, NX, NZ, PAIRS, PERIOD, PROF_SAMPLES, R, SAMPLE_K, SLIT_H,
+                      SLIT_HALF, SLIT_IMPULSE_X, STATIC, T, TC, VB, VEL, VIOLATIONS,
+                      WALL_IMPULSE_X, WIN_HI, WIN_LO, X0, XHI, XLO)
+from ._state import RingState
 
 _FAST = dict(cache=True, error_model="numpy", _nrt=False)
 CHECK_TOL = 1e-9  # test modes: overlaps and wall offsets beyond this many r are violations
 _INLINE = dict(_FAST, inline="always")
+
+
+def is_ring(s):
+    """Whether ``s`` is the state of a ring (in the kernels: a compile-time constant)."""
+    return isinstance(s, RingState)
+
+
+# not inline="always" at numba's level (numba 0.68 then lost the caller's array writes
+# in collide); LLVM inlines the constant anyway
+@overload(is_ring)
+def _is_ring_typed(s):
+    ring = getattr(s, "instance_class", None) is RingState
+    return lambda s: ring
 
 
 # ------------------------------------------------------------------ discs and cells
@@ -72,6 +97,18 @@ def position(s, i, t):
     dt = t - s.t_disc[i]
     g = s.prm[G]
     return s.x[i] + s.vx[i] * dt, s.z[i] + (s.vz[i] - 0.5 * g * dt) * dt, s.vz[i] - g * dt
+
+
+@njit(**_INLINE)
+def nearest_image(s, dx):
+    """dx of two discs, through the seam where that is shorter (a ring; else dx)."""
+    if is_ring(s):
+        p = s.prm[PERIOD]
+        if dx > 0.5 * p:
+            dx -= p
+        elif dx < -0.5 * p:
+            dx += p
+    return dx
 
 
 @njit(**_INLINE)
@@ -132,31 +169,55 @@ def tree_update(tree, et, i, m):
 
 # --------------------------------------------------------------------- prediction
 @njit(**_INLINE)
-def scan_pairs(s, i, t, jx0, jx1, jz0, jz1):
-    """Earliest collision of disc i (at time t) with the discs of cells
-    jx0 <= jx < jx1, jz0 <= jz < jz1 (clipped to the grid): (dt, partner)."""
+def scan_cell(s, i, t, c, xi, zi, vxi, vzi, best, partner):
+    """The earliest collision of disc i (at time t, at xi, zi with vxi, vzi) with the
+    discs of cell c, if earlier than ``best``: (dt, partner)."""
     x, z, vx, vz, tl, nxt = s.x, s.z, s.vx, s.vz, s.t_disc, s.cell_next
     g = s.prm[G]
-    nx = s.iprm[NX]
     sigma2 = 4.0 * s.prm[R] * s.prm[R]
-    xi = x[i]
-    zi = z[i]
-    vxi = vx[i]
-    vzi = vz[i]
+    k = s.cell_head[c]
+    while k >= 0:
+        if k != i:
+            dtk = t - tl[k]
+            dx = x[k] + vx[k] * dtk - xi
+            dz = z[k] + (vz[k] - 0.5 * g * dtk) * dtk - zi
+            dt = pair_time(dx, dz, vx[k] - vxi, vz[k] - g * dtk - vzi, sigma2)
+            if dt < best:
+                best, partner = dt, k
+        k = nxt[k]
+    return best, partner
+
+
+@njit(**_INLINE)
+def scan_pairs(s, i, t, jx0, jx1, jz0, jz1):
+    """Earliest collision of disc i (at time t) with the discs of cells
+    jx0 <= jx < jx1, jz0 <= jz < jz1 (clipped to the grid; in a ring the columns wrap
+    through the seam): (dt, partner)."""
+    nx = s.iprm[NX]
+    xi = s.x[i]
+    zi = s.z[i]
+    vxi = s.vx[i]
+    vzi = s.vz[i]
     best = INF
     partner = -1
     for jz in range(max(jz0, 0), min(jz1, s.iprm[NZ])):
-        for jx in range(max(jx0, 0), min(jx1, nx)):
-            k = s.cell_head[jz * nx + jx]
-            while k >= 0:
-                if k != i:
-                    dtk = t - tl[k]
-                    dx = x[k] + vx[k] * dtk - xi
-                    dz = z[k] + (vz[k] - 0.5 * g * dtk) * dtk - zi
-                    dt = pair_time(dx, dz, vx[k] - vxi, vz[k] - g * dtk - vzi, sigma2)
-                    if dt < best:
-                        best, partner = dt, k
-                k = nxt[k]
+        if is_ring(s):
+            p = s.prm[PERIOD]
+            for jx in range(jx0, jx1):
+                # a neighbour beyond the seam is seen at its image: shift disc i instead
+                if jx < 0:
+                    best, partner = scan_cell(s, i, t, jz * nx + jx + nx, xi + p, zi, vxi,
+                                              vzi, best, partner)
+                elif jx >= nx:
+                    best, partner = scan_cell(s, i, t, jz * nx + jx - nx, xi - p, zi, vxi,
+                                              vzi, best, partner)
+                else:
+                    best, partner = scan_cell(s, i, t, jz * nx + jx, xi, zi, vxi, vzi,
+                                              best, partner)
+        else:
+            for jx in range(max(jx0, 0), min(jx1, nx)):
+                best, partner = scan_cell(s, i, t, jz * nx + jx, xi, zi, vxi, vzi, best,
+                                          partner)
     return best, partner
 
 
@@ -201,8 +262,9 @@ def schedule(s, i, t):
 
 @njit(**_INLINE)
 def predict(s, i, t):
-    """Earliest event of disc i (already advanced to t) against walls, slit, the discs
-    of the 3 x 3 neighbouring cells, and its cell boundary."""
+    """Earliest event of disc i (already advanced to t) against the two boundaries of
+    its compartment (side walls, divider faces, a slit channel), the discs of the 3 x 3
+    neighbouring cells, and its cell boundary."""
     prm = s.prm
     r = prm[R]
     g = prm[G]
@@ -210,54 +272,53 @@ def predict(s, i, t):
     zi = s.z[i]
     vxi = s.vx[i]
     vzi = s.vz[i]
-    side = s.side[i]
-    column = s.iprm[MODE] == MODE_COLUMN
+    k = s.side[i]
     best = fall_time(zi - r, vzi, g)  # the floor always comes
     kind = EV_FLOOR
     partner = -1
-    if column or side == 1:
-        if vxi > 0.0:
-            dt = line_time(prm[XHI] - xi, vxi)
+    chan = s.in_slit[i]
+    if chan > 0:  # inside the channel of divider d: its edges, the crossing, the exit
+        d = chan - 1
+        h = s.slits[d, SLIT_H]
+        half = s.slits[d, SLIT_HALF]
+        dt = fall_time(zi - (h - half), vzi, g)
+        if dt < best:
+            best, kind, partner = dt, EV_EDGE, 0
+        dt = rise_time(h + half - zi, vzi, g)
+        if dt < best:
+            best, kind, partner = dt, EV_EDGE, 1
+        # signed distance from the divider's line into the own compartment: round-off
+        # on the wrong side of a line means "now"
+        if s.links[k, LINK_HI] == d:
+            xs = s.bounds[k, LINE_HI] - xi
+            toward = vxi > 0.0
+            away = vxi < 0.0
+        else:
+            xs = xi - s.bounds[k, LINE_LO]
+            toward = vxi < 0.0
+            away = vxi > 0.0
+        if toward:
+            dt = line_time(xs, abs(vxi))
             if dt < best:
-                best, kind, partner = dt, EV_WALL, 1
-    if column or side == 0:
-        if vxi < 0.0:
-            dt = line_time(xi - prm[XLO], -vxi)
+                best, kind, partner = dt, EV_CROSS, -1
+        elif away:
+            dt = line_time(r - xs, abs(vxi))
             if dt < best:
-                best, kind, partner = dt, EV_WALL, 0
-    if not column:
-        toward = (side == 1 and vxi < 0.0) or (side == 0 and vxi > 0.0)
-        away = (side == 1 and vxi > 0.0) or (side == 0 and vxi < 0.0)
-        # signed distance from x = 0 towards the own side: round-off on the wrong
-        # side of a line means "now"
-        xs = xi if side == 1 else -xi
-        if s.in_slit[i] == 1:
-            h = s.slits[0, SLIT_H]
-            half = s.slits[0, SLIT_HALF]
-            dt = fall_time(zi - (h - half), vzi, g)
-            if dt < best:
-                best, kind, partner = dt, EV_EDGE, 0
-            dt = rise_time(h + half - zi, vzi, g)
-            if dt < best:
-                best, kind, partner = dt, EV_EDGE, 1
-            if toward:
-                dt = line_time(xs, abs(vxi))
-                if dt < best:
-                    best, kind, partner = dt, EV_CROSS, -1
-            elif away:
-                dt = line_time(r - xs, abs(vxi))
-                if dt < best:
-                    best, kind, partner = dt, EV_EXIT, -1
-        elif toward:
-            dt = line_time(xs - r, abs(vxi))
-            if dt < best:
-                best, kind, partner = dt, EV_DIVIDER, -1
+                best, kind, partner = dt, EV_EXIT, -1
+    elif vxi > 0.0:  # the face at the high-x boundary: a side wall or a divider
+        dt = line_time(s.bounds[k, FACE_HI] - xi, vxi)
+        if dt < best:
+            best, kind, partner = dt, EV_WALL if s.links[k, LINK_HI] < 0 else EV_DIVIDER, 1
+    elif vxi < 0.0:
+        dt = line_time(xi - s.bounds[k, FACE_LO], -vxi)
+        if dt < best:
+            best, kind, partner = dt, EV_WALL if s.links[k, LINK_LO] < 0 else EV_DIVIDER, 0
     nx = s.iprm[NX]
     ix = s.cell[i] % nx
     iz = s.cell[i] // nx
-    dt, k = scan_pairs(s, i, t, ix - 1, ix + 2, iz - 1, iz + 2)
+    dt, kp = scan_pairs(s, i, t, ix - 1, ix + 2, iz - 1, iz + 2)
     if dt < best:
-        best, kind, partner = dt, EV_PAIR, k
+        best, kind, partner = dt, EV_PAIR, kp
     s.event_time[i], s.event_kind[i], s.event_arg[i] = t + best, kind, partner
     s.partner_version[i] = s.version[partner] if kind == EV_PAIR else 0
     schedule(s, i, t)
@@ -302,7 +363,7 @@ def collide(s, i, j, t):
     if either collided less than tc ago (TC model) or the normal speed is below
     v_elastic (cut-off): both guard against inelastic collapse."""
     x, z, vx, vz, lastc, prm = s.x, s.z, s.vx, s.vz, s.t_collided, s.prm
-    dx = x[j] - x[i]
+    dx = nearest_image(s, x[j] - x[i])
     dz = z[j] - z[i]
     inv = 1.0 / math.sqrt(dx * dx + dz * dz)
     nxx = dx * inv
@@ -361,8 +422,8 @@ def on_floor(s, i):
 
 @njit(**_INLINE)
 def on_wall(s, i, j):
-    """Elastic side wall j (0 at x_lo, 1 at x_hi)."""
-    s.x[i] = s.prm[XHI] if j == 1 else s.prm[XLO]
+    """Elastic side wall j of the disc's compartment (0 at its low x, 1 at its high x)."""
+    s.x[i] = s.bounds[s.side[i], FACE_HI if j == 1 else FACE_LO]
     s.clock[WALL_IMPULSE_X] -= 2.0 * s.vx[i]
     s.vx[i] = -s.vx[i]
     s.version[i] += 1
@@ -370,13 +431,18 @@ def on_wall(s, i, j):
 
 
 @njit(**_INLINE)
-def on_divider(s, i):
-    """The divider's face x = -+r: into the slit channel through its mouth, else an
-    elastic bounce."""
-    r = s.prm[R]
-    s.x[i] = r if s.side[i] == 1 else -r
-    if abs(s.z[i] - s.slits[0, SLIT_H]) < s.slits[0, SLIT_HALF]:
-        s.in_slit[i] = 1  # through the slit mouth: path unchanged
+def on_divider(s, i, j):
+    """The face of the divider at side j of the disc's compartment (0 low x, 1 high x):
+    into the slit channel through its mouth, else an elastic bounce."""
+    k = s.side[i]
+    if j == 1:
+        s.x[i] = s.bounds[k, FACE_HI]
+        d = s.links[k, LINK_HI]
+    else:
+        s.x[i] = s.bounds[k, FACE_LO]
+        d = s.links[k, LINK_LO]
+    if abs(s.z[i] - s.slits[d, SLIT_H]) < s.slits[d, SLIT_HALF]:
+        s.in_slit[i] = d + 1  # through the slit mouth: path unchanged
         s.counts[C_ENTRY] += 1
     else:
         s.clock[WALL_IMPULSE_X] -= 2.0 * s.vx[i]
@@ -388,8 +454,9 @@ def on_divider(s, i):
 @njit(**_INLINE)
 def on_edge(s, i, j):
     """Slit edge j (0 lower, 1 upper) inside the channel: a vz bounce."""
-    h = s.slits[0, SLIT_H]
-    half = s.slits[0, SLIT_HALF]
+    d = s.in_slit[i] - 1
+    h = s.slits[d, SLIT_H]
+    half = s.slits[d, SLIT_HALF]
     s.z[i] = h + half if j == 1 else h - half
     s.clock[EDGE_IMPULSE] -= 2.0 * s.vz[i]  # the slit edges carry a little weight
     s.vz[i] = -s.vz[i]
@@ -398,37 +465,76 @@ def on_edge(s, i, j):
 
 
 @njit(**_INLINE)
+def book_occupations(s, k, t):
+    """Add the time since compartment k's occupation last changed to its occupation
+    time, and, with the pair-resolved tables, that of the dividers at its two ends."""
+    s.occ_time[k, s.occupation[k]] += t - s.t_changed[k]
+    s.t_changed[k] = t
+    if s.iprm[PAIRS] == 1:
+        for e in (s.links[k, LINK_LO], s.links[k, LINK_HI]):
+            if e >= 0:
+                a = e
+                b = e + 1 if e + 1 < s.iprm[NCOMP] else 0
+                s.pair_time[e, s.occupation[a], s.occupation[b]] += t - s.t_pair[e]
+                s.t_pair[e] = t
+
+
+@njit(**_INLINE)
 def on_cross(s, i, t):
-    """The centre reaches x = 0 inside the channel: it changes side, unless that would
-    take n_left out of the window, in which case it is reflected (vx reversed) and
-    stays. Either is an attempt booked at the current n_left and emitting side."""
-    s.x[i] = 0.0
-    nl = s.ist[N_LEFT]
-    side = s.side[i]
-    to = nl - 1 if side == 0 else nl + 1
+    """The centre reaches the line x = x_d of its channel's divider d: it changes
+    compartment, unless that would take n_left (compartment 0) out of the window, in
+    which case it is reflected (vx reversed) and stays. Either is an attempt, booked at
+    the emitting compartment's occupation (and, with the pair tables, the receiver's)."""
+    d = s.in_slit[i] - 1
+    k = s.side[i]
+    high = s.links[k, LINK_HI] == d  # the divider is at k's high-x end: k is its low side
+    if high:
+        s.x[i] = s.bounds[k, LINE_HI]
+        k2 = d + 1 if d + 1 < s.iprm[NCOMP] else 0
+        way = 0
+    else:
+        s.x[i] = s.bounds[k, LINE_LO]
+        k2 = d
+        way = 1
+    occ = s.occupation
+    n0 = occ[0]
+    to = n0 - 1 if k == 0 else (n0 + 1 if k2 == 0 else n0)
     if to < s.iprm[WIN_LO] or to > s.iprm[WIN_HI]:
-        s.reflected[0, side, nl] += 1
+        s.reflected[d, way, occ[k]] += 1
         s.clock[SLIT_IMPULSE_X] -= 2.0 * s.vx[i]
         s.vx[i] = -s.vx[i]
         s.version[i] += 1
         s.counts[C_REFLECT] += 1
         return
-    s.occ_time[nl] += t - s.clock[T_OCC]
-    s.clock[T_OCC] = t
-    s.crossed[0, side, nl] += 1
-    s.ist[N_LEFT] = to
-    s.side[i] = 1 - side
-    dzs = abs(s.z[i] - s.slits[0, SLIT_H])
-    if dzs > s.clock[MAX_SLIT_Z]:
-        s.clock[MAX_SLIT_Z] = dzs
+    book_occupations(s, k, t)
+    book_occupations(s, k2, t)
+    s.crossed[d, way, occ[k]] += 1
+    if s.iprm[PAIRS] == 1:
+        s.pair_crossed[d, way, occ[d], occ[k2 if high else k]] += 1
+    occ[k] -= 1
+    occ[k2] += 1
+    s.side[i] = k2
+    if is_ring(s):  # through the seam: the disc reappears at the period's other end
+        xn = s.bounds[k2, LINE_LO] if high else s.bounds[k2, LINE_HI]
+        if xn != s.x[i]:
+            s.x[i] = xn
+            nx = s.iprm[NX]
+            c = s.cell[i]
+            cell_remove(s, i)
+            cell_insert(s, i, c + (1 - nx if high else nx - 1))
+    dzs = abs(s.z[i] - s.slits[d, SLIT_H])
+    if dzs > s.max_offset[d]:
+        s.max_offset[d] = dzs
     s.counts[EV_CROSS] += 1
 
 
 @njit(**_INLINE)
 def on_exit(s, i):
-    """The centre leaves the channel at x = -+r on its own side: path unchanged."""
-    r = s.prm[R]
-    s.x[i] = r if s.side[i] == 1 else -r
+    """The centre leaves the channel at x = x_d -+ r into its own compartment: path
+    unchanged."""
+    k = s.side[i]
+    d = s.in_slit[i] - 1
+    s.x[i] = s.bounds[k, FACE_HI] if s.links[k, LINK_HI] == d else s.bounds[k, FACE_LO]
     s.in_slit[i] = 0
     s.counts[EV_EXIT] += 1
 
@@ -453,13 +559,16 @@ def on_cell(s, i, d):
 # ------------------------------------------------------------ samples and checks
 @njit(**_FAST)
 def sample(s, ts, eps_t, eps_n):
-    """Record n_left at ts and add a snapshot of every disc to the (side, z) histograms."""
+    """Record the occupations at ts (the rows of ``eps_t``, ``eps_n``) and add a
+    snapshot of every disc to the (compartment, z) histograms."""
     ist = s.ist
-    if s.iprm[MODE] != MODE_COLUMN:
-        f = ist[EPS_FILL]
+    K = s.iprm[NCOMP]
+    if K > 1:
+        f = ist[FILL]
         eps_t[f] = ts
-        eps_n[f] = ist[N_LEFT]
-        ist[EPS_FILL] = f + 1
+        for k in range(K):
+            eps_n[f, k] = s.occupation[k]
+        ist[FILL] = f + 1
     nprof = s.iprm[NPROF]
     if nprof > 0:
         g = s.prm[G]
@@ -480,10 +589,10 @@ def sample(s, ts, eps_t, eps_n):
 @njit(**_INLINE)
 def sample_until(s, tcut, eps_t, eps_n):
     """Take the samples due at or before tcut (disc states are valid up to it); False
-    if the eps buffer filled first."""
+    if the sample buffer filled first."""
     dts = s.prm[DTS]
     while dts > 0.0 and s.ist[SAMPLE_K] * dts <= tcut:
-        if s.ist[EPS_FILL] >= eps_t.shape[0]:
+        if s.ist[FILL] >= eps_t.shape[0]:
             return False
         sample(s, s.ist[SAMPLE_K] * dts, eps_t, eps_n)
         s.ist[SAMPLE_K] += 1
@@ -493,7 +602,8 @@ def sample_until(s, tcut, eps_t, eps_n):
 @njit(**_FAST)
 def check_disc(s, i, t):
     """Test-mode invariant for disc i at time t: no overlap with any other disc (exact,
-    against all of them), inside the walls, consistent side / channel / cell flags."""
+    against all of them), inside the box and its own compartment, outside the dividers
+    unless in a slit channel, consistent side / channel / cell flags."""
     prm = s.prm
     r = prm[R]
     tol = CHECK_TOL * r
@@ -503,7 +613,7 @@ def check_disc(s, i, t):
     for k in range(s.x.shape[0]):
         if k != i:
             xk, zk, _ = position(s, k, t)
-            d2 = (xk - xi) ** 2 + (zk - zi) ** 2
+            d2 = nearest_image(s, xk - xi) ** 2 + (zk - zi) ** 2
             if d2 < sigma2:
                 ov = 2.0 * r - math.sqrt(d2)
                 if ov > s.clock[MAX_OVERLAP]:
@@ -512,13 +622,20 @@ def check_disc(s, i, t):
                     bad += 1
     if zi < r - tol or xi < prm[XLO] - tol or xi > prm[XHI] + tol:
         bad += 1
-    if s.iprm[MODE] != MODE_COLUMN:
-        if s.side[i] == 1 and xi < -tol or s.side[i] == 0 and xi > tol:
-            bad += 1
-        if s.in_slit[i] == 1:
-            if abs(xi) > r + tol or abs(zi - s.slits[0, SLIT_H]) > s.slits[0, SLIT_HALF] + tol:
+    if s.iprm[NCOMP] > 1:
+        k = s.side[i]
+        chan = s.in_slit[i]
+        if chan > 0:  # within r of its divider's line, on its own side, inside the slit
+            d = chan - 1
+            if s.links[k, LINK_HI] == d:
+                off = s.bounds[k, LINE_HI] - xi
+            elif s.links[k, LINK_LO] == d:
+                off = xi - s.bounds[k, LINE_LO]
+            else:
+                off = -INF  # the channel of a divider that does not bound its compartment
+            if off < -tol or off > r + tol or abs(zi - s.slits[d, SLIT_H]) > s.slits[d, SLIT_HALF] + tol:
                 bad += 1
-        elif abs(xi) < r - tol:
+        elif xi < s.bounds[k, FACE_LO] - tol or xi > s.bounds[k, FACE_HI] + tol:
             bad += 1
     nx = s.iprm[NX]
     ix = s.cell[i] % nx
@@ -543,13 +660,21 @@ def check_after(s, i, t):
             check_disc(s, k, t)
 
 
+@njit(**_FAST)
+def book_all(s):
+    """Bring every occupation time (and pair table) up to the current time."""
+    for k in range(s.iprm[NCOMP]):
+        book_occupations(s, k, s.clock[T])
+
+
 # ---------------------------------------------------------------------- the loop
 @njit(**_FAST)
-def run(s, eps_t, eps_n, t_end, pair_target, max_events, n_lo, n_hi):
+def run(s, eps_t, eps_n, t_end, pair_target, max_events, stop_k, n_lo, n_hi):
     """Process events until time t_end, pair_target pair collisions in total,
-    max_events events, or a slit crossing that leaves n_left <= n_lo or >= n_hi.
-    Returns 0 (t_end reached), 1 (pair target), 2 (event budget), 3 (eps buffer
-    ``eps_t``/``eps_n`` full: drain it and call again) or 4 (n_left bound)."""
+    max_events events, or a slit crossing that leaves compartment ``stop_k`` holding
+    <= n_lo or >= n_hi discs (n_lo >= N: stop at any crossing).
+    Returns 0 (t_end reached), 1 (pair target), 2 (event budget), 3 (sample buffer
+    ``eps_t``/``eps_n`` full: drain it and call again) or 4 (occupation bound)."""
     ist = s.ist
     clock = s.clock
     m = s.iprm[M]
@@ -581,7 +706,7 @@ def run(s, eps_t, eps_n, t_end, pair_target, max_events, n_lo, n_hi):
         elif kind == EV_WALL:
             on_wall(s, i, j)
         elif kind == EV_DIVIDER:
-            on_divider(s, i)
+            on_divider(s, i, j)
         elif kind == EV_EDGE:
             on_edge(s, i, j)
         elif kind == EV_CROSS:
@@ -598,7 +723,7 @@ def run(s, eps_t, eps_n, t_end, pair_target, max_events, n_lo, n_hi):
         if check > 0:
             check_after(s, i, te)
         n_ev += 1
-        if kind == EV_CROSS and (ist[N_LEFT] <= n_lo or ist[N_LEFT] >= n_hi):
+        if kind == EV_CROSS and (s.occupation[stop_k] <= n_lo or s.occupation[stop_k] >= n_hi):
             status = 4
             break
         if s.counts[EV_PAIR] >= pair_target:
@@ -607,7 +732,6 @@ def run(s, eps_t, eps_n, t_end, pair_target, max_events, n_lo, n_hi):
         if n_ev >= max_events:
             status = 2
             break
-    nl = ist[N_LEFT]
-    s.occ_time[nl] += clock[T] - clock[T_OCC]
-    clock[T_OCC] = clock[T]
+    for k in range(s.iprm[NCOMP]):
+        book_occupations(s, k, clock[T])
     return status

@@ -5,35 +5,46 @@ scalars live in five short arrays, so that a checkpoint is a handful of ``np.sav
 arrays and the kernels take one state:
 
 ``prm`` (float64, fixed), ``iprm`` (int64, fixed), ``clock`` (float64, mutable: the time
-and the ledgers), ``ist`` (int64, mutable: occupation and loop bookkeeping), ``counts``
-(int64: events by kind, then further counters). ``slits`` (float64, one row per divider)
-holds each slit's height and half opening.
+and the ledgers), ``ist`` (int64, mutable: loop bookkeeping), ``counts`` (int64: events
+by kind, then further counters). ``slits`` (float64, one row per divider) holds each
+slit's height and half opening; ``bounds`` (float64) and ``links`` (int64), one row per
+compartment, where its discs meet its two x boundaries and what those are.
 """
 
-# prm: float parameters
-R, E, G, VB, TC, VEL, XLO, XHI, X0, CW, CH, DZP, DTS = range(13)
-N_PRM = 13
+# prm: float parameters. x_lo, x_hi: the outer side walls' faces for centres (in a ring
+# the two ends of the period); period: the length of the box in x (a ring's period)
+R, E, G, VB, TC, VEL, XLO, XHI, X0, CW, CH, DZP, DTS, PERIOD = range(14)
+N_PRM = 14
 PRM_NAMES = ("r", "e", "g", "v_b", "tc", "v_elastic", "x_lo", "x_hi", "grid_x0",
-             "cell_width", "cell_height", "profile_dz", "sample_dt")
+             "cell_width", "cell_height", "profile_dz", "sample_dt", "period")
 
 # slits: one row per divider (two-compartment mode: one divider at x = 0)
 SLIT_H, SLIT_HALF = range(2)
 
-# iprm: integer parameters; WIN_LO <= n_left <= WIN_HI is the window of a windowed run
-NX, NZ, MODE, STATIC, CHECK, NPROF, M, WIN_LO, WIN_HI = range(9)
-N_IPRM = 9
-IPRM_NAMES = ("cells_x", "cells_z", "mode", "static_floor", "check", "profile_bins",
-              "tree_width", "window_lo", "window_hi")
-MODE_COLUMN, MODE_TWO = 0, 1
+# bounds: one row per compartment, the x of its low-x boundary line (a side wall or the
+# line x_d of a divider), the face a centre meets there (line + r), the face at the
+# high-x side (line - r) and that line
+LINE_LO, FACE_LO, FACE_HI, LINE_HI = range(4)
+# links: one row per compartment, the divider at its low-x and at its high-x boundary
+# (-1: a side wall)
+LINK_LO, LINK_HI = range(2)
+WALL = -1
+
+# iprm: integer parameters; WIN_LO <= n_left <= WIN_HI is the window of a windowed run;
+# NCOMP compartments (1: the column); PAIRS: the pair-resolved rate tables are kept
+NX, NZ, NCOMP, RING, STATIC, CHECK, NPROF, M, WIN_LO, WIN_HI, PAIRS = range(11)
+N_IPRM = 11
+IPRM_NAMES = ("cells_x", "cells_z", "compartments", "ring", "static_floor", "check",
+              "profile_bins", "tree_width", "window_lo", "window_hi", "pair_rates")
 
 # clock: mutable floats
-(T, T_OCC, FLOOR_IMPULSE, FLOOR_ENERGY, COLL_LOSS, MAX_OVERLAP, MAX_SLIT_Z, T_AVG0, E_AVG0,
- EDGE_IMPULSE, WALL_IMPULSE_X, SLIT_IMPULSE_X) = range(12)
-N_CLOCK = 12
+(T, FLOOR_IMPULSE, FLOOR_ENERGY, COLL_LOSS, MAX_OVERLAP, T_AVG0, E_AVG0, EDGE_IMPULSE,
+ WALL_IMPULSE_X, SLIT_IMPULSE_X) = range(10)
+N_CLOCK = 10
 
 # ist: mutable integers
-N_LEFT, EPS_FILL, SAMPLE_K, PROF_SAMPLES, VIOLATIONS, LAST_I, LAST_J, LAST_KIND = range(8)
-N_IST = 8
+FILL, SAMPLE_K, PROF_SAMPLES, VIOLATIONS, LAST_I, LAST_J, LAST_KIND = range(7)
+N_IST = 7
 
 # event kinds (also the first entries of ``counts``)
 EV_PAIR, EV_FLOOR, EV_WALL, EV_DIVIDER, EV_EDGE, EV_CROSS, EV_EXIT, EV_CELL = range(8)

@@ -17,18 +17,19 @@ import os
 import numpy as np
 
 from reduced.system import System
-from reduced.validation import (check_memory, check_work, choice, flag, instance, integer,
-                                nonnegative, positive)
+from reduced.validation import (array, check_memory, check_work, choice, flag, instance,
+                                integer, integer_array, nonnegative, positive)
 
-from ._state import bytes_needed, grid_cells, parameters
+from ._state import bytes_needed, grid_cells, pair_bytes, parameters
 
-MODES = ("two-compartment", "column")
+MODES = ("two-compartment", "compartments", "column")
 _TV_ELASTIC = 1e-4  # default v_elastic in units of v_b
 _T_CAP = 100.0  # cap of the grid's temperature scale, in units of v_b^2
 _GRID_GAS = 8.0  # default grid height in gas heights T_est / g
 _GRID_SLIT = 32.0  # ... raised to cover the slit (2h + S) up to this many gas heights
 _GRID_SLIT_ROWS = 64  # ... or this many rows of cells, whichever is more
 _CELL_SPACING = 1.4  # default cell side in mean floor spacings
+PAIR_TABLES_AUTO = 1 << 26  # bytes up to which K >= 3 keeps the pair-resolved tables by default
 
 
 def generator(rng):
@@ -60,9 +61,10 @@ def path_arg(name, value, write=False):
 def window_of(value, N, n_left, two):
     """The window (lo, hi) of n_left as a pair of ints; None is the full range."""
     if value is None:
-        return [0, N] if two else [N, N]
+        return [0, N]
     if not two:
-        raise ValueError("window needs mode='two-compartment'")
+        raise ValueError("window needs mode='two-compartment' (a window holds n_left, the "
+                         "one count that is the state of two compartments)")
     if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 2:
         raise ValueError(f"window must be a pair (lo, hi) of counts, got {value!r}")
     lo = integer("window[0]", value[0], lo=0, hi=N)
@@ -73,29 +75,114 @@ def window_of(value, N, n_left, two):
     return [lo, hi]
 
 
-def settings(system, N, h, *, mode, tc, v_elastic, n_left, T0, static_floor, sample_dt,
-              profile_dz, profile_height, grid_height, cell_size, check, window):
+def geometry_of(mode, K, ring):
+    """(mode, K, ring) resolved: K = 1 is the column, a K = 2 row is 'two-compartment'."""
+    if mode is not None:
+        mode = choice("mode", mode, MODES)
+    ring = flag("ring", ring)
+    if K is not None:
+        K = integer("K", K, lo=1)
+        check_memory(64.0 * K, f"K = {K} compartments")
+    if mode == "column" or (mode is None and K == 1):
+        if K not in (None, 1):
+            raise ValueError(f"K must be 1 (or left out) in mode='column', got {K}")
+        if ring:
+            raise ValueError("ring needs K >= 3 compartments, not mode='column'")
+        return "column", 1, False
+    if K is None:
+        K = 2
+    if K < 2:
+        raise ValueError(f"K must be >= 2 compartments (mode='column' for one), got {K}")
+    if ring and K < 3:
+        raise ValueError(f"ring needs K >= 3 (two compartments in a ring would share two "
+                         f"walls), got K = {K}")
+    if mode == "two-compartment" and (K != 2 or ring):
+        raise ValueError(f"K must be 2 in mode='two-compartment' (mode='compartments' for "
+                         f"K = {K}{' in a ring' if ring else ''})")
+    return ("two-compartment" if K == 2 else "compartments"), K, ring
+
+
+def heights_of(h, K, ring, system):
+    """The slit heights: (the setting, one float or a list of one per divider; the tuple
+    of one per divider). Every slit above the floor, h > S/2 + r (the box is open
+    upwards: any finite height above is allowed)."""
+    D = K if ring else K - 1
+    if K == 1 or np.ndim(h) == 0 or isinstance(h, (str, bytes)):
+        h = nonnegative("h", h)
+        hs = (h,) * D
+    else:
+        try:
+            arr = array("h", h, lo=0.0, ndim=1, shape=(D,))
+        except ValueError as err:
+            raise ValueError(f"{err} (h is one height or one per divider: {D} for K = {K}"
+                             f"{' in a ring' if ring else ''})") from None
+        hs = tuple(float(v) for v in arr)
+        h = hs[0] if len(set(hs)) == 1 else list(hs)
+    floor = system.S / 2 + system.r
+    low = [v for v in hs if not v > floor]
+    if low:
+        raise ValueError(f"h must be > S/2 + r = {floor} (slit above the floor), got {low[0]}")
+    return h, hs
+
+
+def initial_counts(N, K, n_left, n_initial):
+    """The initial occupation of every compartment: ``n_initial`` (K counts summing to
+    N), or for two compartments ``n_left``; default as even as possible (the first
+    N mod K compartments hold one more)."""
+    if n_left is not None:
+        if K > 2:
+            raise ValueError(f"n_left is the initial count of two compartments; give "
+                             f"n_initial (K = {K} counts) instead")
+        n_left = integer("n_left", n_left, lo=0, hi=N)
+        if K == 1 and n_left != N:
+            raise ValueError(f"n_left must be N in column mode, got {n_left}")
+    if n_initial is None:
+        if n_left is not None:
+            return [n_left, N - n_left] if K == 2 else [N]
+        return [N // K + (1 if k < N % K else 0) for k in range(K)]
+    try:
+        c = integer_array("n_initial", n_initial, lo=0, shape=(K,))
+    except ValueError as err:
+        raise ValueError(f"{err} (n_initial holds the K = {K} initial counts)") from None
+    if int(c.sum()) != N:
+        raise ValueError(f"n_initial must sum to N = {N}, got {c.tolist()} (sum {int(c.sum())})")
+    if n_left is not None and int(c[0]) != n_left:
+        raise ValueError(f"n_left = {n_left} disagrees with n_initial[0] = {int(c[0])}")
+    return [int(v) for v in c]
+
+
+def pair_tables_of(pair_rates, N, K, ring):
+    """Whether the pair-resolved rate tables are kept: by default for K >= 3 when they
+    take at most PAIR_TABLES_AUTO bytes."""
+    if pair_rates is None:
+        return K >= 3 and pair_bytes(N, K, ring) <= PAIR_TABLES_AUTO
+    pair_rates = flag("pair_rates", pair_rates)
+    if pair_rates and K < 3:
+        raise ValueError("pair_rates needs K >= 3 compartments (with two, the receiver "
+                         "of a crossing holds N - n_side: crossings() resolves it already)")
+    if pair_rates:
+        check_memory(pair_bytes(N, K, ring), f"the pair-resolved rate tables of N = {N} and "
+                     f"K = {K} (pair_rates)", "pass pair_rates=False")
+    return pair_rates
+
+
+def settings(system, N, h, *, K, ring, mode, tc, v_elastic, n_left, n_initial, T0,
+             static_floor, sample_dt, profile_dz, profile_height, grid_height, cell_size,
+             check, window, pair_rates):
     """Validated and resolved settings (defaults filled in) as a JSON-able dict; refuses
     settings whose arrays would not fit in memory before anything is allocated."""
     instance("system", system, System, "a reduced.System")
-    mode = choice("mode", mode, MODES)
+    mode, K, ring = geometry_of(mode, K, ring)
     N = integer("N", N, lo=1)
-    check_memory(bytes_needed(N, 0, 0, 1), f"N = {N} discs")
-    h = nonnegative("h", h)
+    check_memory(bytes_needed(N, 0, 0, K, ring), f"N = {N} discs")
     r, W, S = system.r, system.W, system.S
-    two = mode == "two-compartment"
     if W < 8.0 * r:
         raise ValueError(f"system.W must be >= 8 r = {8 * r}, got {W}")
-    if two and not h > S / 2 + r:
-        raise ValueError(f"h must be > S/2 + r = {S / 2 + r} (slit above the floor), got {h}")
+    h, hs = heights_of(h, K, ring, system)
     tc = nonnegative("tc", tc)
     v_elastic = (_TV_ELASTIC * system.v_b if v_elastic is None
                  else nonnegative("v_elastic", v_elastic))
-    if n_left is None:
-        n_left = N - N // 2 if two else N
-    n_left = integer("n_left", n_left, lo=0, hi=N)
-    if not two and n_left != N:
-        raise ValueError(f"n_left must be N in column mode, got {n_left}")
+    n_initial = initial_counts(N, K, n_left, n_initial)
     T0 = system.v_b ** 2 if T0 is None else positive("T0", T0)
     if not math.isfinite(8.0 * N * T0):
         raise ValueError(f"T0 = {T0} makes the kinetic energy of N = {N} discs overflow")
@@ -106,7 +193,7 @@ def settings(system, N, h, *, mode, tc, v_elastic, n_left, T0, static_floor, sam
     static_floor = flag("static_floor", static_floor)
     check = integer("check", check, lo=0, hi=2)
     # a rough temperature scale for the default grid (results do not depend on it)
-    nbar_col = N / W / (2.0 if two else 1.0)
+    nbar_col = N / W / (2.0 if K == 2 else float(K))
     T_est = (min(system.T_inf(nbar_col), _T_CAP * system.v_b ** 2) if system.e < 1.0 else T0)
     if cell_size is None:
         cell_size = max(2.0 * r, _CELL_SPACING * math.sqrt(T_est / (system.g * nbar_col)))
@@ -115,7 +202,8 @@ def settings(system, N, h, *, mode, tc, v_elastic, n_left, T0, static_floor, sam
         raise ValueError(f"cell_size must be >= 2 r = {2 * r}, got {cell_size}")
     if grid_height is None:
         gas = T_est / system.g
-        slit = min(2.0 * h + S, max(_GRID_SLIT * gas, _GRID_SLIT_ROWS * cell_size))
+        slit = min(2.0 * max(hs, default=0.0) + S, max(_GRID_SLIT * gas,
+                                                       _GRID_SLIT_ROWS * cell_size))
         grid_height = max(_GRID_GAS * gas, slit, 4.0 * r)
     else:
         grid_height = positive("grid_height", grid_height)
@@ -125,52 +213,69 @@ def settings(system, N, h, *, mode, tc, v_elastic, n_left, T0, static_floor, sam
     default_height = profile_height is None
     profile_height = (grid_height if default_height
                       else positive("profile_height", profile_height))
-    cells = grid_cells(W, two, grid_height, cell_size)
-    check_memory(8.0 * cells, "the cell grid (system.W / cell_size by grid_height / "
+    cells = grid_cells(W, K, grid_height, cell_size)
+    check_memory(8.0 * cells, "the cell grid (K system.W / cell_size by grid_height / "
                  f"cell_size = {cells:.3g} cells)", "raise cell_size or lower grid_height")
     bins = profile_height / profile_dz
-    check_memory(48.0 * bins, f"the profiles (profile_height / profile_dz = {bins:.3g} bins"
-                 + ("; profile_height defaults to grid_height)" if default_height else ")"),
+    check_memory(48.0 * K * bins, f"the profiles (profile_height / profile_dz = {bins:.3g} "
+                 "bins per compartment" + ("; profile_height defaults to grid_height)"
+                                           if default_height else ")"),
                  "raise profile_dz or lower profile_height")
-    check_memory(bytes_needed(N, cells, max(1, round(bins)), 1),
-                 f"N = {N} discs, the cell grid (grid_height, cell_size) and the profiles "
-                 "(profile_height, profile_dz) together")
-    window = window_of(window, N, n_left, two)
-    return dict(system=system.params(), N=N, h=h, mode=mode, tc=tc, v_elastic=v_elastic,
-                T0=T0, n_left=n_left, static_floor=static_floor, sample_dt=sample_dt,
-                profile_dz=profile_dz, profile_height=profile_height,
-                grid_height=grid_height, cell_size=cell_size, check=check, window=window)
+    pairs = pair_tables_of(pair_rates, N, K, ring)
+    check_memory(bytes_needed(N, cells, max(1, round(bins)), K, ring, pairs),
+                 f"N = {N} discs in K = {K} compartments, the cell grid (grid_height, "
+                 "cell_size) and the profiles (profile_height, profile_dz) together"
+                 + (" with the pair-resolved rate tables (pair_rates)" if pairs else ""))
+    window = window_of(window, N, n_initial[0], mode == "two-compartment")
+    if mode == "column":
+        window = [N, N]
+    return dict(system=system.params(), N=N, K=K, ring=ring, h=h, mode=mode, tc=tc,
+                v_elastic=v_elastic, T0=T0, n_initial=n_initial, static_floor=static_floor,
+                sample_dt=sample_dt, profile_dz=profile_dz, profile_height=profile_height,
+                grid_height=grid_height, cell_size=cell_size, check=check, window=window,
+                pair_rates=pairs)
+
+
+def slit_heights(meta):
+    """The tuple of the slit heights of resolved settings, one per divider."""
+    K, ring = meta["K"], meta["ring"]
+    D = K if ring else K - 1
+    h = meta["h"]
+    return tuple(float(v) for v in h) if isinstance(h, list) else (float(h),) * D
 
 
 def parameters_of(meta):
-    """(prm, iprm, slits) of resolved settings."""
+    """(prm, iprm, slits, bounds, links) of resolved settings."""
     s = System(**meta["system"])
-    return parameters(r=s.r, e=s.e, g=s.g, v_b=s.v_b, W=s.W, S=s.S, h=meta["h"],
-                      two=meta["mode"] == "two-compartment", tc=meta["tc"],
+    return parameters(r=s.r, e=s.e, g=s.g, v_b=s.v_b, W=s.W, S=s.S, h=list(slit_heights(meta)),
+                      K=meta["K"], ring=meta["ring"], tc=meta["tc"],
                       v_elastic=meta["v_elastic"], static_floor=meta["static_floor"],
                       check=meta["check"], sample_dt=meta["sample_dt"],
                       profile_dz=meta["profile_dz"],
                       profile_bins=max(1, int(round(meta["profile_height"] / meta["profile_dz"]))),
                       grid_height=meta["grid_height"], cell_size=meta["cell_size"],
-                      N=meta["N"], window=meta["window"])
+                      N=meta["N"], window=meta["window"], pairs=meta["pair_rates"])
+
+
+KEYS = ("system", "N", "K", "ring", "h", "mode", "tc", "v_elastic", "T0", "n_initial",
+        "static_floor", "sample_dt", "profile_dz", "profile_height", "grid_height",
+        "cell_size", "check", "window", "pair_rates", "seed")
+"""The keys of the resolved settings (``Simulation.info`` adds run counters)."""
 
 
 def settings_of_file(meta):
     """The settings of a checkpoint, re-validated by the constructor's rules: the file
-    must hold them already resolved, exactly as :func:`_settings` returns them."""
-    keys = ("system", "N", "h", "mode", "tc", "v_elastic", "T0", "n_left", "static_floor",
-            "sample_dt", "profile_dz", "profile_height", "grid_height", "cell_size", "check",
-            "window", "seed")
-    missing = [k for k in keys if k not in meta]
-    if missing or set(meta) - set(keys):
-        raise ValueError(f"meta must hold exactly the keys {keys}; missing {missing}, "
-                         f"unknown {sorted(set(meta) - set(keys))}")
+    must hold them already resolved, exactly as :func:`settings` returns them."""
+    missing = [k for k in KEYS if k not in meta]
+    if missing or set(meta) - set(KEYS):
+        raise ValueError(f"meta must hold exactly the keys {KEYS}; missing {missing}, "
+                         f"unknown {sorted(set(meta) - set(KEYS))}")
     if not isinstance(meta["system"], dict) or not isinstance(meta["seed"], dict):
         raise ValueError("meta.system and meta.seed must be dicts")
     system = System(**meta["system"])
     # the window is checked against the current n_left with the state; here its form
-    args = {k: meta[k] for k in keys if k not in ("system", "N", "h", "seed", "window")}
-    clean = settings(system, meta["N"], meta["h"], window=None, **args)
+    args = {k: meta[k] for k in KEYS if k not in ("system", "N", "h", "seed", "window")}
+    clean = settings(system, meta["N"], meta["h"], window=None, n_left=None, **args)
     win = meta["window"]
     if not isinstance(win, list) or len(win) != 2:
         raise ValueError(f"meta.window must be a pair, got {win!r}")

@@ -2,7 +2,10 @@
 state (plain numpy, no validation).
 
 The kernels take the whole :class:`State` as one argument and read its arrays by name,
-so no two arrays can be swapped at a call. Per disc i (length N unless said):
+so no two arrays can be swapped at a call. A ring's state is a :class:`RingState` (the
+same fields): the kernels are compiled once per type, so the periodic bookkeeping of a
+ring costs a row nothing. K compartments (1: the column), D dividers (K - 1 in a row,
+K in a ring, 0 in the column); per disc i (length N unless said):
 
 ========================  ==========================================================
 ``x, z, vx, vz``          position and velocity, valid at the disc's own clock
@@ -11,12 +14,16 @@ so no two arrays can be swapped at a call. Per disc i (length N unless said):
 ``t_collided``            time of its last pair collision (TC model; -inf before)
 ``version``               number of changes of its trajectory: a pair prediction made
                           against an older version of the partner is stale
-``side``                  0 left compartment (or the column), 1 right
-``in_slit``               1 while the centre is inside the slit channel |x| < r
+``side``                  its compartment k (0 the leftmost, or the column; K = 2:
+                          0 left, 1 right)
+``in_slit``               d + 1 while the centre is inside the channel |x - x_d| < r of
+                          divider d's slit, else 0
 ``cell``                  its cell; ``cell_next``, ``cell_prev`` the doubly linked list
                           of that cell, whose first disc is ``cell_head[cell]``
 ``event_time, _kind,      its earliest physical event (kind from ``_layout.EV_*``; arg
-_arg``                    the partner of a pair, the wall or edge hit, else -1) and
+_arg``                    the partner of a pair; for a wall or divider face the side
+                          of the compartment it lies on (0 low x, 1 high x); for a slit
+                          edge 0 lower, 1 upper; else -1) and
 ``partner_version``       the partner's version when it was predicted
 ``next_time, _kind,       its next event: the physical one or, if earlier, leaving its
 _arg``                    cell (arg: the direction 0 -x, 1 +x, 2 -z, 3 +z).
@@ -26,13 +33,27 @@ _arg``                    cell (arg: the direction 0 -x, 1 +x, 2 -z, 3 +z).
                           disc whose event comes next
 ``prm, iprm, clock,       parameters, time, ledgers and counters by named slot
 ist, counts``             (``_layout``)
-``slits``                 (dividers, 2): height and half opening of each divider's slit
-                          (one divider at x = 0 in two-compartment mode, none in a column)
-``prof``                  (2, bins, 3): per side and height bin, disc-samples, sum vx^2,
-                          sum vz^2
-``occ_time``              (N + 1,): time spent at each n_left
-``crossed, reflected``    (dividers, 2, N + 1): crossings of a slit out of side d while
-                          n_left = n, and the attempts a window turned back
+``slits``                 (D, 2): height and half opening of each divider's slit;
+                          divider d joins compartments d (low x) and d + 1 mod K
+``bounds, links``         (K, 4), (K, 2): per compartment, its boundary lines and the
+                          faces its centres meet, and the divider at each end (-1: a
+                          side wall)
+``occupation``            (K,): discs in each compartment now
+``t_changed``             (K,): when each compartment's occupation last changed (or
+                          was last booked)
+``max_offset``            (D,): largest |z - h_d| of a centre crossing divider d
+``prof``                  (K, bins, 3): per compartment and height bin, disc-samples,
+                          sum vx^2, sum vz^2
+``occ_time``              (K, N + 1): time compartment k spent holding n discs
+``crossed, reflected``    (D, 2, N + 1): crossings of divider d's slit out of its low-x
+                          (0) or high-x (1) compartment while that one held n discs, and
+                          the attempts a window turned back
+``pair_time``             (P, N + 1, N + 1): time divider d's two compartments held
+                          (a, b) discs; P = D if the pair-resolved tables are kept,
+                          else 0
+``pair_crossed``          (P, 2, N + 1, N + 1): crossings out of either compartment
+                          while they held (a, b)
+``t_pair``                (P,): when divider d's pair last changed (or was booked)
 ========================  ==========================================================
 """
 
@@ -46,14 +67,24 @@ FIELDS = ("x", "z", "vx", "vz", "t_disc", "t_collided", "version", "side", "in_s
           "cell", "cell_next", "cell_prev", "cell_head",
           "event_time", "event_kind", "event_arg", "partner_version",
           "next_time", "next_kind", "next_arg", "tree",
-          "prm", "iprm", "slits", "clock", "ist", "counts",
-          "prof", "occ_time", "crossed", "reflected")
+          "prm", "iprm", "slits", "bounds", "links", "clock", "ist", "counts",
+          "occupation", "t_changed", "max_offset",
+          "prof", "occ_time", "crossed", "reflected", "pair_time", "pair_crossed", "t_pair")
 
 State = namedtuple("State", FIELDS)
+RingState = namedtuple("RingState", FIELDS)
+"""The state of a ring: the fields of :class:`State`; its own type makes the kernels
+compile a separate, periodic variant."""
 
 FLOAT_FIELDS = frozenset(("x", "z", "vx", "vz", "t_disc", "t_collided", "event_time",
-                          "next_time", "prm", "slits", "clock", "prof", "occ_time"))
+                          "next_time", "prm", "slits", "bounds", "clock", "t_changed",
+                          "max_offset", "prof", "occ_time", "pair_time", "t_pair"))
 """Fields of dtype float64; all others are int64."""
+
+
+def state_type(ring):
+    """The named tuple class of a row (or column) or of a ring."""
+    return RingState if ring else State
 
 
 def tree_width(N):
@@ -64,52 +95,88 @@ def tree_width(N):
     return m
 
 
-def shapes(N, m, cells, bins, dividers):
+def dividers_of(K, ring):
+    """Number of dividers of K compartments (0 for the column, K = 1)."""
+    return K if ring else K - 1
+
+
+def shapes(N, m, cells, bins, K, ring, pairs):
     """The shape of every field for N discs, tree width m, the cell count, the profile
-    bins and the number of dividers."""
+    bins, K compartments in a row or a ring, with or without the pair-resolved tables."""
+    D = dividers_of(K, ring)
+    P, n = (D, N + 1) if pairs else (0, 0)
     disc = ("x", "z", "vx", "vz", "t_disc", "t_collided", "version", "side", "in_slit",
             "cell", "cell_next", "cell_prev", "event_time", "event_kind", "event_arg",
             "partner_version", "next_kind", "next_arg")
     out = {k: (N,) for k in disc}
     out.update(cell_head=(cells,), next_time=(m,), tree=(2 * m,), prm=(L.N_PRM,),
-               iprm=(L.N_IPRM,), slits=(dividers, 2), clock=(L.N_CLOCK,), ist=(L.N_IST,),
-               counts=(L.N_COUNTS,), prof=(2, bins, 3), occ_time=(N + 1,),
-               crossed=(dividers, 2, N + 1), reflected=(dividers, 2, N + 1))
+               iprm=(L.N_IPRM,), slits=(D, 2), bounds=(K, 4), links=(K, 2),
+               clock=(L.N_CLOCK,), ist=(L.N_IST,), counts=(L.N_COUNTS,), occupation=(K,),
+               t_changed=(K,), max_offset=(D,), prof=(K, bins, 3), occ_time=(K, N + 1),
+               crossed=(D, 2, N + 1), reflected=(D, 2, N + 1), pair_time=(P, n, n),
+               pair_crossed=(P, 2, n, n), t_pair=(P,))
     return out
 
 
-def bytes_needed(N, cells, bins, dividers):
+def bytes_needed(N, cells, bins, K, ring=False, pairs=False):
     """Bytes of a state's arrays (all 8-byte entries)."""
     m = tree_width(N)
     return 8.0 * sum(float(np.prod(s, dtype=float))
-                     for s in shapes(N, m, cells, bins, dividers).values())
+                     for s in shapes(N, m, cells, bins, K, ring, pairs).values())
 
 
-def parameters(*, r, e, g, v_b, W, S, h, two, tc, v_elastic, static_floor, check,
-               sample_dt, profile_dz, profile_bins, grid_height, cell_size, N, window):
-    """The fixed parameter arrays (prm, iprm, slits) of a box: two compartments of width
-    W (-W < x < W) or one column (0 < x < W), a cell grid from ``cell_size`` and
+def pair_bytes(N, K, ring):
+    """Bytes of the pair-resolved rate tables (time and crossings per pair of
+    occupations, for every divider)."""
+    return 8.0 * 3.0 * dividers_of(K, ring) * float(N + 1) ** 2
+
+
+def box(K, W):
+    """x of the K + 1 boundary lines of K compartments of width W: the column (K = 1)
+    spans 0 < x < W, K >= 2 compartments are centred on x = 0 (two: the divider at
+    x = 0 exactly)."""
+    if K == 1:
+        return np.array([0.0, W])
+    return (np.arange(K + 1) - K / 2) * W
+
+
+def parameters(*, r, e, g, v_b, W, S, h, K, ring, tc, v_elastic, static_floor, check,
+               sample_dt, profile_dz, profile_bins, grid_height, cell_size, N, window,
+               pairs):
+    """The fixed parameter arrays (prm, iprm, slits, bounds, links) of a box: K
+    compartments of width W side by side (K = 1: the column 0 < x < W), in a row with
+    side walls at both ends or in a ring (periodic in x, the K-th divider at the period's
+    ends), slit heights ``h`` (one per divider), a cell grid from ``cell_size`` and
     ``grid_height``, the window ``(lo, hi)`` of n_left."""
-    x0, lx = (-W, 2.0 * W) if two else (0.0, W)
+    lines = box(K, W)
+    x0, lx = float(lines[0]), K * W
     nx = max(1, int(lx / cell_size))
     nz = max(2, int(grid_height / cell_size))
     prm = np.zeros(L.N_PRM)
     prm[[L.R, L.E, L.G, L.VB, L.TC, L.VEL]] = r, e, g, v_b, tc, v_elastic
-    prm[L.XLO], prm[L.XHI] = x0 + r, x0 + lx - r
+    prm[L.XLO], prm[L.XHI] = (x0, x0 + lx) if ring else (x0 + r, x0 + lx - r)
     prm[L.X0], prm[L.CW], prm[L.CH] = x0, lx / nx, grid_height / nz
-    prm[L.DZP], prm[L.DTS] = profile_dz, sample_dt
+    prm[L.DZP], prm[L.DTS], prm[L.PERIOD] = profile_dz, sample_dt, lx
     iprm = np.zeros(L.N_IPRM, np.int64)
-    iprm[[L.NX, L.NZ, L.MODE, L.STATIC, L.CHECK, L.NPROF, L.M, L.WIN_LO, L.WIN_HI]] = (
-        nx, nz, L.MODE_TWO if two else L.MODE_COLUMN, int(bool(static_floor)), check,
-        profile_bins, tree_width(N), window[0], window[1])
-    slits = np.array([[h, S / 2]]) if two else np.zeros((0, 2))
-    return prm, iprm, slits
+    iprm[[L.NX, L.NZ, L.NCOMP, L.RING, L.STATIC, L.CHECK, L.NPROF, L.M, L.WIN_LO, L.WIN_HI,
+          L.PAIRS]] = (nx, nz, K, int(bool(ring)), int(bool(static_floor)), check,
+                       profile_bins, tree_width(N), window[0], window[1], int(bool(pairs)))
+    D = dividers_of(K, ring)
+    slits = np.zeros((D, 2))
+    slits[:, L.SLIT_H] = h
+    slits[:, L.SLIT_HALF] = S / 2
+    bounds = np.stack([lines[:-1], lines[:-1] + r, lines[1:] - r, lines[1:]], axis=1)
+    k = np.arange(K)
+    links = np.stack([k - 1, np.where(k < D, k, L.WALL)], axis=1).astype(np.int64)
+    if ring:
+        links[0, L.LINK_LO] = K - 1
+    return prm, iprm, slits, bounds, links
 
 
-def grid_cells(W, two, grid_height, cell_size):
+def grid_cells(W, K, grid_height, cell_size):
     """Number of cells of the grid :func:`parameters` builds, as a float (it may be
     absurd before it is checked)."""
-    lx = 2.0 * W if two else W
+    lx = K * W
     return max(1.0, float(np.floor(lx / cell_size))) * max(2.0, float(np.floor(
         grid_height / cell_size)))
 
@@ -129,42 +196,37 @@ def lattice(n, x_lo, x_hi, r, rng):
     return xs + jit[0], zs + jit[1]
 
 
-def allocate(N, n_left, prm, iprm, slits, rng, T0):
-    """A fresh :class:`State`: discs on a lattice (n_left of them on the left), Gaussian
-    velocities of temperature T0, filled cell lists; the event queue is empty (the
-    caller predicts every disc)."""
+def allocate(N, n_initial, fixed, rng, T0):
+    """A fresh state: discs on a lattice (``n_initial[k]`` of them in compartment k, in
+    order), Gaussian velocities of temperature T0, filled cell lists; the event queue is
+    empty (the caller predicts every disc). ``fixed`` is (prm, iprm, slits, bounds,
+    links) of :func:`parameters`."""
+    prm, iprm, slits, bounds, links = fixed
     r = prm[L.R]
     nx, nz = int(iprm[L.NX]), int(iprm[L.NZ])
-    if iprm[L.MODE] == L.MODE_COLUMN:
-        x, z = lattice(N, prm[L.XLO], prm[L.XHI], r, rng)
-        side = np.zeros(N, np.int64)
-    else:
-        xl, zl = lattice(n_left, prm[L.XLO], -r, r, rng)
-        xr, zr = lattice(N - n_left, r, prm[L.XHI], r, rng)
-        x = np.concatenate([xl, xr])
-        z = np.concatenate([zl, zr])
-        side = np.concatenate([np.zeros(n_left, np.int64), np.ones(N - n_left, np.int64)])
+    K = int(iprm[L.NCOMP])
+    ring = bool(iprm[L.RING])
+    xs, zs = [], []
+    for k in range(K):
+        xk, zk = lattice(int(n_initial[k]), bounds[k, L.FACE_LO], bounds[k, L.FACE_HI], r, rng)
+        xs.append(xk)
+        zs.append(zk)
+    x, z = np.concatenate(xs), np.concatenate(zs)
+    side = np.repeat(np.arange(K, dtype=np.int64), np.asarray(n_initial, np.int64))
     v = rng.normal(0.0, np.sqrt(T0), size=(2, N))
     ix = np.clip(((x - prm[L.X0]) / prm[L.CW]).astype(np.int64), 0, nx - 1)
     iz = np.clip((z / prm[L.CH]).astype(np.int64), 0, nz - 1)
     m = int(iprm[L.M])
-    dividers = slits.shape[0]
-    a = dict(
-        x=x.astype(float), z=z.astype(float), vx=v[0].copy(), vz=v[1].copy(),
-        t_disc=np.zeros(N), t_collided=np.full(N, -np.inf), version=np.zeros(N, np.int64),
-        side=side, in_slit=np.zeros(N, np.int64), cell=np.full(N, -1, np.int64),
-        cell_next=np.full(N, -1, np.int64), cell_prev=np.full(N, -1, np.int64),
-        cell_head=np.full(nx * nz, -1, np.int64),
-        event_time=np.zeros(N), event_kind=np.zeros(N, np.int64),
-        event_arg=np.zeros(N, np.int64), partner_version=np.zeros(N, np.int64),
-        next_time=np.full(m, np.inf), next_kind=np.zeros(N, np.int64),
-        next_arg=np.zeros(N, np.int64), tree=np.zeros(2 * m, np.int64),
-        prm=prm, iprm=iprm, slits=slits, clock=np.zeros(L.N_CLOCK),
-        ist=np.zeros(L.N_IST, np.int64), counts=np.zeros(L.N_COUNTS, np.int64),
-        prof=np.zeros((2, int(iprm[L.NPROF]), 3)), occ_time=np.zeros(N + 1),
-        crossed=np.zeros((dividers, 2, N + 1), np.int64),
-        reflected=np.zeros((dividers, 2, N + 1), np.int64),
-    )
+    pairs = bool(iprm[L.PAIRS])
+    want = shapes(N, m, nx * nz, int(iprm[L.NPROF]), K, ring, pairs)
+    a = {k: (np.zeros(shape) if k in FLOAT_FIELDS else np.zeros(shape, np.int64))
+         for k, shape in want.items()}
+    a.update(x=x.astype(float), z=z.astype(float), vx=v[0].copy(), vz=v[1].copy(),
+             t_collided=np.full(N, -np.inf), side=side, cell=np.full(N, -1, np.int64),
+             cell_next=np.full(N, -1, np.int64), cell_prev=np.full(N, -1, np.int64),
+             cell_head=np.full(nx * nz, -1, np.int64), next_time=np.full(m, np.inf),
+             prm=prm, iprm=iprm, slits=slits, bounds=bounds, links=links,
+             occupation=np.asarray(n_initial, np.int64).copy())
     c = iz * nx + ix
     head, nxt, prv = a["cell_head"], a["cell_next"], a["cell_prev"]
     for i in range(N):  # linked lists of the cells
@@ -173,5 +235,4 @@ def allocate(N, n_left, prm, iprm, slits, rng, T0):
         if head[c[i]] >= 0:
             prv[head[c[i]]] = i
         head[c[i]] = i
-    a["ist"][L.N_LEFT] = n_left
-    return State(**a)
+    return state_type(ring)(**a)

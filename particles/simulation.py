@@ -1,28 +1,47 @@
-"""The public event-driven simulation of the vibrated two-compartment disc gas.
+"""The public event-driven simulation of the vibrated disc gas in K compartments.
 
 Geometry (x horizontal, z up, the floor at z = 0):
 
-* ``mode="two-compartment"``: the left compartment is -W < x < 0, the right one
-  0 < x < W, elastic side walls at x = -W and x = W, open top. The dividing wall at
-  x = 0 has zero thickness. Its slit is defined through the region barred to disc
-  CENTRES: the rectangles |x| < r below z = h - S/2 and above z = h + S/2. A centre
-  reaching x = +-r with |z - h| >= S/2 bounces (vx -> -vx); inside the channel
-  |x| < r the lines z = h -+ S/2 are the slit edges (vz -> -vz). Hence a disc changes
-  side (its centre crosses x = 0) exactly when |z - h| < S/2, and the effective opening
-  of the effusion formula ``F = S_eff n(h) sqrt(T / 2 pi)`` is ``S_eff = system.S``
-  exactly. As a solid this is a zero-thickness wall ending at z = h - S/2 - r and
-  resuming at z = h + S/2 + r (gap S + 2r), whose ends keep disc centres out of the
-  whole strip |x| < r rather than out of a half-disc around the end point: square
-  instead of rounded ends, which keeps every wall event linear or parabolic in time.
-  Discs interact with each other across the divider as the geometry allows (e.g. a
-  disc in the slit and one just beside the wall end).
+* ``mode="two-compartment"`` (K = 2, the paper's box): the left compartment is
+  -W < x < 0, the right one 0 < x < W, elastic side walls at x = -W and x = W, open top.
+  The dividing wall at x = 0 has zero thickness. Its slit is defined through the region
+  barred to disc CENTRES: the rectangles |x| < r below z = h - S/2 and above
+  z = h + S/2. A centre reaching x = +-r with |z - h| >= S/2 bounces (vx -> -vx); inside
+  the channel |x| < r the lines z = h -+ S/2 are the slit edges (vz -> -vz). Hence a
+  disc changes side (its centre crosses x = 0) exactly when |z - h| < S/2, and the
+  effective opening of the effusion formula ``F = S_eff n(h) sqrt(T / 2 pi)`` is
+  ``S_eff = system.S`` exactly. As a solid this is a zero-thickness wall ending at
+  z = h - S/2 - r and resuming at z = h + S/2 + r (gap S + 2r), whose ends keep disc
+  centres out of the whole strip |x| < r rather than out of a half-disc around the end
+  point: square instead of rounded ends, which keeps every wall event linear or
+  parabolic in time. Discs interact with each other across the divider as the geometry
+  allows (e.g. a disc in the slit and one just beside the wall end).
+* ``mode="compartments"`` (K >= 3): K compartments of width W side by side,
+  compartment k spanning (k - K/2) W < x < (k + 1 - K/2) W, elastic side walls at the
+  two outer ends; divider d (d = 0 .. K - 2) at x_d = (d + 1 - K/2) W joins compartments
+  d and d + 1 through its own slit at height h_d, each built as the divider above (a
+  centre crosses x_d exactly when |z - h_d| < S/2). With ``ring=True`` the box is
+  periodic in x with period K W and a K-th divider, at the period's ends
+  x = -+K W / 2, joins compartment K - 1 to compartment 0: every compartment has two
+  slits. K = 2 in a row is exactly the two-compartment box (same trajectories).
 * ``mode="column"``: one column 0 < x < W, no divider (the paper's profile case).
 
 The floor is a sawtooth (v_z' = 2 v_b - v_z at z = r for the centre) or, with
 ``static_floor=True``, an elastic static floor (v_z' = -v_z). See docs/physics.md,
 'The disc simulation'.
 
-``eps = n_left / N - 1/2`` (so the abstract's (Nbar_side - Nbar)/Nbar is 2 eps).
+``eps = n_left / N - 1/2`` (so the abstract's (Nbar_side - Nbar)/Nbar is 2 eps) for two
+compartments; for K compartments the state is the occupation N_k of every compartment
+(:attr:`Simulation.n_k` now, :attr:`Simulation.occupations` at the sampling times).
+``n_left`` is the occupation of compartment 0 (the leftmost) for any K.
+
+Changing the slits between runs
+-------------------------------
+:meth:`Simulation.set_h` moves the slits (one height, or one per divider), e.g. to ramp
+h slowly up and down for a hysteresis loop. A disc inside a slit channel must fit the
+new opening, so the change takes effect at the first event boundary at which every disc
+in a channel of a moved slit lies within it (typically after a few events; the run goes
+on with the old slits until then). Setting the same heights changes nothing.
 
 Windowed runs
 -------------
@@ -46,6 +65,8 @@ occupations agreed with the free run within 2 SE (<= 3 %). The perturbation stay
 the edges: use windows a few states wider than the occupations whose rates are wanted
 (overlapping windows), and read the edge rates as the attempt rates of that slightly
 modified gas.
+For K >= 3 compartments (and the ring) no window is offered: a window holds one count,
+n_left, which is the whole state only for two compartments.
 """
 
 import math
@@ -57,34 +78,42 @@ import pandas as pd
 from reduced.system import System
 from reduced.validation import check_work, flag, instance, integer, nonnegative, positive
 
-from . import _checkpoint, _engine
+from . import _checkpoint, _engine, _tables
 from . import _layout as L
 from ._checkpoint import CheckpointError
-from ._settings import (MODES, generator, parameters_of, path_arg, settings,
+from ._settings import (MODES, generator, heights_of, parameters_of, path_arg, settings,
                         settings_of_file, window_of)
 from ._state import allocate
 
-_EPS_BUFFER = 1 << 12  # eps samples the kernel records before it returns to be drained
+_EPS_BUFFER = 1 << 12  # samples the kernel records before it returns to be drained
 _CHUNK_EVENTS = 1 << 20  # events per kernel call: Ctrl-C is seen between calls
 _NO_TARGET = np.iinfo(np.int64).max
+_SET_H_EVENTS = 10 ** 7  # events set_h waits at most for the slit channels to fit
 
 
 class Simulation:
-    """Event-driven hard-disc simulation of Eggers' granular Maxwell's demon.
+    """Event-driven hard-disc simulation of Eggers' granular Maxwell's demon, in two or
+    K compartments (or one column).
 
     Parameters
     ----------
     system : reduced.System
         Disc radius ``r``, restitution ``e``, floor speed ``v_b``, gravity ``g``,
-        compartment width ``W`` and the slit's effective opening ``S`` (exact, see the
+        compartment width ``W`` and the slits' effective opening ``S`` (exact, see the
         module docstring).
     N : int
         Number of discs (>= 1).
-    h : float
-        Height of the slit's centre, ``S/2 + r < h`` in two-compartment mode (ignored
-        geometrically in column mode, but kept for the record).
-    mode : {"two-compartment", "column"}
-        Two compartments of width W with the slit, or one column of width W.
+    h : float or sequence of float
+        Height of the slit centres: one for every divider, or one per divider (K - 1 in
+        a row, K in a ring); each finite with ``S/2 + r < h`` (ignored geometrically in
+        column mode, but kept for the record). Changed between runs by :meth:`set_h`.
+    K : int, optional
+        Number of compartments (>= 2; default 2, 1 in column mode).
+    ring : bool
+        K >= 3 compartments in a ring (periodic in x, K dividers) instead of a row.
+    mode : {"two-compartment", "compartments", "column"}, optional
+        Two compartments of width W with the slit, K compartments, or one column of width
+        W. Default: from K (a row of two is always "two-compartment").
     rng : None, int, numpy.random.SeedSequence or numpy.random.Generator
         Seed of the initial state; recorded in :attr:`info`.
     tc : float
@@ -95,22 +124,26 @@ class Simulation:
         Collisions with normal relative speed below ``v_elastic`` are elastic (>= 0).
         Default ``1e-4 * v_b``.
     n_left : int, optional
-        Discs initially in the left compartment (default ``N - N // 2``).
+        Two compartments: discs initially in the left one (default ``N - N // 2``).
+    n_initial : sequence of int, optional
+        Discs initially in each compartment (K counts summing to N). Default as even as
+        possible, the first ``N mod K`` compartments holding one more.
     T0 : float, optional
         Initial granular temperature of the Gaussian velocities (default ``v_b**2``).
     static_floor : bool
         Elastic static floor instead of the sawtooth (equilibrium tests).
     sample_dt : float
-        Interval at which eps is recorded and the profiles are sampled (default 0.1;
-        0 switches sampling off).
+        Interval at which the occupations are recorded and the profiles are sampled
+        (default 0.1; 0 switches sampling off).
     profile_dz, profile_height : float, optional
         Bin width (default ``r``) and extent (default ``grid_height``) of the profiles.
     grid_height : float, optional
         Height of the cell grid (>= 4 r); its top row is open upwards, so the grid is
         bookkeeping only. Default ``max(8 T_est / g, min(2 h + S, max(32 T_est / g,
-        64 cell_size)), 4 r)``: eight heights of the gas, and the slit while it is within
-        16 of them or 64 rows of cells; ``T_est`` is the constant-temperature estimate
-        ``system.T_inf(Nbar_column)`` (capped at ``100 v_b^2``) if e < 1, else ``T0``.
+        64 cell_size)), 4 r)`` (h the highest slit): eight heights of the gas, and the
+        slits while they are within 16 of them or 64 rows of cells; ``T_est`` is the
+        constant-temperature estimate ``system.T_inf(Nbar_column)`` (capped at
+        ``100 v_b^2``; ``Nbar_column = N / (K W)``) if e < 1, else ``T0``.
     cell_size : float, optional
         Smallest cell side, >= 2r. Larger cells mean fewer cell-crossing events but
         more pair predictions per event. Default: 1.4 times the mean spacing at the
@@ -123,6 +156,10 @@ class Simulation:
         Hold the run in ``lo <= n_left <= hi`` by reflecting the crossings that would
         leave it (two-compartment mode; see the module docstring). Default: no window,
         ``(0, N)``. Can be changed between runs through :attr:`window`.
+    pair_rates : bool, optional
+        K >= 3: also keep the crossings and times per slit resolved by the occupations
+        of both compartments of the slit (``crossings(pair=True)``; 3 (N + 1)^2 numbers
+        per slit). Default: kept if they take at most 64 MiB (N <= 1181 for K = 3).
 
     Raises
     ------
@@ -131,50 +168,52 @@ class Simulation:
         would exceed the memory limit of ``reduced.validation.check_memory``.
     """
 
-    def __init__(self, system, N, h, *, mode="two-compartment", rng=None, tc=1e-5,
-                 v_elastic=None, n_left=None, T0=None, static_floor=False, sample_dt=0.1,
-                 profile_dz=None, profile_height=None, grid_height=None, cell_size=None,
-                 check=0, window=None):
-        meta = settings(system, N, h, mode=mode, tc=tc, v_elastic=v_elastic, n_left=n_left,
-                         T0=T0, static_floor=static_floor, sample_dt=sample_dt,
-                         profile_dz=profile_dz, profile_height=profile_height,
-                         grid_height=grid_height, cell_size=cell_size, check=check,
-                         window=window)
+    def __init__(self, system, N, h, *, K=None, ring=False, mode=None, rng=None, tc=1e-5,
+                 v_elastic=None, n_left=None, n_initial=None, T0=None, static_floor=False,
+                 sample_dt=0.1, profile_dz=None, profile_height=None, grid_height=None,
+                 cell_size=None, check=0, window=None, pair_rates=None):
+        meta = settings(system, N, h, K=K, ring=ring, mode=mode, tc=tc, v_elastic=v_elastic,
+                         n_left=n_left, n_initial=n_initial, T0=T0, static_floor=static_floor,
+                         sample_dt=sample_dt, profile_dz=profile_dz,
+                         profile_height=profile_height, grid_height=grid_height,
+                         cell_size=cell_size, check=check, window=window,
+                         pair_rates=pair_rates)
         gen, meta["seed"] = generator(rng)
-        prm, iprm, slits = parameters_of(meta)
-        self._setup(system, meta, allocate(meta["N"], meta["n_left"], prm, iprm, slits, gen,
-                                           meta["T0"]), np.empty((2, 0)))
+        state = allocate(meta["N"], meta["n_initial"], parameters_of(meta), gen, meta["T0"])
+        self._setup(system, meta, state, np.empty((1 + meta["K"], 0)))
         self._predict_all()
         self._s.clock[L.E_AVG0] = self.energy()
 
-    def _setup(self, system, meta, state, eps):
-        self.system, self.N, self.h, self.mode = system, meta["N"], meta["h"], meta["mode"]
+    def _setup(self, system, meta, state, samples):
+        self.system, self.N, self.mode = system, meta["N"], meta["mode"]
+        self.K, self.ring = meta["K"], meta["ring"]
         self._meta = meta
         self._s = state
-        self._eps_chunks = [eps] if eps.shape[1] else []
-        n = _EPS_BUFFER if meta["mode"] == "two-compartment" and meta["sample_dt"] > 0 else 1
-        self._eps_t, self._eps_n = np.empty(n), np.empty(n, np.int64)
+        self._eps_chunks = [samples] if samples.shape[1] else []
+        n = _EPS_BUFFER if meta["K"] > 1 and meta["sample_dt"] > 0 else 1
+        self._eps_t, self._eps_n = np.empty(n), np.empty((n, meta["K"]), np.int64)
 
     # ----------------------------------------------------------------- engine
     def _predict_all(self):
         _engine.predict_all(self._s, self._s.clock[L.T])
 
     def _drain(self):
-        """Move the kernel's eps buffer to the recorded series (a Ctrl-C between the
-        two statements leaves a duplicate that :attr:`eps` drops)."""
-        f = int(self._s.ist[L.EPS_FILL])
+        """Move the kernel's sample buffer to the recorded series (a Ctrl-C between the
+        two statements leaves a duplicate that :meth:`_samples` drops)."""
+        f = int(self._s.ist[L.FILL])
         if f:
-            self._eps_chunks.append(np.stack([self._eps_t[:f].copy(),
-                                              self._eps_n[:f].astype(float)]))
-            self._s.ist[L.EPS_FILL] = 0
+            self._eps_chunks.append(np.vstack([self._eps_t[None, :f].copy(),
+                                               self._eps_n[:f].T.astype(float)]))
+            self._s.ist[L.FILL] = 0
 
     def _kernel(self, t_end, pair_target, max_events, n_bounds=None):
-        if self._s.ist[L.EPS_FILL] >= self._eps_t.shape[0]:
+        """One kernel call; ``n_bounds`` = (k, lo, hi): stop after the crossing that
+        leaves compartment k with <= lo or >= hi discs."""
+        if self._s.ist[L.FILL] >= self._eps_t.shape[0]:
             self._drain()
-        lo, hi = n_bounds or (-1, self.N + 1)
+        k, lo, hi = n_bounds or (0, -1, self.N + 1)
         return _engine.run(self._s, self._eps_t, self._eps_n, float(t_end), int(pair_target),
-                           int(max_events), lo, hi)
-
+                           int(max_events), k, lo, hi)
     def _events_done(self):
         c = self._s.counts  # all kinds, stale and reflections included
         return int(c[:L.C_TC].sum() + c[L.C_REFLECT])
@@ -225,8 +264,8 @@ class Simulation:
         pairs = int(self._s.counts[L.EV_PAIR])
         return self._events_done() / pairs if pairs >= 100 else 8.0
 
-    def run(self, t=None, collisions=None, *, until=None, n_left_range=None, progress=True,
-            checkpoint=None, checkpoint_every=600.0):
+    def run(self, t=None, collisions=None, *, until=None, n_left_range=None, stop_when=None,
+            progress=True, checkpoint=None, checkpoint_every=600.0):
         """Advance the simulation.
 
         Parameters
@@ -241,9 +280,16 @@ class Simulation:
             checkpoint with the same ``until`` ends where the uninterrupted one would.
         n_left_range : (int, int), optional
             ``(lo, hi)``: also stop right after the slit crossing that brings
-            :attr:`n_left` to ``<= lo`` or ``>= hi`` (two-compartment mode), so a first
-            passage ends on its event, not at the next look; returns at once if n_left
-            is already outside ``(lo, hi)``.
+            :attr:`n_left` (compartment 0) to ``<= lo`` or ``>= hi``, so a first passage
+            ends on its event, not at the next look; returns at once if n_left is
+            already outside ``(lo, hi)``.
+        stop_when : callable, optional
+            ``stop_when(n_k) -> bool`` of the occupations (an int array of K counts),
+            asked after every slit crossing: the run also stops right after the first
+            crossing at which it is true (and returns at once if it is true now). An
+            order-parameter hook for K compartments (e.g. ``lambda n: n.max() >= 400``);
+            each crossing then returns to Python, which costs some speed. Not together
+            with ``n_left_range``.
         progress : bool
             Show a tqdm progress bar.
         checkpoint : str or path, optional
@@ -285,6 +331,15 @@ class Simulation:
         if checkpoint is not None:
             path_arg("checkpoint", checkpoint, write=True)
         bounds = self._bounds(n_left_range)
+        if stop_when is not None:
+            if not callable(stop_when):
+                raise ValueError(f"stop_when must be a callable of the occupations, got "
+                                 f"{stop_when!r}")
+            if n_left_range is not None:
+                raise ValueError("give n_left_range or stop_when, not both")
+            if self.K < 2:
+                raise ValueError("stop_when needs compartments (the column has no slit)")
+            bounds = False if stop_when(self.n_k) else (0, self.N, self.N + 1)
         if until is not None:
             if until <= self.t:
                 return self
@@ -320,6 +375,8 @@ class Simulation:
                 if checkpoint is not None and time.monotonic() - last_save > checkpoint_every:
                     self.save(checkpoint)
                     last_save = time.monotonic()
+                if status == 4 and stop_when is not None and not stop_when(self.n_k):
+                    continue
                 if status in (0, 1, 4):
                     break
         except KeyboardInterrupt:
@@ -349,6 +406,95 @@ class Simulation:
                              f"{self.N + 1}, got ({lo}, {hi})")
         return (lo, hi) if lo < self.n_left < hi else False
 
+    def _bounds(self, n_left_range):
+        """Engine bounds of ``n_left_range``: None (none), False (already outside)."""
+        if n_left_range is None:
+            return None
+        if self.K < 2:
+            raise ValueError("n_left_range needs compartments, not mode='column'")
+        if isinstance(n_left_range, (str, bytes)) or not hasattr(n_left_range, "__len__") \
+                or len(n_left_range) != 2:
+            raise ValueError(f"n_left_range must be a pair (lo, hi), got {n_left_range!r}")
+        lo = integer("n_left_range[0]", n_left_range[0], lo=-1)
+        hi = integer("n_left_range[1]", n_left_range[1], lo=0)
+        if not lo < hi <= self.N + 1:
+            raise ValueError(f"n_left_range must satisfy -1 <= lo < hi <= N + 1 = "
+                             f"{self.N + 1}, got ({lo}, {hi})")
+        return (0, lo, hi) if lo < self.n_left < hi else False
+
+    # ------------------------------------------------------------ the slits
+    @property
+    def h(self):
+        """The slit height (a float if every slit has it, else a tuple, one per
+        divider); changed by :meth:`set_h`."""
+        h = self._meta["h"]
+        return tuple(h) if isinstance(h, list) else h
+
+    @property
+    def heights(self):
+        """The height of every divider's slit (tuple, one per divider; empty in column
+        mode)."""
+        return tuple(float(v) for v in self._s.slits[:, L.SLIT_H])
+
+    @property
+    def dividers(self):
+        """The x of every divider's line (array, one per divider; in a ring the last one
+        is the seam at x = +-K W / 2)."""
+        s = self._s
+        return np.array([s.bounds[k, L.LINE_HI] for k in range(self.K)
+                         if s.links[k, L.LINK_HI] >= 0])
+
+    def set_h(self, h):
+        """Move the slits to the heights ``h`` between runs (one for every divider, or
+        one per divider; each > S/2 + r), e.g. for a slow ramp of h.
+
+        A disc inside a slit channel must fit the new opening: the change takes effect
+        at the first event boundary at which every disc in a channel of a moved slit
+        has ``|z - h_new| < S/2``; until then the run goes on with the old slits (a few
+        events, typically). The event queue is then predicted afresh. Heights equal to
+        the current ones change nothing. Part of the checkpoint from then on.
+
+        Returns
+        -------
+        float
+            The simulated time the change waited for.
+
+        Raises
+        ------
+        ValueError
+            For invalid heights, or in column mode.
+        RuntimeError
+            If the channels do not clear within 10^7 events.
+        """
+        if self.K < 2:
+            raise ValueError("h: the column has no slit to move")
+        setting, hs = heights_of(h, self.K, self.ring, self.system)
+        s = self._s
+        new = np.array(hs)
+        if np.array_equal(new, s.slits[:, L.SLIT_H]):
+            self._meta["h"] = setting
+            return 0.0
+        half = self.system.S / 2
+        moved = new != s.slits[:, L.SLIT_H]
+        t0, done, chunk = self.t, 0, 1
+        while True:
+            chan = s.in_slit > 0
+            d = s.in_slit[chan] - 1
+            dt = self.t - s.t_disc[chan]
+            z = s.z[chan] + (s.vz[chan] - 0.5 * self.system.g * dt) * dt
+            if np.all(~moved[d] | (np.abs(z - new[d]) < half)):
+                break
+            if done >= _SET_H_EVENTS:
+                raise RuntimeError(f"set_h: the slit channels did not clear for the new "
+                                   f"heights within {_SET_H_EVENTS} events")
+            self._kernel(np.inf, _NO_TARGET, chunk)  # a few events at a time
+            done += chunk
+            chunk = min(2 * chunk, 1 << 12)
+        s.slits[:, L.SLIT_H] = new
+        self._meta["h"] = setting
+        self._predict_all()
+        return self.t - t0
+
     # ------------------------------------------------------------ observables
     @property
     def t(self):
@@ -364,13 +510,18 @@ class Simulation:
 
     @property
     def reflections(self):
-        """Crossings of x = 0 that the window reflected (all of the run)."""
+        """Crossings of a slit that the window reflected (all of the run)."""
         return int(self._s.counts[L.C_REFLECT])
 
     @property
     def n_left(self):
-        """Discs in the left compartment now."""
-        return int(self._s.ist[L.N_LEFT])
+        """Discs in the left compartment (compartment 0) now."""
+        return int(self._s.occupation[0])
+
+    @property
+    def n_k(self):
+        """Discs in each compartment now (int array of K; the column: [N])."""
+        return self._s.occupation.copy()
 
     @property
     def window(self):
@@ -398,29 +549,51 @@ class Simulation:
 
     @property
     def max_slit_offset(self):
-        """Largest |z - h| of a centre at a crossing of x = 0 (must be < S/2)."""
-        return float(self._s.clock[L.MAX_SLIT_Z])
+        """Largest |z - h_d| of a centre at a crossing of any divider (must be < S/2)."""
+        return float(self._s.max_offset.max(initial=0.0))
 
-    def _eps_array(self):
-        f = int(self._s.ist[L.EPS_FILL])
-        parts = self._eps_chunks + [np.stack([self._eps_t[:f], self._eps_n[:f].astype(float)])]
-        d = np.concatenate(parts, axis=1) if parts else np.empty((2, 0))
+    @property
+    def max_slit_offsets(self):
+        """Largest |z - h_d| of a centre at a crossing, per divider (array)."""
+        return self._s.max_offset.copy()
+
+    def _samples(self):
+        """The recorded samples, (1 + K, n): time, then the occupations."""
+        f = int(self._s.ist[L.FILL])
+        parts = self._eps_chunks + [np.vstack([self._eps_t[None, :f],
+                                               self._eps_n[:f].T.astype(float)])]
+        d = np.concatenate(parts, axis=1)
         if d.shape[1] > 1:  # samples are strictly increasing in time: drop a duplicate
             keep = np.concatenate([[True], d[0, 1:] > np.maximum.accumulate(d[0])[:-1]])
             d = d[:, keep]
         return d
 
     @property
+    def occupations(self):
+        """DataFrame t, N_0, ..., N_{K-1}: the occupation of every compartment at the
+        sampling times (every ``sample_dt``; empty in column mode)."""
+        return _tables.occupations(self._samples(), self.K)
+
+    @property
     def eps(self):
-        """DataFrame of t, N_left and eps = N_left / N - 1/2 at the sampling times."""
-        d = self._eps_array()
-        return pd.DataFrame({"t": d[0], "N_left": d[1].astype(np.int64),
-                             "eps": d[1] / self.N - 0.5})
+        """DataFrame of t, N_left and eps = N_left / N - 1/2 at the sampling times (two
+        compartments; empty in column mode). K >= 3: see :attr:`occupations`."""
+        if self.K > 2:
+            raise ValueError(f"eps is the asymmetry of two compartments; with K = {self.K} "
+                             f"see Simulation.occupations")
+        return _tables.eps(self._samples(), self.N)
+
+    def occupation_time(self):
+        """Time each compartment spent holding each number of discs since the last
+        reset (exact, booked at every crossing): DataFrame compartment, N_k, time; rows
+        with time > 0. Normalised per compartment, the time-averaged law of N_k."""
+        return _tables.occupation_time(self._s)
 
     @property
     def info(self):
-        """Parameters of the run (system, N, h, mode, tc, v_elastic, window, seed, ...),
-        the number of collisions each collapse guard made elastic and of reflections."""
+        """Parameters of the run (system, N, K, ring, h, mode, tc, v_elastic, window,
+        n_initial, seed, ...), the number of collisions each collapse guard made elastic
+        and of reflections."""
         d = dict(self._meta)
         c = self.counts
         d.update(t=self.t, tc_elastic=c["tc_elastic"], cutoff_elastic=c["cutoff_elastic"],
@@ -429,7 +602,8 @@ class Simulation:
 
     def snapshot(self):
         """Positions and velocities of all discs at the current time (DataFrame x, z,
-        vx, vz, side, chan)."""
+        vx, vz, side: the compartment, chan: d + 1 inside divider d's slit channel,
+        else 0)."""
         s = self._s
         dt = self.t - s.t_disc
         g = self.system.g
@@ -445,7 +619,7 @@ class Simulation:
 
     def copy(self, *, history=False):
         """An independent copy of the simulation (state, event queue, averages), without
-        the recorded eps series unless ``history``: a copy continues exactly as the
+        the recorded occupations (eps) unless ``history``: a copy continues exactly as the
         original would (the dynamics is deterministic given the state)."""
         import copy as _copy
         history = flag("history", history)
@@ -457,7 +631,7 @@ class Simulation:
         finally:
             self._eps_chunks = chunks
         if not history:
-            twin._s.ist[L.EPS_FILL] = 0
+            twin._s.ist[L.FILL] = 0
         return twin
 
     def perturb_velocities(self, rng, relative):
@@ -505,10 +679,13 @@ class Simulation:
         s.occ_time[:] = 0.0
         s.crossed[:] = 0
         s.reflected[:] = 0
+        s.pair_time[:] = 0.0
+        s.pair_crossed[:] = 0
+        s.t_changed[:] = self.t
+        s.t_pair[:] = self.t
         s.clock[[L.FLOOR_IMPULSE, L.FLOOR_ENERGY, L.COLL_LOSS, L.EDGE_IMPULSE,
                  L.WALL_IMPULSE_X, L.SLIT_IMPULSE_X]] = 0.0
         s.clock[L.T_AVG0] = self.t
-        s.clock[L.T_OCC] = self.t
         s.clock[L.E_AVG0] = self.energy()
 
     @property
@@ -520,7 +697,7 @@ class Simulation:
         the slit edges (floor + edges balance the weight exactly: their impulse minus
         N m g t is the change of total vertical momentum), and the horizontal impulse
         taken by the side walls and divider faces (``wall_impulse_x``) and by window
-        reflections at x = 0 (``slit_impulse_x``): their sum is the change of total
+        reflections at a slit (``slit_impulse_x``): their sum is the change of total
         horizontal momentum."""
         c = self._s.clock
         span = self.t - c[L.T_AVG0]
@@ -535,86 +712,72 @@ class Simulation:
                 "N_m_g": self.N * self.system.g}
 
     def profiles(self):
-        """Time-averaged profiles per side since the last reset: DataFrame side, z (bin
-        centre), n (discs per unit area: its integral over z is <N_side> / W), T
+        """Time-averaged profiles per compartment since the last reset: DataFrame side
+        ("left", "right"; "column") or, for K >= 3, compartment (0 .. K - 1), then z (bin
+        centre), n (discs per unit area: its integral over z is <N_k> / W), T
         ((<vx^2> + <vz^2>) / 2 in the bin), Tx, Tz, samples (disc-snapshots in the bin).
         T, Tx and Tz are NaN in bins without samples (no disc, no temperature)."""
-        s = self._s
-        ns = int(s.ist[L.PROF_SAMPLES])
-        dz = s.prm[L.DZP]
-        nb = s.prof.shape[1]
-        z = (np.arange(nb) + 0.5) * dz
-        names = ("column",) if self.mode == "column" else ("left", "right")
-        rows = []
-        for k, name in enumerate(names):
-            cnt, sx, sz = s.prof[k].T
-            with np.errstate(invalid="ignore", divide="ignore"):
-                tx, tz = sx / cnt, sz / cnt
-            rows.append(pd.DataFrame({
-                "side": name, "z": z,
-                "n": cnt / (max(ns, 1) * self.system.W * dz),
-                "T": 0.5 * (tx + tz), "Tx": tx, "Tz": tz, "samples": cnt}))
-        return pd.concat(rows, ignore_index=True)
+        names = {"column": ("column",), "two-compartment": ("left", "right")}.get(self.mode)
+        return _tables.profiles(self._s, self.system.W, names)
 
-    def crossings(self):
+    def crossings(self, pair=False):
         """Measured slit flux F(N_side) since the last reset.
 
-        Every arrival of a centre at x = 0 inside the slit is an attempt, booked to the
-        emitting side and that side's occupation N_side just before it: a crossing, or
-        in a windowed run a reflection. ``F = attempts / (time spent at that
-        occupation)`` is the emission rate (in a free run attempts = crossings). Rows
-        for side "left", "right" and "both" (the two pooled at equal N_side: both sides
-        emit at every instant, so its times add up to twice the elapsed time).
-        ``F_err`` is the Poisson error sqrt(attempts) / time: it treats attempts as
-        independent (quick back-and-forth recrossings make the true error somewhat
-        larger). Empty in column mode.
+        Every arrival of a centre at a divider's line x_d inside its slit is an attempt,
+        booked to the emitting compartment and its occupation N_side just before it: a
+        crossing, or in a windowed run a reflection. ``F = attempts / (time spent at that
+        occupation)`` is the emission rate through that slit (in a free run attempts =
+        crossings). ``F_err`` is the Poisson error sqrt(attempts) / time: it treats
+        attempts as independent (quick back-and-forth recrossings make the true error
+        somewhat larger).
+
+        Two compartments: rows for side "left", "right" and "both" (the two pooled at
+        equal N_side: both sides emit at every instant, so its times add up to twice the
+        elapsed time); empty in column mode. K >= 3: rows per slit d (column ``slit``)
+        and side ("left": out of compartment d, "right": out of compartment d + 1 mod K;
+        column ``compartment``), and the rows of all slits and sides pooled at equal
+        N_side (slit -1, side "both", compartment -1: the flux through one slit; an inner
+        compartment of a row emits through two, so its time counts twice).
+
+        Parameters
+        ----------
+        pair : bool
+            K >= 3 with the pair-resolved tables (``pair_rates``): rows per slit, side
+            and the occupations of both compartments of the slit, ``N_side`` of the
+            emitter and ``N_other`` of the receiver, with the time spent at that pair;
+            F(N_side, N_other) is the flux model's ``log_rate_pair`` measured.
 
         Returns
         -------
         pandas.DataFrame
-            Columns side, N_side, Nbar_side (N_side / W), crossings, reflections,
-            attempts, time, F, F_err; rows with time > 0 only.
+            Columns [slit, compartment,] side, N_side, [N_other,] Nbar_side
+            (N_side / W), crossings, reflections, attempts, time, F, F_err; rows with
+            time > 0 only.
         """
-        s = self._s
-        N = self.N
-        n = np.arange(N + 1)
-        occ = s.occ_time
-        if s.crossed.shape[0] == 0:
-            out = ref = np.zeros((2, N + 1), np.int64)
-            occ = np.zeros(N + 1)
-        else:
-            out, ref = s.crossed[0], s.reflected[0]
-        left = pd.DataFrame({"side": "left", "N_side": n, "crossings": out[0],
-                             "reflections": ref[0], "time": occ})
-        right = pd.DataFrame({"side": "right", "N_side": N - n, "crossings": out[1],
-                              "reflections": ref[1], "time": occ})
-        right = right.iloc[::-1].reset_index(drop=True)
-        both = pd.DataFrame({"side": "both", "N_side": n,
-                             "crossings": left.crossings.values + right.crossings.values,
-                             "reflections": left.reflections.values + right.reflections.values,
-                             "time": left.time.values + right.time.values})
-        df = pd.concat([left, right, both], ignore_index=True)
-        df = df[df.time > 0].reset_index(drop=True)
-        df["attempts"] = df.crossings + df.reflections
-        df["Nbar_side"] = df.N_side / self.system.W
-        df["F"] = df.attempts / df.time
-        df["F_err"] = np.sqrt(df.attempts) / df.time
-        return df[["side", "N_side", "Nbar_side", "crossings", "reflections", "attempts",
-                   "time", "F", "F_err"]]
+        pair = flag("pair", pair)
+        if pair:
+            if self._s.pair_time.shape[0] == 0:
+                raise ValueError("pair=True needs the pair-resolved tables: K >= 3 and "
+                                 "Simulation(..., pair_rates=True)")
+            return _tables.crossings_pair(self._s, self.system.W)
+        if self.K > 2:
+            return _tables.crossings_k(self._s, self.system.W)
+        return _tables.crossings_two(self._s, self.system.W)
 
     # ------------------------------------------------------------ checkpoints
     def save(self, path):
-        """Write the complete state (event queue, window and recorded eps series
-        included) to ``path`` (.npz, written to a temporary file and renamed); a
-        :meth:`load`-ed copy continues exactly as this one would."""
+        """Write the complete state (event queue, window, slit heights and recorded
+        occupations included) to ``path`` (.npz, written to a temporary file and
+        renamed); a :meth:`load`-ed copy continues exactly as this one would."""
         path_arg("path", path, write=True)
         state = self._s._replace(ist=self._s.ist.copy())
-        state.ist[L.EPS_FILL] = 0  # the buffer's samples go into eps
-        _checkpoint.write(path, self._meta, state, self._eps_array())
+        state.ist[L.FILL] = 0  # the buffer's samples go into the recorded series
+        _checkpoint.write(path, self._meta, state, self._samples())
 
     @classmethod
     def load(cls, path):
-        """Restore a simulation written by :meth:`save`, after checking everything in it.
+        """Restore a simulation written by :meth:`save` (also by earlier versions),
+        after checking everything in it.
 
         Raises
         ------
@@ -626,14 +789,14 @@ class Simulation:
             If the file cannot be opened.
         """
         path_arg("path", path)
-        meta, state, eps = _checkpoint.read(path, settings_of_file, parameters_of)
+        meta, state, samples = _checkpoint.read(path, settings_of_file, parameters_of)
         self = cls.__new__(cls)
-        self._setup(System(**meta["system"]), meta, state, eps)
+        self._setup(System(**meta["system"]), meta, state, samples)
         return self
 
     def memory_bytes(self):
         """Bytes held by the engine's state (per-disc arrays, cells, queue, histograms;
-        not the recorded eps series)."""
+        not the recorded samples)."""
         return int(sum(v.nbytes for v in self._s))
 
 

@@ -3,7 +3,14 @@
 Every candidate time is a root of a polynomial found with ``numpy.roots`` (not the
 engine's closed forms), filtered by the geometric condition that makes it an event.
 Kinds follow ``particles._layout``: 0 pair, 1 floor, 2 side wall, 3 divider face
-(bounce or slit entry), 4 slit edge, 5 crossing of x = 0, 6 leaving the slit channel.
+(bounce or slit entry), 4 slit edge, 5 crossing of a divider's line, 6 leaving the slit
+channel.
+
+The box is described here from scratch: K compartments of width W side by side, the
+column (K = 1) spanning 0 < x < W and K >= 2 compartments -K W/2 < x < K W/2; in a row
+side walls close both ends, in a ring the box is periodic with period K W and a K-th
+divider sits at its ends. Divider d joins compartments d and d + 1 (mod K) at the line
+x = (d + 1 - K/2) W through a slit at height ``heights[d]``.
 """
 
 import numpy as np
@@ -26,39 +33,50 @@ def _first_root(coeffs, ok):
     return best
 
 
-def next_event(snap, r, g, h, S, W, two_compartments):
+def _line(m, K, W):
+    """x of boundary line m (0..K) of the box."""
+    return m * W if K == 1 else (m - K / 2) * W
+
+
+def next_event(snap, r, g, heights, S, W, K, ring=False):
     """Earliest physical event of the snapshot (DataFrame x, z, vx, vz, side, chan at a
-    common time): (dt, kind, {i, j})."""
+    common time) in a box of K compartments (1: the column): (dt, kind, {i, j})."""
     x, z, vx, vz = (snap[k].to_numpy() for k in ("x", "z", "vx", "vz"))
     side, chan = snap.side.to_numpy(), snap.chan.to_numpy()
     N = len(x)
-    lo, hi = (-W + r, W - r) if two_compartments else (r, W - r)
+    period = K * W
     found = []
     for i in range(N):
+        k = side[i]
         # floor: z(t) = r on the way down
         found.append((_first_root([-g / 2, vz[i], z[i] - r], lambda t: vz[i] - g * t < 0),
                       FLOOR, {i}))
-        # side walls, only on the outer side of a compartment
-        if not two_compartments or side[i] == 1:
+        lo, hi = _line(k, K, W), _line(k + 1, K, W)
+        low_divider = (k - 1) % K if (ring or k > 0) else None
+        high_divider = k if (ring or k < K - 1) else None
+        if chan[i] == 0:
             if vx[i] > 0:
-                found.append(((hi - x[i]) / vx[i], WALL, {i}))
-        if not two_compartments or side[i] == 0:
-            if vx[i] < 0:
-                found.append(((lo - x[i]) / vx[i], WALL, {i}))
-        if two_compartments:
-            s = 1.0 if side[i] == 1 else -1.0  # outward direction of this side
-            inward = vx[i] * s < 0
-            if chan[i]:
-                for level in (h - S / 2, h + S / 2):
-                    found.append((_first_root([-g / 2, vz[i], z[i] - level],
-                                              lambda t: True), EDGE, {i}))
-                target = 0.0 if inward else s * r
-                if vx[i] != 0:
-                    found.append(((target - x[i]) / vx[i], CROSS if inward else EXIT, {i}))
-            elif inward:
-                found.append(((s * r - x[i]) / vx[i], DIVIDER, {i}))
+                found.append(((hi - r - x[i]) / vx[i],
+                              WALL if high_divider is None else DIVIDER, {i}))
+            elif vx[i] < 0:
+                found.append(((lo + r - x[i]) / vx[i],
+                              WALL if low_divider is None else DIVIDER, {i}))
+        else:
+            d = chan[i] - 1
+            high = d == high_divider
+            line, face = (hi, hi - r) if high else (lo, lo + r)
+            for level in (heights[d] - S / 2, heights[d] + S / 2):
+                found.append((_first_root([-g / 2, vz[i], z[i] - level], lambda t: True),
+                              EDGE, {i}))
+            if vx[i] != 0:
+                if (vx[i] > 0) == high:  # towards the divider's line
+                    found.append(((line - x[i]) / vx[i], CROSS, {i}))
+                else:
+                    found.append(((face - x[i]) / vx[i], EXIT, {i}))
         for j in range(i + 1, N):
             dx, dz = x[j] - x[i], z[j] - z[i]
+            if ring:  # the nearest image through the seam
+                dx -= period * np.round(dx / period)
             dvx, dvz = vx[j] - vx[i], vz[j] - vz[i]
             t = _first_root([dvx ** 2 + dvz ** 2, 2 * (dx * dvx + dz * dvz),
                              dx ** 2 + dz ** 2 - 4 * r * r],

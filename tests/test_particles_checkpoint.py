@@ -4,6 +4,7 @@ any kernel touches it. Each damaged file is made from a valid one by one edit.""
 
 import json
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -13,6 +14,7 @@ from particles import CheckpointError, Simulation
 from reduced import System
 
 SYSTEM = System(r=0.01, e=0.9, v_b=0.149, W=0.4, S=0.04)
+DATA = Path(__file__).parent / "data"
 
 
 @pytest.fixture(scope="module")
@@ -39,7 +41,7 @@ def test_format_tag_and_exact_resume(saved, tmp_path):
     sim, path = saved
     a = _arrays(path)
     assert json.loads(str(a["format"])) == {"format": "sanddemon.particles.Simulation",
-                                             "version": 2}
+                                             "version": 3}
     b = Simulation.load(path)
     twin = sim.copy(history=True)
     twin.run(t=2.0, progress=False)
@@ -109,20 +111,25 @@ def test_damaged_checkpoints_say_what_is_wrong(saved, tmp_path):
     kind[0], partner[0] = 0, 600
     cases = [
         (_edit(a, x=a["x"][:40]), "x has shape"),
-        (_edit(a, meta=_meta(a, N=10)), "n_left must be an integer in \\[0, 10\\]"),
-        (_edit(a, meta=_meta(a, N=10, n_left=5, window=[0, 10])), "x has shape \\(60,\\), expected \\(10,\\)"),
+        (_edit(a, meta=_meta(a, N=10)), "n_initial must sum to N = 10"),
+        (_edit(a, meta=_meta(a, N=10, n_initial=[5, 5], window=[0, 10])),
+         "x has shape \\(60,\\), expected \\(10,\\)"),
+        (_edit(a, meta=_meta(a, K=3, mode="compartments", h=[0.12, 0.13],
+                             n_initial=[20, 20, 20])), "shape"),
         (_edit(a, meta=_meta(a, h=0.5)), "prm|slits|settings"),
         (_edit(a, meta=_meta(a, mode="three")), "mode"),
         (_edit(a, meta=_meta(a, extra=1)), "keys"),
         (_edit(a, x=x_nan), "x holds NaN"),
         (_edit(a, x=x_out), "outside the box"),
-        (_edit(a, side=side), "n_left|side"),
+        (_edit(a, side=side), "occupations|side"),
         (_edit(a, tree=tree), "tree"),
         (_edit(a, cell_next=nxt), "cell lists"),
         (_edit(a, event_arg=partner, event_kind=kind), "partner|event"),
         (_edit(a, vx=a["vx"].astype(np.float32)), "dtype"),
         (_edit(a, format=np.array('{"format": "sanddemon.particles.Simulation", "version": 7}')),
          "version 7"),
+        (_edit(a, in_slit=np.full(60, 2)), "in_slit"),
+        (_edit(a, occupation=a["occupation"][::-1].copy() + [1, -1]), "occupations"),
     ]
     for k, (arrays, what) in enumerate(cases):
         p = _write(tmp_path, arrays, f"bad{k}.npz")
@@ -146,11 +153,44 @@ def test_overlap_is_found(saved, tmp_path):
         Simulation.load(p)
 
 
+def _as_v2(a):
+    """The arrays of a two-compartment version-3 checkpoint in the layout of version 2
+    (written here from the version-2 slot tables: one n_left in ist, T_OCC and
+    MAX_SLIT_Z in the clock, no period, a MODE slot, both sides' crossings indexed by
+    n_left, no per-compartment arrays)."""
+    v2 = {k: a[k] for k in ("x", "z", "vx", "vz", "t_disc", "t_collided", "version", "side",
+                            "in_slit", "cell", "cell_next", "cell_prev", "cell_head",
+                            "event_time", "event_kind", "event_arg", "partner_version",
+                            "next_time", "next_kind", "next_arg", "tree", "slits", "counts",
+                            "prof", "format", "eps")}
+    v2["format"] = np.array('{"format": "sanddemon.particles.Simulation", "version": 2}')
+    for k in ("event_arg", "next_arg"):  # version 2 gave no face for divider events
+        kind = a["event_kind" if k == "event_arg" else "next_kind"]
+        v2[k] = np.where(kind == 3, -1, a[k])
+    v2["prm"] = a["prm"][:13]
+    i = a["iprm"]  # NX, NZ, NCOMP, RING, STATIC, CHECK, NPROF, M, WIN_LO, WIN_HI, PAIRS
+    v2["iprm"] = np.array([i[0], i[1], 1, i[4], i[5], i[6], i[7], i[8], i[9]])
+    c = a["clock"]
+    v2["clock"] = np.array([c[0], a["t_changed"][0], c[1], c[2], c[3], c[4],
+                            a["max_offset"][0], c[5], c[6], c[7], c[8], c[9]])
+    v2["ist"] = np.concatenate([[a["occupation"][0]], a["ist"]])
+    v2["occ_time"] = a["occ_time"][0]
+    for k in ("crossed", "reflected"):
+        v2[k] = np.stack([a[k][:, 0], a[k][:, 1, ::-1]], axis=1)
+    v2["eps"] = a["eps"][:2]
+    meta = json.loads(str(a["meta"]))
+    meta["n_left"] = meta.pop("n_initial")[0]
+    for k in ("K", "ring", "pair_rates"):
+        del meta[k]
+    v2["meta"] = np.array(json.dumps(meta))
+    return v2
+
+
 def test_version_1_files_load_and_continue_exactly(saved, tmp_path):
     """The layout written before the format tag (old array names, H and S/2 inside prm,
     no window) is converted on reading: the run continues bit for bit."""
     sim, path = saved
-    a = _arrays(path)
+    a = _as_v2(_arrays(path))
     old = {"tl": "t_disc", "lastc": "t_collided", "cnt": "version", "chan": "in_slit",
            "head": "cell_head", "nxt": "cell_next", "prv": "cell_prev", "et": "next_time",
            "ek": "next_kind", "ej": "next_arg", "ec": "partner_version", "pt": "event_time",
@@ -173,6 +213,49 @@ def test_version_1_files_load_and_continue_exactly(saved, tmp_path):
     twin.run(t=1.0, progress=False)
     b.run(t=1.0, progress=False)
     pd.testing.assert_frame_equal(twin.snapshot(), b.snapshot(), check_exact=True)
+
+
+def test_version_2_layout_converts_exactly(saved, tmp_path):
+    """A state in the version-2 layout loads into the same state: every table and the
+    continued run agree bit for bit."""
+    sim, path = saved
+    b = Simulation.load(_write(tmp_path, _as_v2(_arrays(path)), "v2.npz"))
+    twin = sim.copy(history=True)
+    for s in (twin, b):
+        s.run(t=1.5, progress=False)
+    pd.testing.assert_frame_equal(twin.snapshot(), b.snapshot(), check_exact=True)
+    pd.testing.assert_frame_equal(twin.crossings(), b.crossings(), check_exact=True)
+    pd.testing.assert_frame_equal(twin.eps, b.eps, check_exact=True)
+    pd.testing.assert_frame_equal(twin.occupations, b.occupations, check_exact=True)
+    assert twin.counts == b.counts and twin.ledger == b.ledger
+
+
+@pytest.mark.parametrize("name", ["two", "column"])
+def test_files_written_by_version_2_load_and_continue_exactly(name):
+    """Checkpoints written by the version-2 code (tests/data, a windowed two-compartment
+    run with reflections and a column): loaded, they are the state the same seeded run
+    of this code reaches (K = 2 and the column are unchanged), and both continue alike."""
+    path = DATA / f"checkpoint_v2_{name}.npz"
+    system = System(r=0.01, e=0.9, v_b=0.149, W=0.2, S=0.1)
+    if name == "two":
+        fresh = Simulation(system, 30, 0.3, rng=5, sample_dt=0.25, window=(14, 16),
+                           profile_dz=0.05, profile_height=1.0, T0=system.T_inf(30 / 0.2 / 2))
+        fresh.run(t=10.0, progress=False)
+        assert fresh.reflections > 0 and fresh.counts["slit_crossing"] > 0
+    else:
+        fresh = Simulation(system, 20, 0.3, mode="column", rng=6, sample_dt=0.25,
+                           profile_dz=0.05, profile_height=1.0)
+        fresh.run(t=3.0, progress=False)
+    old = Simulation.load(path)
+    for _ in range(2):
+        pd.testing.assert_frame_equal(old.snapshot(), fresh.snapshot(), check_exact=True)
+        pd.testing.assert_frame_equal(old.crossings(), fresh.crossings(), check_exact=True)
+        pd.testing.assert_frame_equal(old.profiles(), fresh.profiles(), check_exact=True)
+        pd.testing.assert_frame_equal(old.eps, fresh.eps, check_exact=True)
+        assert old.counts == fresh.counts and old.ledger == fresh.ledger
+        assert old.info == fresh.info and old.window == fresh.window
+        for s in (old, fresh):
+            s.run(t=2.0, progress=False)
 
 
 def test_save_is_atomic_and_keeps_no_temporary(saved, tmp_path):
