@@ -1,9 +1,12 @@
 """Benchmark of the event-driven engine (``sanddemon bench particles``).
 
 Prints, for N = 360 in the paper's geometry (W = 1.6, h = 0.9, r = 0.01, e = 0.95,
-v_b = 0.149) and for N = 10^4 in a box wide enough for the same Nbar = N / W = 225:
-pair collisions per second (single-threaded, so per core), all events per second,
-the time of the first (compiling or cache-loading) call, and memory per particle.
+v_b = 0.149), for N = 10^4 in a box wide enough for the same Nbar = N / W = 225, and for
+K = 3 compartments of the paper's width W = 1.6 holding N = 540 (180 per compartment on
+average, as in the paper's box; slits at h = 0.9): pair collisions per second
+(single-threaded, so per core), all events per second, the time of the first
+(compiling or cache-loading) call, and memory per particle (for K = 3 mostly the
+pair-resolved rate tables, 3 (N + 1)^2 numbers per slit).
 Each case starts at the constant-temperature estimate T_inf and runs a warm-up into its
 steady state (the wide box takes about 40 time units to heat its upper layers, and the
 slower events of that state are the ones to time), then is timed over a fixed number
@@ -11,7 +14,8 @@ of pair collisions in five equal chunks. The rates printed are the median chunk 
 the slowest and fastest in brackets: on a shared virtual machine a single timing of the
 same deterministic work varies by 10-20%.
 
-Deterministic counts: ``--save-warm DIR`` writes the two warmed-up cases as checkpoints,
+Deterministic counts: ``--save-warm DIR`` writes the three warmed-up cases as checkpoints
+(``warm<N>.npz``, ``warm<N>k3.npz``),
 ``--replay CHECKPOINT --collisions K`` only loads one and runs K pair collisions, so that
 ``valgrind --tool=cachegrind --branch-sim=yes`` of two replays (K1 < K2) gives the
 instructions and branch mispredictions per pair collision as the difference over
@@ -33,12 +37,10 @@ def _events(counts):
     return sum(v for k, v in counts.items() if k not in _BOOKKEEPING_ONLY)
 
 
-def bench_case(N, W, *, h=0.9, collisions=1_000_000, warmup=1_000_000, seed=1, chunks=5):
+def bench_case(N, W, *, K=2, h=0.9, collisions=1_000_000, warmup=1_000_000, seed=1, chunks=5):
     """Time one case; returns a dict of the measured rates (median over the chunks)."""
-    system = System(r=0.01, e=0.95, v_b=0.149, g=1.0, W=W, S=0.1)
-    T0 = system.T_inf(N / W / 2)
     t0 = time.perf_counter()
-    sim = Simulation(system, N, h, rng=seed, T0=T0, sample_dt=0.1)
+    sim = _case(N, W, K, h, seed)
     setup = time.perf_counter() - t0
     sim.run(collisions=warmup, progress=False)
     c0, t_sim0 = sim.counts, sim.t
@@ -51,7 +53,7 @@ def bench_case(N, W, *, h=0.9, collisions=1_000_000, warmup=1_000_000, seed=1, c
         pairs.append((b["pair"] - a["pair"]) / walls[-1])
         events.append((_events(b) - _events(a)) / walls[-1])
     c1 = sim.counts
-    return {"N": N, "W": W, "setup_s": setup, "wall_s": float(np.sum(walls)),
+    return {"N": N, "W": W, "K": K, "setup_s": setup, "wall_s": float(np.sum(walls)),
             "pairs_per_s": float(np.median(pairs)), "pairs_per_s_min": min(pairs),
             "pairs_per_s_max": max(pairs), "events_per_s": float(np.median(events)),
             "sim_time": sim.t - t_sim0, "bytes_per_particle": sim.memory_bytes() / N,
@@ -69,12 +71,22 @@ def compile_time():
     return time.perf_counter() - t0
 
 
-def warm_case(N, W, *, h=0.9, warmup=1_000_000, seed=1):
-    """The warmed-up simulation that :func:`bench_case` times."""
+def _case(N, W, K, h, seed):
+    """The case's simulation at its constant-temperature start."""
     system = System(r=0.01, e=0.95, v_b=0.149, g=1.0, W=W, S=0.1)
-    sim = Simulation(system, N, h, rng=seed, T0=system.T_inf(N / W / 2), sample_dt=0.1)
+    return Simulation(system, N, h, K=K, rng=seed, T0=system.T_inf(N / W / K), sample_dt=0.1)
+
+
+def warm_case(N, W, *, K=2, h=0.9, warmup=1_000_000, seed=1):
+    """The warmed-up simulation that :func:`bench_case` times."""
+    sim = _case(N, W, K, h, seed)
     sim.run(collisions=warmup, progress=False)
     return sim
+
+
+def cases(large_N):
+    """(N, W, K) of the benchmark's cases."""
+    return [(360, 1.6, 2), (large_N, large_N / 225.0, 2), (540, 1.6, 3)]
 
 
 def replay(path, collisions):
@@ -101,18 +113,17 @@ def main(argv=None):
         return []
     if args.save_warm:
         from pathlib import Path
-        for N in (360, args.large_N):
-            path = Path(args.save_warm) / f"warm{N}.npz"
-            warm_case(N, 1.6 if N == 360 else N / 225.0, warmup=args.warmup).save(path)
+        for N, W, K in cases(args.large_N):
+            path = Path(args.save_warm) / f"warm{N}{'' if K == 2 else f'k{K}'}.npz"
+            warm_case(N, W, K=K, warmup=args.warmup).save(path)
             print(f"wrote {path}")
         return []
     print(f"first call (numba compile or cache load): {compile_time():.2f} s")
     results = []
-    for N in (360, args.large_N):
-        W = N / 225.0 if N != 360 else 1.6
-        res = bench_case(N, W, collisions=args.collisions, warmup=args.warmup)
+    for N, W, K in cases(args.large_N):
+        res = bench_case(N, W, K=K, collisions=args.collisions, warmup=args.warmup)
         results.append(res)
-        print(f"N={N:>6} W={W:7.2f} (cell {res['cell_size']:.3f}): "
+        print(f"N={N:>6} K={K} W={W:7.2f} (cell {res['cell_size']:.3f}): "
               f"{res['pairs_per_s']:.3g} pair collisions/s/core "
               f"[{res['pairs_per_s_min']:.3g}, {res['pairs_per_s_max']:.3g}], "
               f"{res['events_per_s']:.3g} events/s, "

@@ -76,23 +76,21 @@ def window_of(value, N, n_left, two):
 
 
 def geometry_of(mode, K, ring):
-    """(mode, K, ring) resolved: K = 1 is the column, a K = 2 row is 'two-compartment'."""
+    """(mode, K, ring) resolved: the column has K = 1, a row of two is 'two-compartment'."""
     if mode is not None:
         mode = choice("mode", mode, MODES)
     ring = flag("ring", ring)
     if K is not None:
-        K = integer("K", K, lo=1)
+        K = integer("K", K, lo=1 if mode == "column" else 2)
         check_memory(64.0 * K, f"K = {K} compartments")
-    if mode == "column" or (mode is None and K == 1):
+    if mode == "column":
         if K not in (None, 1):
-            raise ValueError(f"K must be 1 (or left out) in mode='column', got {K}")
+            raise ValueError(f"K must be left out in mode='column' (one compartment), got {K}")
         if ring:
             raise ValueError("ring needs K >= 3 compartments, not mode='column'")
         return "column", 1, False
     if K is None:
         K = 2
-    if K < 2:
-        raise ValueError(f"K must be >= 2 compartments (mode='column' for one), got {K}")
     if ring and K < 3:
         raise ValueError(f"ring needs K >= 3 (two compartments in a ring would share two "
                          f"walls), got K = {K}")
@@ -214,12 +212,12 @@ def settings(system, N, h, *, K, ring, mode, tc, v_elastic, n_left, n_initial, T
     profile_height = (grid_height if default_height
                       else positive("profile_height", profile_height))
     cells = grid_cells(W, K, grid_height, cell_size)
-    check_memory(8.0 * cells, "the cell grid (K system.W / cell_size by grid_height / "
-                 f"cell_size = {cells:.3g} cells)", "raise cell_size or lower grid_height")
+    check_memory(8.0 * cells, f"the cell grid (K system.W / cell_size by grid_height / "
+                 f"cell_size = {cells:.3g} cells, K = {K})", "raise cell_size or lower grid_height")
     bins = profile_height / profile_dz
     check_memory(48.0 * K * bins, f"the profiles (profile_height / profile_dz = {bins:.3g} "
-                 "bins per compartment" + ("; profile_height defaults to grid_height)"
-                                           if default_height else ")"),
+                 f"bins in each of K = {K} compartments" + ("; profile_height defaults to "
+                                                            "grid_height)" if default_height else ")"),
                  "raise profile_dz or lower profile_height")
     pairs = pair_tables_of(pair_rates, N, K, ring)
     check_memory(bytes_needed(N, cells, max(1, round(bins)), K, ring, pairs),

@@ -45,18 +45,15 @@ def profiles(s, W, names):
     None, by their index in a column ``compartment``."""
     ns = int(s.ist[L.PROF_SAMPLES])
     dz = s.prm[L.DZP]
-    nb = s.prof.shape[1]
-    z = (np.arange(nb) + 0.5) * dz
-    rows = []
-    for k in range(s.prof.shape[0]):
-        cnt, sx, sz = s.prof[k].T
-        with np.errstate(invalid="ignore", divide="ignore"):
-            tx, tz = sx / cnt, sz / cnt
-        label = {"side": names[k]} if names is not None else {"compartment": k}
-        rows.append(pd.DataFrame({
-            **label, "z": z, "n": cnt / (max(ns, 1) * W * dz),
-            "T": 0.5 * (tx + tz), "Tx": tx, "Tz": tz, "samples": cnt}))
-    return pd.concat(rows, ignore_index=True)
+    K, nb, _ = s.prof.shape
+    cnt, sx, sz = (s.prof[:, :, c].ravel() for c in range(3))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        tx, tz = sx / cnt, sz / cnt
+    k = np.repeat(np.arange(K), nb)
+    label = {"side": np.asarray(names)[k]} if names is not None else {"compartment": k}
+    return pd.DataFrame({**label, "z": np.tile((np.arange(nb) + 0.5) * dz, K),
+                         "n": cnt / (max(ns, 1) * W * dz), "T": 0.5 * (tx + tz), "Tx": tx,
+                         "Tz": tz, "samples": cnt})
 
 
 def _rates(df, W):
@@ -90,25 +87,24 @@ def crossings_two(s, W):
     return df[CROSSING_COLUMNS]
 
 
-def _ends(s, d):
-    """The two compartments of divider d: (low-x, high-x)."""
+def _emitters(s):
+    """The emitting compartment of every (divider, way): (D, 2) ints."""
     K = s.occupation.shape[0]
-    return d, (d + 1) % K
+    d = np.arange(s.crossed.shape[0])
+    return np.stack([d, (d + 1) % K], axis=1)
 
 
 def crossings_k(s, W):
     """The slit flux per slit, side and emitter occupation of K >= 3 compartments, and
     the rows of all slits pooled (slit -1, side "both")."""
-    N = s.x.shape[0]
-    n = np.arange(N + 1)
-    parts = []
-    for d in range(s.crossed.shape[0]):
-        for way, (name, k) in enumerate(zip(("left", "right"), _ends(s, d))):
-            parts.append(pd.DataFrame({"slit": d, "side": name, "compartment": k, "N_side": n,
-                                       "crossings": s.crossed[d, way],
-                                       "reflections": s.reflected[d, way],
-                                       "time": s.occ_time[k]}))
-    df = pd.concat(parts, ignore_index=True)
+    D, _, n1 = s.crossed.shape
+    emit = _emitters(s)
+    df = pd.DataFrame({"slit": np.repeat(np.arange(D), 2 * n1),
+                       "side": np.tile(np.repeat(np.array(["left", "right"]), n1), D),
+                       "compartment": np.repeat(emit.ravel(), n1),
+                       "N_side": np.tile(np.arange(n1), 2 * D),
+                       "crossings": s.crossed.ravel(), "reflections": s.reflected.ravel(),
+                       "time": s.occ_time[emit.ravel()].ravel()})
     pooled = df.groupby("N_side", as_index=False)[["crossings", "reflections", "time"]].sum()
     pooled.insert(0, "slit", -1)
     pooled.insert(1, "side", "both")
@@ -121,11 +117,12 @@ def crossings_pair(s, W):
     """The slit flux per slit, side and the occupations of both compartments of that
     slit (the pair-resolved tables of K >= 3)."""
     parts = []
+    emit = _emitters(s)
     for d in range(s.pair_time.shape[0]):
         a, b = np.nonzero(s.pair_time[d] > 0)
         time = s.pair_time[d][a, b]
-        for way, (name, k, other) in enumerate((("left", d, (d + 1) % s.occupation.shape[0]),
-                                                 ("right", (d + 1) % s.occupation.shape[0], d))):
+        for way, name in enumerate(("left", "right")):
+            k = emit[d, way]
             mine, theirs = (a, b) if way == 0 else (b, a)
             parts.append(pd.DataFrame({"slit": d, "side": name, "compartment": k,
                                        "N_side": mine, "N_other": theirs,

@@ -1,10 +1,12 @@
 """The event-driven disc simulation (:class:`particles.Simulation`) as a dynamics for
 forward flux sampling (``reduced.splitting.splitting_mfpt``, ``direct_mfpt``).
 
-States are ``Simulation`` objects; eps = N_l / N - 1/2 (``Simulation.n_left``). A trial
-runs until the slit crossing that takes n_left across an interface or back into A
-(``Simulation.run(n_left_range=...)`` stops on that event), so the state stored at an
-interface is the state right at its crossing. ``check_dt`` only sets how long each
+States are ``Simulation`` objects; the order parameter is eps = N_l / N - 1/2
+(``Simulation.n_left``) for two compartments, or any function of the occupations
+(``order_parameter``, e.g. the cluster fraction ``max_k N_k / N`` of K compartments). A
+trial runs until the slit crossing that takes it across an interface or back into A
+(``Simulation.run(n_left_range=...)`` or ``run(stop_when=...)`` stops on that event), so
+the state stored at an interface is the state right at its crossing. ``check_dt`` only sets how long each
 chunk of a trial may run, i.e. how often the running maximum of eps is looked at, and
 how often the source of start states in A is looked at (``initial``).
 
@@ -46,7 +48,7 @@ from ``reduced`` but ``system`` and ``validation``: ``resolution``, ``markov_in_
 ``snap_up``, ``initial``, ``order``, ``take``, ``streams``, ``run_until`` (returning
 :class:`Trials`, a named tuple ``(states, elapsed, code, max_order, work)``). It uses
 the simulation's public interface (``copy``, ``perturb_velocities``, ``run``,
-``n_left``, ``t``, ``counts``, ``window``) and, to refuse a ``check_dt`` that implies
+``n_left``, ``n_k``, ``K``, ``t``, ``counts``, ``window``) and, to refuse a ``check_dt`` that implies
 absurd work, its estimate of events per unit time.
 """
 
@@ -78,9 +80,9 @@ class ParticleDynamics:
     Parameters
     ----------
     simulation : particles.Simulation
-        A warmed-up template (two-compartment mode). Start states are taken from a
-        copy of it that runs on (see :meth:`initial`); the template is not changed. Best built
-        with ``sample_dt=0`` (no eps series or profiles recorded in the trials).
+        A warmed-up template (two or K compartments, no window). Start states are taken
+        from a copy of it that runs on (see :meth:`initial`); the template is not changed.
+        Best built with ``sample_dt=0`` (no samples or profiles recorded in the trials).
     check_dt : float
         Longest stretch a trial runs between looks at its running maximum of eps, and
         the interval at which the source of start states in A is looked at (> 0).
@@ -93,18 +95,39 @@ class ParticleDynamics:
         stochastic variant of the engine, else all siblings coincide).
     max_time : float
         Cap on the simulated time of one trial (a capped trial raises).
+    order_parameter : callable, optional
+        ``order_parameter(n_k) -> float`` of the occupations (an int array of K counts):
+        the order parameter of the splitting instead of eps (needed for K >= 3). It is
+        evaluated after every slit crossing of a trial (so interfaces are caught on
+        their crossing and the running maximum is exact), which costs some speed.
+    resolution : float, optional
+        With ``order_parameter``: the spacing of its values, which lie on the grid
+        ``resolution * k`` (e.g. 1/N for ``max_k N_k / N``); 0 (default) if they do not.
     """
 
     markov_in_order = False  # the state is not n_left alone
 
-    def __init__(self, simulation, check_dt, *, decorrelation=10.0, perturbation=1e-9, max_time=1e7):
+    def __init__(self, simulation, check_dt, *, decorrelation=10.0, perturbation=1e-9, max_time=1e7,
+                 order_parameter=None, resolution=None):
         instance("simulation", simulation, Simulation, "a particles.Simulation")
-        if simulation.mode != "two-compartment" or simulation.window != (0, simulation.N):
-            raise ValueError("simulation must be a particles.Simulation in two-compartment "
-                             "mode without a window")
+        if simulation.K < 2 or simulation.window != (0, simulation.N):
+            raise ValueError("simulation must be a particles.Simulation with compartments "
+                             "and without a window")
+        if order_parameter is None:
+            if simulation.K != 2:
+                raise ValueError(f"order_parameter is needed for K = {simulation.K} "
+                                 f"compartments (eps is the order of two), e.g. "
+                                 f"lambda n: n.max() / n.sum()")
+            if resolution is not None:
+                raise ValueError("resolution goes with order_parameter (eps has 1/N)")
+        elif not callable(order_parameter):
+            raise ValueError(f"order_parameter must be a callable of the occupations, got "
+                             f"{order_parameter!r}")
+        self.order_parameter = order_parameter
         self.template = simulation
         self.N = int(simulation.N)
-        self.resolution = 1.0 / self.N
+        self.resolution = (1.0 / self.N if order_parameter is None
+                           else 0.0 if resolution is None else nonnegative("resolution", resolution))
         self.check_dt = positive("check_dt", check_dt)
         self.perturbation = nonnegative("perturbation", perturbation)
         self.max_time = positive("max_time", max_time)
@@ -114,8 +137,17 @@ class ParticleDynamics:
         self._start = {}
 
     def snap_up(self, eps):
-        """The smallest eps on the grid of counts that is >= eps."""
-        return eps_of_count(count_at_least(self.N, eps), self.N)
+        """The smallest value of the order parameter's grid that is >= eps."""
+        if self.order_parameter is None:
+            return eps_of_count(count_at_least(self.N, eps), self.N)
+        if self.resolution > 0:
+            return self.resolution * math.ceil(eps / self.resolution - 1e-9)
+        return eps
+
+    def _order(self, sim):
+        if self.order_parameter is None:
+            return sim.n_left / self.N - 0.5
+        return float(self.order_parameter(sim.n_k))
 
     def _copy(self, sim):
         return sim.copy()
@@ -134,7 +166,7 @@ class ParticleDynamics:
         t0 = src[0].t
         while len(out) < size:
             s = src[0]
-            if s.n_left <= count_at_most(self.N, eps) and s.t - src[1] >= self.decorrelation:
+            if self._in_a(s, eps) and s.t - src[1] >= self.decorrelation:
                 out.append(self._copy(s))
                 src[1] = s.t
                 t0 = s.t
@@ -144,17 +176,23 @@ class ParticleDynamics:
             self._advance(s)
         return out
 
-    def _advance(self, sim, n_left_range=None):
+    def _in_a(self, sim, eps):
+        if self.order_parameter is None:
+            return sim.n_left <= count_at_most(self.N, eps)
+        return self._order(sim) <= eps
+
+    def _advance(self, sim, n_left_range=None, stop_when=None):
         """One chunk of at most check_dt; refuses a check_dt that the simulated time can
         no longer resolve (t + check_dt == t would loop forever)."""
         t = sim.t
         if t + self.check_dt == t:
             raise ValueError(f"check_dt = {self.check_dt} is below the resolution of the "
                              f"simulated time t = {t}")
-        sim.run(t=self.check_dt, n_left_range=n_left_range, progress=False)
+        sim.run(t=self.check_dt, n_left_range=n_left_range, stop_when=stop_when,
+                progress=False)
 
     def order(self, states):
-        return np.array([s.n_left / self.N - 0.5 for s in states])
+        return np.array([self._order(s) for s in states])
 
     def take(self, states, idx):
         return [self._copy(states[i]) for i in np.asarray(idx).ravel()]
@@ -167,6 +205,8 @@ class ParticleDynamics:
         sim.perturb_velocities(rng, self.perturbation)
 
     def run_until(self, states, lo, hi, rng):
+        if self.order_parameter is not None:
+            return self._run_until_order(states, lo, hi, rng)
         m = len(states)
         elapsed = np.empty(m)
         code = np.empty(m, dtype=np.int8)
@@ -193,6 +233,37 @@ class ParticleDynamics:
             top = top / N - 0.5
             elapsed[i] = s.t - t0
             mx[i] = top
+            work += s.counts["pair"] - c0
+        return Trials(list(states), elapsed, code, mx, int(work))
+
+    def _run_until_order(self, states, lo, hi, rng):
+        """run_until with the order-parameter hook: the run stops on the crossing at
+        which the order parameter reaches <= lo or >= hi; its maximum is taken at every
+        crossing."""
+        m = len(states)
+        elapsed, code, mx = np.empty(m), np.empty(m, dtype=np.int8), np.empty(m)
+        work = 0
+        for i, s in enumerate(states):
+            self.perturb(s, rng)
+            t0, c0 = s.t, s.counts["pair"]
+            top = [self._order(s)]
+
+            def leaves(n):
+                q = float(self.order_parameter(n))
+                top[0] = max(top[0], q)
+                return not lo < q < hi
+            code[i] = -1
+            while s.t - t0 <= self.max_time:
+                q = self._order(s)
+                if q >= hi:
+                    code[i] = 1
+                    break
+                if q <= lo:
+                    code[i] = 0
+                    break
+                self._advance(s, stop_when=leaves)
+            elapsed[i] = s.t - t0
+            mx[i] = top[0]
             work += s.counts["pair"] - c0
         return Trials(list(states), elapsed, code, mx, int(work))
 

@@ -27,8 +27,10 @@ def _build(**changes):
 def _observed(sim):
     """What a user reads after a short stretch of events (must be NaN-free)."""
     sim.step(300)
-    return dict(t=sim.t, energy=sim.energy(), snapshot=sim.snapshot(), eps=sim.eps,
-                counts=sim.counts, crossings=sim.crossings(), ledger=sim.ledger)
+    return dict(t=sim.t, energy=sim.energy(), snapshot=sim.snapshot(),
+                eps=sim.eps if sim.K < 3 else None, occupations=sim.occupations,
+                counts=sim.counts, crossings=sim.crossings(), ledger=sim.ledger,
+                occupation_time=sim.occupation_time())
 
 
 @pytest.fixture(scope="module")
@@ -41,12 +43,34 @@ def warm():
 @pytest.mark.parametrize("name", ["system", "N", "h", "mode", "rng", "tc", "v_elastic",
                                   "n_left", "T0", "static_floor", "sample_dt", "profile_dz",
                                   "profile_height", "grid_height", "cell_size", "check",
-                                  "window"])
+                                  "window", "K", "ring", "n_initial", "pair_rates"])
 @FEW
 @given(value=hostile_values())
 def test_constructor(monkeypatch, name, value):
     small_limits(monkeypatch, work=2e6)
     meets_contract(lambda: _observed(_build(**{name: value})), name)
+
+
+@pytest.mark.parametrize("name", ["h", "n_initial", "ring", "pair_rates", "K"])
+@FEW
+@given(value=hostile_values())
+def test_constructor_of_three_compartments(monkeypatch, name, value):
+    small_limits(monkeypatch, work=2e6)
+    args = dict(K=3, N=12, h=[0.3, 0.35])
+    args[name] = value
+    meets_contract(lambda: _observed(_build(**args)), name)
+
+
+@FEW
+@given(value=hostile_values())
+def test_set_h_stop_when_and_pair_tables(monkeypatch, value):
+    small_limits(monkeypatch, work=2e6)
+    sim = _build(K=3, h=[0.3, 0.35])
+    sim.run(t=0.2, progress=False)
+    meets_contract(lambda: (sim.set_h(value), sim.heights, _observed(sim)), "h")
+    meets_contract(lambda: (sim.run(t=0.05, stop_when=value, progress=False), sim.t),
+                   "stop_when")
+    meets_contract(lambda: sim.crossings(pair=value), "pair")
 
 
 @pytest.mark.parametrize("name", ["t", "collisions", "until", "n_left_range", "progress",
