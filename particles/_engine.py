@@ -189,10 +189,9 @@ def scan_cell(s, i, t, c, xi, zi, vxi, vzi, best, partner):
 
 
 @njit(**_INLINE)
-def scan_pairs(s, i, t, jx0, jx1, jz0, jz1):
-    """Earliest collision of disc i (at time t) with the discs of cells
-    jx0 <= jx < jx1, jz0 <= jz < jz1 (clipped to the grid; in a ring the columns wrap
-    through the seam): (dt, partner)."""
+def scan_ring(s, i, t, jx0, jx1, jz0, jz1):
+    """:func:`scan_pairs` in a ring: the columns wrap through the seam, where a
+    neighbour is seen at its image (disc i shifted by the period instead)."""
     nx = s.iprm[NX]
     xi = s.x[i]
     zi = s.z[i]
@@ -200,24 +199,51 @@ def scan_pairs(s, i, t, jx0, jx1, jz0, jz1):
     vzi = s.vz[i]
     best = INF
     partner = -1
+    p = s.prm[PERIOD]
     for jz in range(max(jz0, 0), min(jz1, s.iprm[NZ])):
-        if is_ring(s):
-            p = s.prm[PERIOD]
-            for jx in range(jx0, jx1):
-                # a neighbour beyond the seam is seen at its image: shift disc i instead
-                if jx < 0:
-                    best, partner = scan_cell(s, i, t, jz * nx + jx + nx, xi + p, zi, vxi,
-                                              vzi, best, partner)
-                elif jx >= nx:
-                    best, partner = scan_cell(s, i, t, jz * nx + jx - nx, xi - p, zi, vxi,
-                                              vzi, best, partner)
-                else:
-                    best, partner = scan_cell(s, i, t, jz * nx + jx, xi, zi, vxi, vzi,
-                                              best, partner)
-        else:
-            for jx in range(max(jx0, 0), min(jx1, nx)):
-                best, partner = scan_cell(s, i, t, jz * nx + jx, xi, zi, vxi, vzi, best,
-                                          partner)
+        for jx in range(jx0, jx1):
+            if jx < 0:
+                best, partner = scan_cell(s, i, t, jz * nx + jx + nx, xi + p, zi, vxi,
+                                          vzi, best, partner)
+            elif jx >= nx:
+                best, partner = scan_cell(s, i, t, jz * nx + jx - nx, xi - p, zi, vxi,
+                                          vzi, best, partner)
+            else:
+                best, partner = scan_cell(s, i, t, jz * nx + jx, xi, zi, vxi, vzi,
+                                          best, partner)
+    return best, partner
+
+
+@njit(**_INLINE)
+def scan_pairs(s, i, t, jx0, jx1, jz0, jz1):
+    """Earliest collision of disc i (at time t) with the discs of cells
+    jx0 <= jx < jx1, jz0 <= jz < jz1 (clipped to the grid; wrapped in a ring):
+    (dt, partner). The row keeps its own loop: written through :func:`scan_cell` it
+    cost about 3 % more instructions per pair collision (cachegrind)."""
+    if is_ring(s):
+        return scan_ring(s, i, t, jx0, jx1, jz0, jz1)
+    x, z, vx, vz, tl, nxt = s.x, s.z, s.vx, s.vz, s.t_disc, s.cell_next
+    g = s.prm[G]
+    nx = s.iprm[NX]
+    sigma2 = 4.0 * s.prm[R] * s.prm[R]
+    xi = x[i]
+    zi = z[i]
+    vxi = vx[i]
+    vzi = vz[i]
+    best = INF
+    partner = -1
+    for jz in range(max(jz0, 0), min(jz1, s.iprm[NZ])):
+        for jx in range(max(jx0, 0), min(jx1, nx)):
+            k = s.cell_head[jz * nx + jx]
+            while k >= 0:
+                if k != i:
+                    dtk = t - tl[k]
+                    dx = x[k] + vx[k] * dtk - xi
+                    dz = z[k] + (vz[k] - 0.5 * g * dtk) * dtk - zi
+                    dt = pair_time(dx, dz, vx[k] - vxi, vz[k] - g * dtk - vzi, sigma2)
+                    if dt < best:
+                        best, partner = dt, k
+                k = nxt[k]
     return best, partner
 
 
