@@ -214,6 +214,7 @@ class Simulation:
         k, lo, hi = n_bounds or (0, -1, self.N + 1)
         return _engine.run(self._s, self._eps_t, self._eps_n, float(t_end), int(pair_target),
                            int(max_events), k, lo, hi)
+
     def _events_done(self):
         c = self._s.counts  # all kinds, stale and reflections included
         return int(c[:L.C_TC].sum() + c[L.C_REFLECT])
@@ -389,22 +390,6 @@ class Simulation:
         if checkpoint is not None:
             self.save(checkpoint)
         return self
-
-    def _bounds(self, n_left_range):
-        """Engine bounds of ``n_left_range``: None (none), False (already outside)."""
-        if n_left_range is None:
-            return None
-        if self.mode != "two-compartment":
-            raise ValueError("n_left_range needs mode='two-compartment'")
-        if isinstance(n_left_range, (str, bytes)) or not hasattr(n_left_range, "__len__") \
-                or len(n_left_range) != 2:
-            raise ValueError(f"n_left_range must be a pair (lo, hi), got {n_left_range!r}")
-        lo = integer("n_left_range[0]", n_left_range[0], lo=-1)
-        hi = integer("n_left_range[1]", n_left_range[1], lo=0)
-        if not lo < hi <= self.N + 1:
-            raise ValueError(f"n_left_range must satisfy -1 <= lo < hi <= N + 1 = "
-                             f"{self.N + 1}, got ({lo}, {hi})")
-        return (lo, hi) if lo < self.n_left < hi else False
 
     def _bounds(self, n_left_range):
         """Engine bounds of ``n_left_range``: None (none), False (already outside)."""
