@@ -26,7 +26,7 @@ def test_the_snapshot_draws_every_disc_at_its_place_and_size():
     np.testing.assert_allclose(coll._widths, sim.system.r)  # half-widths in data units: radius r
     speeds = np.hypot(sim.snapshot().vx, sim.snapshot().vz)
     np.testing.assert_allclose(coll.get_array(), speeds)
-    assert f"N_left = {sim.n_left}" in fig.axes[0].get_title()
+    assert f"n_left = {sim.n_left}" in fig.axes[0].get_title()
 
 
 def test_the_movie_has_one_frame_per_instant(tmp_path):
