@@ -48,7 +48,7 @@ def _bifurcation_figure(states, saddles, Ks):
 
 
 @output("compartments", needs=("compartments_bifurcation", "compartments_law", "compartments_discs",
-                               "compartments_ramp_discs"),
+                               "compartments_ramp_discs", "compartments_ramp_chain"),
         doc="K compartments: the mean-field bifurcation diagram for each K with its saddle-nodes (PRE 63, 061304 "
             "style), the exact stationary law of the cluster fraction max_k N_k / N, discs at a few heights against "
             "the exact chain with the paper's rates, and a ramp of h up and down (hysteresis)")
@@ -72,7 +72,8 @@ def _write_compartments(values, out, settings):
     ax.legend(fontsize=7)
     out.figure(fig, "compartments_law")
 
-    discs_text = _write_discs(values["compartments_discs"], values["compartments_ramp_discs"], out, v)
+    discs_text = _write_discs(values["compartments_discs"], values["compartments_ramp_discs"],
+                              values["compartments_ramp_chain"], out, v)
 
     lines = []
     for r in bif["summary"].itertuples():
@@ -93,11 +94,21 @@ def _write_compartments(values, out, settings):
             f"N = {v['law_N']}, product form): " + "; ".join(peaks) + ".\n\n" + discs_text)
 
 
-def _write_discs(discs, ramp, out, v):
+def _ramp_gap(m):
+    """Largest |down - up| of the mean cluster fraction at one height, and that height."""
+    up = m[m.direction == "up"].set_index("h").cluster_fraction
+    down = m[m.direction == "down"].set_index("h").cluster_fraction
+    both = up.index.intersection(down.index)
+    gap = (down[both] - up[both]).abs()
+    return float(gap.max()), float(gap.idxmax())
+
+
+def _write_discs(discs, ramp, ramp_chain, out, v):
     t, hists = discs["table"], discs["histograms"]
     out.table(t, "compartments_discs.csv")
     out.table(hists, "compartments_discs_histograms.csv")
     out.table(ramp, "compartments_ramp_discs.csv")
+    out.table(ramp_chain, "compartments_ramp_chain.csv")
     fig = Figure(figsize=(10.0, 3.8), layout="constrained")
     a, b = fig.subplots(1, 2)
     a.errorbar(t.h, t.disc_mean, yerr=2 * t.disc_se, fmt="o", color="k", ms=4, capsize=2, label="discs (2 SE)")
@@ -107,9 +118,13 @@ def _write_discs(discs, ramp, out, v):
     a.set_title(f"K = {v['disc_K']}, N = {v['disc_N']}, even start")
     a.legend(fontsize=7)
     m = ramp.groupby(["direction", "step", "h"], as_index=False).cluster_fraction.mean()
+    mc = ramp_chain.groupby(["direction", "step", "h"], as_index=False).cluster_fraction.mean()
     for direction, color, mk in (("up", "#D55E00", ">"), ("down", "#009E73", "<")):
         g = m[m.direction == direction].sort_values("step")
-        b.plot(g.h, g.cluster_fraction, marker=mk, color=color, label=f"h {direction}")
+        b.plot(g.h, g.cluster_fraction, marker=mk, color=color, label=f"discs, h {direction}")
+        g = mc[mc.direction == direction].sort_values("step")
+        b.plot(g.h, g.cluster_fraction, marker=mk, color=color, ls="--", mfc="none",
+               label=f"chain (paper's rates), h {direction}")
     b.set_xlabel("slit height h")
     b.set_ylabel("cluster fraction (second half of each step)")
     b.set_title(f"discs, ramp of h ({v['ramp_t_step']:g} time units per step)")
@@ -117,15 +132,14 @@ def _write_discs(discs, ramp, out, v):
     out.figure(fig, "compartments_discs")
     rows = "; ".join(f"h = {r.h:g}: discs {r.disc_mean:.3f} +- {r.disc_se:.3f}, chain {r.chain_mean:.3f} "
                      f"(mean-field stable: {r.stable_states})" for r in t.itertuples())
-    up = m[m.direction == "up"].set_index("h").cluster_fraction
-    down = m[m.direction == "down"].set_index("h").cluster_fraction
-    both = up.index.intersection(down.index)
-    gap = (down[both] - up[both]).abs()
+    gap, where = _ramp_gap(m)
+    gap_c, where_c = _ramp_gap(mc)
     return (f"Discs, K = {v['disc_K']} in a row, N = {v['disc_N']}, even start (mean cluster fraction, batch means "
             f"over the pooled replicas; the exact chain with the paper's hydrodynamic rates): {rows}.\n\n"
             f"Ramp of h up and down ({v['ramp_t_step']:g} time units per height, {ramp.replica.nunique()} replicas): "
-            f"largest difference between the two directions at one height {gap.max():.3f} (at h = "
-            f"{gap.idxmax():g}).")
+            f"largest difference between the two directions at one height {gap:.3f} (at h = {where:g}); "
+            f"the chain with the paper's rates on the same schedule ({ramp_chain.replica.nunique()} replicas): "
+            f"{gap_c:.3f} (at h = {where_c:g}).")
 
 
 @output("collapse", needs=("collapse_meanfield", "collapse_chain", "collapse_discs"),

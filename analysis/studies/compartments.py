@@ -18,6 +18,7 @@ Lohse, PRE 63, 061304 (2001)).
 import numpy as np
 import pandas as pd
 
+from reduced.compartments import simulate as chain
 from reduced.compartments import (bifurcation_mu, cluster_fraction_distribution, cluster_law, compartments,
                                   saddle_node_mu, stationary_states)
 from reduced.estimators import batch_means
@@ -60,6 +61,7 @@ register_section("compartments", {
                     "slit heights of the ramp, visited up and then down again", item=positive_float(None),
                     min_items=2),
     "ramp_t_step": positive_float(500.0, "simulated time at each height of the ramp (the second half measured)"),
+    "chain_replicas": Field("int", 16, "replicas of the chain's ramp", lo=1, hi=100_000),
     "seed": seed_field(31),
 }, "K compartments in a row: bifurcation diagram, exact stationary law, chain and discs", rules=(_mu_rule,))
 
@@ -145,8 +147,7 @@ def _compartments_ramp_discs(settings, deps, ctx):
     v, d = settings["compartments"], settings["discs"]
     s = system_of(settings)
     K, N, reps, dt = v["disc_K"], v["disc_N"], v["disc_replicas"], v["ramp_t_step"]
-    up = list(v["ramp_h"])
-    path = up + up[-2::-1]
+    up, path = _ramp_path(v)
     seeds = replica_seeds([v["seed"], 2], reps)
     args = [(s.params(), N, K, [(h, dt) for h in path], None, None, v["disc_sample_dt"], d["tc"], d["v_elastic"],
              seeds[k], ctx.cache) for k in range(reps)]
@@ -158,4 +159,34 @@ def _compartments_ramp_discs(settings, deps, ctx):
             m = (r["t"] >= (i + 0.5) * dt) & (r["t"] < (i + 1) * dt)
             rows.append(dict(replica=k, step=i, h=h, direction="up" if i < len(up) else "down",
                              cluster_fraction=float(x[m].mean()) if m.any() else np.nan))
+    return pd.DataFrame(rows)
+
+
+def _ramp_path(v):
+    up = list(v["ramp_h"])
+    return up, up + up[-2::-1]
+
+
+@stage("compartments_ramp_chain", reads=("system", "compartments.disc_K", "compartments.disc_N",
+                                         "compartments.disc_sample_dt", "compartments.ramp_h",
+                                         "compartments.ramp_t_step", "compartments.chain_replicas",
+                                         "compartments.seed"))
+def _compartments_ramp_chain(settings, deps, ctx):
+    """The disc ramp for the hopping chain with the paper's hydrodynamic rates (the same
+    heights, durations and even start; time in the disc simulation's units): the mean
+    cluster fraction over the second half of each step, per replica."""
+    v = settings["compartments"]
+    s = system_of(settings)
+    K, N, dt = v["disc_K"], v["disc_N"], v["ramp_t_step"]
+    up, path = _ramp_path(v)
+    models = {h: compartments(K, HydroFlux(s, N, h)) for h in up}
+    r = chain.ramp([(models[h], dt) for h in path], v["disc_sample_dt"], n_replicas=v["chain_replicas"],
+                   rng=np.random.SeedSequence([v["seed"], 3]), progress=False)
+    x = r.counts.max(axis=2) / N
+    rows = []
+    for i, h in enumerate(path):
+        m = (r.t >= (i + 0.5) * dt) & (r.t < (i + 1) * dt)
+        for k in range(x.shape[0]):
+            rows.append(dict(replica=k, step=i, h=h, direction="up" if i < len(up) else "down",
+                             cluster_fraction=float(x[k, m].mean())))
     return pd.DataFrame(rows)
