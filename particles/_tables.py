@@ -25,8 +25,8 @@ def occupations(samples, K):
 
 
 def eps(samples, N):
-    """DataFrame t, N_left, eps = N_left / N - 1/2 of two compartments' samples."""
-    return pd.DataFrame({"t": samples[0], "N_left": samples[1].astype(np.int64),
+    """DataFrame t, n_left, eps = n_left / N - 1/2 of two compartments' samples."""
+    return pd.DataFrame({"t": samples[0], "n_left": samples[1].astype(np.int64),
                          "eps": samples[1] / N - 0.5})
 
 

@@ -561,7 +561,7 @@ class Simulation:
 
     @property
     def eps(self):
-        """DataFrame of t, N_left and eps = N_left / N - 1/2 at the sampling times (two
+        """DataFrame of t, n_left and eps = n_left / N - 1/2 at the sampling times (two
         compartments; empty in column mode). K >= 3: see :attr:`occupations`."""
         if self.K > 2:
             raise ValueError(f"eps is the asymmetry of two compartments; with K = {self.K} "

@@ -89,12 +89,12 @@ def test_eps_sampling_and_profile_normalisation():
     eps = sim.eps
     assert np.allclose(np.diff(eps.t), 0.05)
     assert eps.t.iloc[0] == 0.0 and len(eps) == 101
-    assert np.all(eps.eps == eps.N_left / 100 - 0.5)
+    assert np.all(eps.eps == eps.n_left / 100 - 0.5)
     p = sim.profiles()
     left = p[p.side == "left"].n.sum() * 0.01 * SYSTEM.W
     right = p[p.side == "right"].n.sum() * 0.01 * SYSTEM.W
-    assert left == pytest.approx(eps.N_left.mean(), rel=1e-12)
-    assert right == pytest.approx(100 - eps.N_left.mean(), rel=1e-12)
+    assert left == pytest.approx(eps.n_left.mean(), rel=1e-12)
+    assert right == pytest.approx(100 - eps.n_left.mean(), rel=1e-12)
     hot = p[p.samples > 100]
     assert np.all(hot["T"] > 0) and np.all(np.isfinite(hot["T"]))
 

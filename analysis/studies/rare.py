@@ -216,7 +216,7 @@ def _direct_disc_task(args):
     cpu = time.process_time() - c0
     d = sim.eps
     d = d[d.t >= t_start]
-    hist = np.bincount(d.N_left.to_numpy(), minlength=N + 1)
+    hist = np.bincount(d.n_left.to_numpy(), minlength=N + 1)
     return {"crossings": sim.crossings(), "hist": hist, "t": d.t.to_numpy(), "eps": d.eps.to_numpy(),
             "cpu_time": cpu, "pairs": sim.counts["pair"]}
 
