@@ -46,8 +46,9 @@ register_section("collapse", {
     "chain_N": Field("list", [50, 100, 200, 400, 800], "N of the exact chain's life times (the composition lattice)",
                      item=Field("int", lo=3, hi=2000)),
     "disc_N": Field("int", 540, "discs of the disc runs, all in compartment 0 at the start", lo=2),
-    "disc_h": Field("list", [0.25, 0.3, 0.35, 0.4], "slit heights of the disc runs (the paper's theory puts the "
-                    "saddle-node of N = 540 in three compartments of width 1.6 at h = 0.42)", item=positive_float(None)),
+    "disc_h": Field("list", [0.3, 0.4, 0.5, 0.6, 0.7, 0.8], "slit heights of the disc runs (the paper's theory "
+                    "puts the saddle-node of N = 540 in three compartments of width 1.6 at h = 0.42)",
+                    item=positive_float(None)),
     "disc_replicas": Field("int", 4, "independent runs per height", lo=1, hi=1000),
     "disc_t_max": positive_float(10000.0, "longest simulated time of a disc run (a longer life is censored)"),
     "disc_sample_dt": positive_float(1.0, "interval at which the occupations are recorded"),
