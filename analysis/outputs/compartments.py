@@ -127,7 +127,7 @@ def _write_discs(discs, ramp, ramp_chain, out, v):
                label=f"chain (paper's rates), h {direction}")
     b.set_xlabel("slit height h")
     b.set_ylabel("cluster fraction (second half of each step)")
-    b.set_title(f"discs, ramp of h ({v['ramp_t_step']:g} time units per step)")
+    b.set_title(f"ramp of h up and down ({v['ramp_t_step']:g} time units per step)")
     b.legend(fontsize=7)
     out.figure(fig, "compartments_discs")
     rows = "; ".join(f"h = {r.h:g}: discs {r.disc_mean:.3f} +- {r.disc_se:.3f}, chain {r.chain_mean:.3f} "
