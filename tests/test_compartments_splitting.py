@@ -52,3 +52,20 @@ def test_trials_conserve_and_stop():
     assert np.all(tr[2] == 1) and np.all(d.order(ends) >= 0.0) and np.all(d.order(ends) < 0.0 + 1.0 / 40 + 1e-12)
     with pytest.raises(ValueError, match="start"):
         CompartmentDynamics(c, start=[10, 10, 1])
+
+
+def test_ffs_through_the_middle_cluster_against_lattice():
+    """K = 3, N = 14, mu = 9: the hop passes through the middle-cluster state, as probable
+    as the start and long-lived. From the default start (N, 0, 0) the cycles are
+    renewals and the estimator counts the time spent there (exact MFPT 1.60e6; the
+    basin-trajectory estimator, markov_in_order = False, gave 1.02e6 +- 9.5e4 here,
+    -6.2 SE, before the default changed)."""
+    N = 14
+    c = compartments(3, SimplifiedFlux(N, 9.0))
+    d = CompartmentDynamics(c)
+    assert d.markov_in_order and list(d.start) == [N, 0, 0] and d.eps_start == -0.5
+    exact = mfpt(c, d.start, lambda st: order(st, 3, N) >= d.eps_target - 1e-12).mfpt
+    f = splitting_mfpt(d, d.eps_start, d.eps_target, n_trials=200, n_replicas=16, rng=2, progress=False)
+    assert abs(f.mfpt - exact) < 4 * f.stderr, (f.mfpt, f.stderr, exact)
+    assert f.stderr < 0.2 * exact
+    assert not CompartmentDynamics(c, start=[13, 1, 0]).markov_in_order

@@ -14,13 +14,31 @@ Order parameter: the centre of mass of the occupations, scaled to [-1/2, 1/2],
 
 -1/2 with every disc in compartment 0 and +1/2 with every disc in compartment K - 1,
 on a grid of spacing 1/(N (K - 1)); a jump moves it by one grid step, so the chain
-crosses every interface (no skipping). The composition is not a function of eps
-(``markov_in_order = False``): the estimator then takes the flux through its first
-interface from long basin trajectories (``reduced.splitting.estimator``), the standard
-FFS rate, T = 1/k. For a hop that is rare on the scale of the relaxation within the
-start's basin this is the mean first-passage time from the basin's quasi-stationary
-state; the exact one of the composition lattice (``reduced.compartments.mfpt`` with the
-target ``order(states) >= eps_target``) is the reference for small N.
+crosses every interface (no skipping).
+
+Estimator, and why the default start is (N, 0, ..., 0)
+------------------------------------------------------
+The composition is not a function of eps, but with the start S = (N, 0, ..., 0) the
+state A = {eps <= -1/2} is S alone: every failed excursion returns to S, the cycles
+(basin run + excursion) are renewals, and the estimator's cycle formula
+T = (t_1 + E[d]) / P (``reduced.splitting.estimator``, ``markov_in_order = True``) is
+exact. It also counts the time trials spend in the middle-cluster states on the way
+(stage durations D_i), which matters: in a row the hop must pass through a cluster in
+an inner compartment, and the product-form law gives every placement of the cluster
+the same weight, so that state is as probable as the start and long-lived (K = 3,
+N = 20, mu = 9: the exact MFPT is 2.77e7 from S and 2.09e7 from (0, 20, 0)).
+
+Any other start leaves A several compositions, and the instance sets
+``markov_in_order = False``: the estimator then takes the flux through its first
+interface from long basin trajectories (the standard FFS rate, T = tau / P). There the
+time in the middle cluster enters tau only through the rare basin excursions that reach
+it, so with too few basin cycles to see them (a few thousand, as usual) the estimate is
+biased low: at K = 3, N = 20, mu = 9 it gave 2.05e7 +- 1.6e6 against the exact 2.77e7
+(-4.5 SE); at N = 14, 1.02e6 +- 9.5e4 against 1.60e6 (-6.2 SE), where the renewal
+estimator from S gives 1.44e6 +- 1.8e5 (-0.9 SE; tested). Use the default start. The
+MFPT from S differs from the one from the cluster's most probable composition
+(:func:`cluster_start`) by a relaxation time within the basin (K = 3, N = 20, mu = 9:
+by 20 in 2.77e7).
 """
 
 import math
@@ -87,8 +105,10 @@ class CompartmentDynamics:
     ----------
     compartments : Compartments
     start : array_like of int, shape (K,), optional
-        The composition trials from A start at (``initial``); default
-        :func:`cluster_start` (the cluster in compartment 0; product case only).
+        The composition trials from A start at (``initial``); default (N, 0, ..., 0),
+        for which the estimator is exact (module docstring); any other start sets
+        ``markov_in_order = False`` (the basin-trajectory flux, biased low when the
+        basin runs miss the middle-cluster state).
     max_events : int
         Cap on the jumps of one trial (>= 1; a capped trial raises in the estimator).
 
@@ -97,9 +117,11 @@ class CompartmentDynamics:
     eps_start, eps_target : float
         The start's eps, and its mirror image's (the cluster in compartment K - 1 of a
         row): the default end points of a hop, to pass to ``splitting_mfpt``.
+    markov_in_order : bool
+        True for the start (N, 0, ..., 0): the returns to A are renewals.
     """
 
-    markov_in_order = False
+    markov_in_order = False  # the instance's: True for the start (N, 0, ..., 0)
     model = None  # no two-compartment flux model: the end points must be given
 
     def __init__(self, compartments, start=None, max_events=10**10):
@@ -108,9 +130,15 @@ class CompartmentDynamics:
         self.K, self.N = comp.K, comp.N
         self.resolution = 1.0 / (self.N * (self.K - 1))
         self.max_events = integer("max_events", max_events, lo=1)
-        self.start = cluster_start(comp) if start is None else comp.geometry.counts(start, comp.N, name="start")
+        if start is None:
+            start = np.zeros(self.K, np.int64)
+            start[0] = self.N
+        self.start = comp.geometry.counts(start, comp.N, name="start")
         self.eps_start = float(order(self.start))
         self.eps_target = -self.eps_start
+        # every disc in compartment 0 is the one composition of its eps: each return to
+        # A = {eps <= eps_start} is at the start, the cycles are renewals (see above)
+        self.markov_in_order = bool(self.start[0] == self.N)
         self._tabs = Tables(comp, general=True)  # the general kernel's tables, for K = 2 too
         self._w = np.arange(self.K + 1, dtype=np.int64)
         self._w[self.K] = 0
