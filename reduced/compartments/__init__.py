@@ -34,6 +34,21 @@ Modules
     The chain on the composition lattice: sparse generator, the law when the product
     form fails (receiver-dependent or differently shaped slit fluxes), exact mean
     first-passage times (GTH elimination).
+``simulate``
+    The hopping chain on the compositions: exact SSA and tau-leaping
+    (:func:`simulate_chain`, ``simulate.simulate``; :class:`ChainRun`), continued runs
+    (:class:`ChainState`) and schedules of slit heights (:func:`ramp`).
+``langevin``
+    The Langevin equation in K - 1 dimensions, one Ito noise per slit, Euler-Maruyama
+    with reflection at N_k = 0 (:func:`simulate_langevin`, ``langevin.simulate``;
+    :class:`LangevinRun`).
+``splitting``
+    Forward flux sampling of the cluster's hop from one end of a row to the other:
+    :class:`CompartmentDynamics` for ``reduced.splitting.splitting_mfpt``, its order
+    parameter :func:`order` (the centre of mass) and :func:`cluster_start`.
+
+(``simulate_chain`` and ``simulate_langevin`` are the modules' ``simulate``, renamed
+here so that the package's names do not hide its modules.)
 """
 
 from .geometry import CASES, Compartments, Geometry, compartments
@@ -43,6 +58,9 @@ from .law import (ClusterLaw, StationaryLaw, cluster_fraction_distribution, clus
                   time_stationary_law)
 from .collapse import Bottleneck, bottleneck, cluster_lifetime, reduced_lifetime
 from .lattice import CompositionLattice, FirstPassage, cluster_passage, generator, lattice_law, mfpt
+from .simulate import ChainRun, ChainState, Ramp, default_start, ramp, simulate as simulate_chain
+from .langevin import LangevinRun, simulate as simulate_langevin
+from .splitting import CompartmentDynamics, cluster_start, order
 
 __all__ = ["Geometry", "Compartments", "compartments", "CASES",
            "flow", "jacobian", "eigenvalues", "stationary_states",
@@ -50,4 +68,7 @@ __all__ = ["Geometry", "Compartments", "compartments", "CASES",
            "StationaryLaw", "stationary_law", "ClusterLaw", "cluster_law", "cluster_fraction_distribution",
            "time_stationary_law",
            "Bottleneck", "bottleneck", "cluster_lifetime", "reduced_lifetime",
-           "CompositionLattice", "generator", "lattice_law", "FirstPassage", "mfpt", "cluster_passage"]
+           "CompositionLattice", "generator", "lattice_law", "FirstPassage", "mfpt", "cluster_passage",
+           "ChainRun", "ChainState", "Ramp", "simulate_chain", "ramp", "default_start",
+           "LangevinRun", "simulate_langevin",
+           "CompartmentDynamics", "order", "cluster_start"]

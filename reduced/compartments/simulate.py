@@ -65,7 +65,7 @@ from ..validation import check_memory, choice, instance, integer_array, real
 from . import _kernels
 from .geometry import Compartments
 
-__all__ = ["ChainState", "ChainRun", "simulate", "ramp", "default_start", "METHODS"]
+__all__ = ["ChainState", "ChainRun", "Ramp", "simulate", "ramp", "default_start", "METHODS"]
 
 _LN2 = math.log(2.0)
 ON_GRID = 1e-12  # t_end / dt_sample may miss an integer by this much (relative) and still count
