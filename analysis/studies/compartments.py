@@ -18,8 +18,7 @@ Lohse, PRE 63, 061304 (2001)).
 import numpy as np
 import pandas as pd
 
-from reduced.compartments import simulate as chain
-from reduced.compartments import (bifurcation_mu, cluster_fraction_distribution, cluster_law, compartments,
+from reduced.compartments import (bifurcation_mu, cluster_fraction_distribution, cluster_law, compartments, ramp,
                                   saddle_node_mu, stationary_states)
 from reduced.estimators import batch_means
 from reduced.flux import HydroFlux
@@ -180,7 +179,7 @@ def _compartments_ramp_chain(settings, deps, ctx):
     K, N, dt = v["disc_K"], v["disc_N"], v["ramp_t_step"]
     up, path = _ramp_path(v)
     models = {h: compartments(K, HydroFlux(s, N, h)) for h in up}
-    r = chain.ramp([(models[h], dt) for h in path], v["disc_sample_dt"], n_replicas=v["chain_replicas"],
+    r = ramp([(models[h], dt) for h in path], v["disc_sample_dt"], n_replicas=v["chain_replicas"],
                    rng=np.random.SeedSequence([v["seed"], 3]), progress=False)
     x = r.counts.max(axis=2) / N
     rows = []
