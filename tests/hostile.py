@@ -78,13 +78,16 @@ def _nan_free(value, where="result", depth=0):
         assert not num.isna().to_numpy().any(), f"NaN in {where}"
 
 
-def meets_contract(call, name, *, seconds=10.0, check=None):
+def meets_contract(call, name, *, seconds=20.0, check=None):
     """Run ``call()`` once and assert the contract for the parameter ``name``.
 
     Returns the result, or None if the call refused. ``check`` (optional) maps the
-    result to the part that must be NaN-free (default: all of it)."""
-    old = signal.signal(signal.SIGALRM, _alarm)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
+    result to the part that must be NaN-free (default: all of it). A call that uses more
+    than ``seconds`` of this process's CPU time counts as a hang: CPU time, not wall time,
+    so that a loaded machine does not make a slow call look hung (numba compilation
+    included)."""
+    old = signal.signal(signal.SIGPROF, _alarm)
+    signal.setitimer(signal.ITIMER_PROF, seconds)
     try:
         out = call()
     except (ValueError, TypeError) as err:
@@ -94,8 +97,8 @@ def meets_contract(call, name, *, seconds=10.0, check=None):
     except Hang:
         raise AssertionError(f"the call with this {name} did not return within {seconds} s") from None
     finally:
-        signal.setitimer(signal.ITIMER_REAL, 0.0)
-        signal.signal(signal.SIGALRM, old)
+        signal.setitimer(signal.ITIMER_PROF, 0.0)
+        signal.signal(signal.SIGPROF, old)
     _nan_free(out if check is None else check(out))
     return out
 
