@@ -1,6 +1,14 @@
 import os
+import signal
 
 import pytest
+
+# A suite started in the background (nohup, '&' in a script, some CI runners) inherits
+# SIGINT ignored, and so would every process the interruption tests start: they would
+# wait for a Ctrl-C that cannot arrive. Handling it here makes the children's SIGINT
+# default again (a handled signal is reset to the default across exec).
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @pytest.fixture(autouse=True, scope="session")
