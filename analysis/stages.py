@@ -315,10 +315,14 @@ def run_stages(names, settings, ctx, *, cache=None):
     rec.cache = folder
     if ctx.cache is None and folder is not None:
         ctx.cache = str(folder)
+    # every key before any work: the identities are those of the code the run started
+    # with, even if the source changes (or a module goes) while it runs
     for name in names:
         st = STAGES[name]
-        key = stage_key(st, settings, [rec.keys[d] for d in st.needs])
-        rec.keys[name] = key
+        rec.keys[name] = stage_key(st, settings, [rec.keys[d] for d in st.needs])
+    for name in names:
+        st = STAGES[name]
+        key = rec.keys[name]
         path = None if folder is None else folder / "stages" / f"{name}-{key[:32]}.pkl"
         found, value = _load(path) if path is not None else (False, None)
         if found:

@@ -1,5 +1,7 @@
 """The stage graph: a scene computes exactly what its outputs need, and caches it."""
 
+import dataclasses
+
 import pytest
 
 import reduced.hydro
@@ -170,6 +172,30 @@ def test_changing_one_line_of_a_kernel_recomputes_the_stages_that_import_it(tmp_
     monkeypatch.setattr(stages, "_source", edited)
     rec = run_mod.run_scene(scene, tmp_path / "o2", **kw)
     assert rec.ran == ["hopping"] and rec.cached == ["bifurcation_simplified"]
+
+
+def test_source_changed_during_a_run_does_not_break_it(tmp_path, monkeypatch):
+    """The keys are computed before the first stage runs: a module deleted or edited
+    while the scene runs (a checkout switching branches) changes nothing in this run."""
+    scene = _write(tmp_path, TWO)
+    original, started = stages._source, []
+
+    def vanishing(module):
+        if started:
+            raise FileNotFoundError(module)
+        return original(module)
+
+    def marking(func):
+        def run(*args):
+            started.append(func)
+            return func(*args)
+        return run
+
+    for name, st in list(stages.STAGES.items()):
+        monkeypatch.setitem(stages.STAGES, name, dataclasses.replace(st, func=marking(st.func)))
+    monkeypatch.setattr(stages, "_source", vanishing)
+    rec = run_mod.run_scene(scene, tmp_path / "o", cache=tmp_path / "c", max_workers=1, progress=False)
+    assert started and len(rec.ran) >= 2
 
 
 def test_a_flipped_byte_in_a_stage_entry_is_caught_and_recomputed(tmp_path):
