@@ -26,8 +26,8 @@ res = splitting_mfpt(model, rel_error=0.1, rng=2024, progress=False)
 n_a = round(model.N * (0.5 + res.eps_start))
 n_b = round(model.N * (0.5 + res.eps_target))
 tau = exact.mfpt(model, n_a, n_b)
-print(f"forward flux sampling: {res.mfpt:.3e} +- {res.mfpt_stderr:.1e} "
-      f"({len(res.interfaces)} interfaces, {res.n_replicas} replicas, {res.cpu_time:.1f} s CPU)")
+print(f"forward flux sampling: {res.mfpt:.3e} +- {res.stderr:.1e} "
+      f"({len(res.interfaces)} interfaces, {len(res.replica_log_mfpt)} replicas, {res.cpu_time:.1f} s CPU)")
 print(f"exact chain:           {tau:.3e}   (ratio {res.mfpt / tau:.3f})")
 
 fig, ax = plt.subplots(figsize=(6.4, 3.6), layout="constrained")

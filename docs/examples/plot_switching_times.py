@@ -39,8 +39,8 @@ for N in (20, 40, 60):
     m = SimplifiedFlux(N=N, mu=mu)
     run = gillespie.simulate(m, t_end=2e5, dt_sample=0.5, n_replicas=2, rng=N)
     fp = mean_first_passage_time(residence_times(run.switching))
-    sim_N.append(N), sim_tau.append(fp.mean), sim_err.append(fp.stderr)
-    print(f"N = {N}: SSA {fp.mean:.4g} +- {fp.stderr:.2g} ({fp.count} residences), "
+    sim_N.append(N), sim_tau.append(fp.mfpt), sim_err.append(fp.stderr)
+    print(f"N = {N}: SSA {fp.mfpt:.4g} +- {fp.stderr:.2g} ({fp.count} residences), "
           f"exact {tau_exact[list(Ns).index(N)]:.4g}")
 
 fig, ax = plt.subplots(figsize=(6.4, 3.8), layout="constrained")
