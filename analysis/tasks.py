@@ -44,6 +44,21 @@ def _resume(ckpt):
         return None
 
 
+def _lookup(cache, kind, desc, seed):
+    """(path of the result, checkpoint path, the finished result or None) of a task
+    described by ``desc`` and its seed."""
+    done, ckpt = task_cache(cache, kind, desc | {"seed": [seed.entropy, list(seed.spawn_key)]}, __name__)
+    return done, ckpt, load_result(done)
+
+
+def _keep(done, ckpt, result):
+    """Store a finished task's result and drop its checkpoint."""
+    store_result(done, result)
+    if ckpt is not None:
+        ckpt.unlink(missing_ok=True)
+    return result
+
+
 def new_disc_simulation(params, N, h, sample_dt, tc, v_elastic, seed):
     """The two-compartment simulation every disc task starts from: Gaussian velocities at
     the constant-temperature estimate T_inf of a half-full compartment (paper eq. const)."""
@@ -60,10 +75,9 @@ def disc_run(args):
     are reset) and ``t_run`` of measurement, eps sampled every ``sample_dt``. Returns the
     eps series, the measured crossings, counts and run information."""
     params, N, h, t_warmup, t_run, sample_dt, tc, v_elastic, seed, cache = args
-    desc = {"system": params, "N": N, "h": h, "t_warmup": t_warmup, "t_run": t_run, "sample_dt": sample_dt,
-            "tc": tc, "v_elastic": v_elastic, "seed": [seed.entropy, list(seed.spawn_key)]}
-    done, ckpt = task_cache(cache, "disc-run", desc, __name__)
-    hit = load_result(done)
+    done, ckpt, hit = _lookup(cache, "disc-run", {"system": params, "N": N, "h": h, "t_warmup": t_warmup,
+                                                  "t_run": t_run, "sample_dt": sample_dt, "tc": tc,
+                                                  "v_elastic": v_elastic}, seed)
     if hit is not None:
         return hit
     c0 = time.process_time()
@@ -83,10 +97,7 @@ def disc_run(args):
     result = {"h": h, "N": N, "t": eps.t.to_numpy(), "eps": eps.eps.to_numpy(), "crossings": sim.crossings(),
               "counts": dict(sim.counts), "info": sim.info, "cpu_time": time.process_time() - c0,
               "t_warmup": t_warmup}
-    store_result(done, result)
-    if ckpt is not None:
-        ckpt.unlink(missing_ok=True)
-    return result
+    return _keep(done, ckpt, result)
 
 
 def window_run(args):
@@ -147,11 +158,9 @@ def compartment_run(args):
     the constant-temperature estimate of an evenly filled compartment.
     """
     params, N, K, schedule, n_initial, collapse, sample_dt, tc, v_elastic, seed, cache = args
-    desc = {"system": params, "N": N, "K": K, "schedule": [list(map(float, s)) for s in schedule],
-            "n_initial": n_initial, "collapse": collapse, "sample_dt": sample_dt, "tc": tc,
-            "v_elastic": v_elastic, "seed": [seed.entropy, list(seed.spawn_key)]}
-    done, ckpt = task_cache(cache, "compartment-run", desc, __name__)
-    hit = load_result(done)
+    done, ckpt, hit = _lookup(cache, "compartment-run", {
+        "system": params, "N": N, "K": K, "schedule": [list(map(float, s)) for s in schedule],
+        "n_initial": n_initial, "collapse": collapse, "sample_dt": sample_dt, "tc": tc, "v_elastic": v_elastic}, seed)
     if hit is not None:
         return hit
     from particles import Simulation
@@ -181,7 +190,4 @@ def compartment_run(args):
     result = {"N": N, "K": K, "schedule": schedule, "t": occ.t.to_numpy(),
               "n_k": occ[[f"N_{k}" for k in range(K)]].to_numpy(), "stopped": stopped,
               "counts": dict(sim.counts), "info": sim.info, "cpu_time": time.process_time() - c0}
-    store_result(done, result)
-    if ckpt is not None:
-        ckpt.unlink(missing_ok=True)
-    return result
+    return _keep(done, ckpt, result)
