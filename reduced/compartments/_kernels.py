@@ -10,6 +10,11 @@ model over the square of pairs). Rates are in units of R_max, a power of two >= 
 channel's largest rate, so each is <= 1 and time runs in units of 1/R_max (exact to
 convert back).
 
+The SSA and the first-passage lanes see the same channels by compartment: compartment
+a's j-th out-channel leads to ``nbr[a, j]`` with model row ``rowk[a, j]`` (padding: the
+always empty compartment K and a row of zeros), W[a] is the sum of a's out-rates, and
+after a jump the compartments ``near`` the two it joined are refreshed.
+
 Chunks, as in ``reduced._gillespie``: a call advances each replica by at most about
 ``budget`` events and returns the number of replicas not finished; a jump drawn and not
 made at a chunk's end (or at the run's end) is carried (``pending``) and made first by
@@ -62,38 +67,109 @@ def _rate(tab, row, src, dst, m_from, m_to, cnt, c):
 
 
 @njit(inline="always")
-def _total(rates, n_ch):
-    """The sum of the channel rates, in two interleaved partial sums (half the latency of
-    one chain of additions; n_ch is even)."""
+def _total(rates, n):
+    """The sum of rates[:n], in two interleaved partial sums (half the latency of one
+    chain of additions)."""
     a = 0.0
     b = 0.0
-    for j in range(0, n_ch, 2):
+    m = n - n % 2
+    for j in range(0, m, 2):
         a += rates[j]
         b += rates[j + 1]
+    if m < n:
+        a += rates[m]
     return a + b
 
 
 @njit(inline="always")
-def _update(rates, tab, row, src, dst, m_from, m_to, cnt, c, touch):
-    """After a jump through channel c: the rates of the channels it changed."""
-    for j in range(touch.shape[1]):
-        q = touch[c, j]
-        rates[q] = _rate(tab, row, src, dst, m_from, m_to, cnt, q)
+def _refresh(W, cw, tab, rowk, nbr, deg, one, m_from, m_to, cnt, q):
+    """Compartment q's total out-rate W[q] and, unless one emitter-only model serves
+    every slit (``one``: then W[q] = deg[q] F(N_q) and the channels are equal), its
+    out-channel rates cw[q], summed in the order :func:`_pick` accumulates them (the
+    two agree to the last bit)."""
+    if one:
+        W[q] = deg[q] * tab[0, cnt[q]]
+        return
+    n = cnt[q] * m_from
+    s = 0.0
+    for j in range(nbr.shape[1]):
+        x = tab[rowk[q, j], n + cnt[nbr[q, j]] * m_to]
+        cw[q, j] = x
+        s += x
+    W[q] = s
+
+
+@njit(inline="always")
+def _jump(W, cw, tab, rowk, nbr, near, deg, one, m_from, m_to, cnt, a, j):
+    """Move one disc from a to its j-th neighbour and refresh the compartments whose
+    rates that changed (``near``: a compartment and, for receiver-dependent fluxes, the
+    compartments emitting into it). Returns the receiver."""
+    b = nbr[a, j]
+    cnt[a] -= 1
+    cnt[b] += 1
+    for e in range(near.shape[1]):
+        _refresh(W, cw, tab, rowk, nbr, deg, one, m_from, m_to, cnt, near[a, e])
+        _refresh(W, cw, tab, rowk, nbr, deg, one, m_from, m_to, cnt, near[b, e])
+    return b
+
+
+@njit(inline="always")
+def _pick(W, cw, tab, deg, one, cnt, K, x):
+    """The channel at x in [0, R): the compartment a whose cumulative weight passes x,
+    then its out-channel j; returns (a, j, v) with v in (0, 1] the position of x within
+    the channel (uniform given the channel), or a = -1 where rounding put x past the
+    last channel. The searches are branch-free (the choice is a coin flip the branch
+    predictor loses); with ``one`` model the (at most two) channels of a are equal, so
+    one compare gives j, and the division that gives v is off the chain of dependent
+    operations from one event to the next."""
+    a = 0
+    below = 0.0
+    acc = 0.0
+    for q in range(K):
+        acc += W[q]
+        low = acc <= x
+        a += low
+        below = acc if low else below
+    if a >= K:
+        return -1, 0, 1.0
+    y = x - below
+    if one:  # at most two equal channels (row, ring): a compare, no division, picks one
+        fa = tab[0, cnt[a]]
+        j = min(int(y >= fa), deg[a] - 1)
+        return a, j, min(max((y - j * fa) / fa, 5e-324), 1.0)
+    j = 0
+    below = 0.0
+    acc = 0.0
+    for i in range(cw.shape[1]):
+        acc += cw[a, i]
+        low = acc <= y
+        j += low
+        below = acc if low else below
+    if j >= cw.shape[1]:
+        return -1, 0, 1.0
+    return a, j, min(max((y - below) / cw[a, j], 5e-324), 1.0)
+
+
+@njit(inline="always")
+def _weights(W, cw, tab, rowk, nbr, deg, one, m_from, m_to, cnt):
+    for q in range(W.shape[0]):
+        _refresh(W, cw, tab, rowk, nbr, deg, one, m_from, m_to, cnt, q)
 
 
 @njit(cache=True, parallel=True)
-def ssa(carry, counts, state, tab, row, src, dst, m_from, m_to, touch, t0, k0, dt_s, n_samples, budget,
+def ssa(carry, counts, state, tab, rowk, nbr, near, deg, one, m_from, m_to, t0, k0, dt_s, n_samples, budget,
         mode, out, hist, mom, bounds, shift, mid):
     """Direct-method SSA on the compositions, one uniform per event: u R (R the total
-    rate) picks the channel by the cumulative rates, and u rescaled within the chosen
-    channel (uniform again, conditionally) gives the holding time -log(u') / R. After a
-    jump only the channels whose rates it changed (``touch[c]``, padded to a fixed width
-    with a channel out of the always empty compartment K, rate 0) are looked up again;
-    R is re-summed from the channel rates (not updated by differences, which would lose
-    the small rates of a clustered state to cancellation). The search is branch-free:
-    the channel is a coin flip the branch predictor loses."""
+    rate) picks a compartment by its total out-rate W_a and then one of its slits
+    (:func:`_pick`), and u rescaled within the chosen channel (uniform again,
+    conditionally) gives the holding time -log(u') / R. After a jump only the
+    compartments whose rates it changed are looked up again (two for emitter-only
+    fluxes); R is re-summed from the K weights (not updated by differences, which would
+    lose the small rates of a clustered state to cancellation). A pending jump is
+    stored as c_next = a D + j (D the widest neighbour list)."""
     left = 0
-    n_ch = src.shape[0] - 1  # without the padding channel
+    K = nbr.shape[0] - 1  # without the padding compartment
+    D = nbr.shape[1]
     for r in prange(carry.shape[0]):
         cr = carry[r]
         k = cr.k
@@ -101,9 +177,9 @@ def ssa(carry, counts, state, tab, row, src, dst, m_from, m_to, touch, t0, k0, d
             continue
         t, ev, b = cr.t, cr.events, cr.block
         cnt = counts[r]
-        rates = np.empty(n_ch + 1)
-        for c in range(n_ch + 1):
-            rates[c] = _rate(tab, row, src, dst, m_from, m_to, cnt, c)
+        W = np.empty(K + 1)
+        cw = np.empty((K + 1, D))
+        _weights(W, cw, tab, rowk, nbr, deg, one, m_from, m_to, cnt)
         s0, s1, s2, s3 = state[r, 0], state[r, 1], state[r, 2], state[r, 3]
         if cr.pending:  # the jump the last call drew and did not make, after the samples before it
             k, b = _samples(mode, r, k, cnt, cr.t_next, t0, k0, dt_s, n_samples, out, hist, mom, bounds, b,
@@ -111,37 +187,25 @@ def ssa(carry, counts, state, tab, row, src, dst, m_from, m_to, touch, t0, k0, d
             if k >= n_samples:
                 cr.k, cr.block = k, b
                 continue
-            c = cr.c_next
             t = cr.t_next
-            cnt[src[c]] -= 1
-            cnt[dst[c]] += 1
+            _jump(W, cw, tab, rowk, nbr, near, deg, one, m_from, m_to, cnt, cr.c_next // D, cr.c_next % D)
             ev += 1
-            _update(rates, tab, row, src, dst, m_from, m_to, cnt, c, touch)
             cr.pending = False
         ts = t0 + (k0 + k) * dt_s
         ev_stop = ev + budget
-        span = budget / n_ch  # at most ~budget events in this much kernel time (each rate <= 1)
+        span = budget / (K * D)  # at most ~budget events in this much kernel time (each rate <= 1)
         t_check = t + span
         tb = min(ts, t_check)
         while True:
-            total = _total(rates, n_ch)
+            total = _total(W, K)
             u, s0, s1, s2, s3 = uniform(s0, s1, s2, s3)
-            x = u * total
-            c = 0
-            below = 0.0
-            acc = 0.0
-            for j in range(n_ch):
-                acc += rates[j]
-                low = acc <= x
-                c += low
-                below = acc if low else below
-            if c >= n_ch:  # x rounded up to R (or R = 0: no jump is ever made)
+            a, j, v = _pick(W, cw, tab, deg, one, cnt, K, u * total)
+            if a < 0:  # x rounded up to R (or R = 0: no jump is ever made)
                 if total > 0.0:
                     continue
                 t_new = math.inf
-                c = 0
+                a = 0
             else:
-                v = min(max((x - below) / rates[c], 5e-324), 1.0)
                 t_new = t - math.log(v) / total
             if t_new > tb:  # past a sampling time or a budget check: rare
                 if ts < t_new:
@@ -149,19 +213,17 @@ def ssa(carry, counts, state, tab, row, src, dst, m_from, m_to, touch, t0, k0, d
                                     shift, mid)
                     ts = t0 + (k0 + k) * dt_s
                 if k >= n_samples:
-                    cr.pending, cr.t_next, cr.c_next = True, t_new, c
+                    cr.pending, cr.t_next, cr.c_next = True, t_new, a * D + j
                     break
                 if t_new > t_check:
                     if ev >= ev_stop:
-                        cr.pending, cr.t_next, cr.c_next = True, t_new, c
+                        cr.pending, cr.t_next, cr.c_next = True, t_new, a * D + j
                         break
                     t_check = t_new + span
                 tb = min(ts, t_check)
             t = t_new
-            cnt[src[c]] -= 1
-            cnt[dst[c]] += 1
+            _jump(W, cw, tab, rowk, nbr, near, deg, one, m_from, m_to, cnt, a, j)
             ev += 1
-            _update(rates, tab, row, src, dst, m_from, m_to, cnt, c, touch)
         cr.t, cr.k, cr.events, cr.block = t, k, ev, b
         state[r, 0], state[r, 1], state[r, 2], state[r, 3] = s0, s1, s2, s3
         if k < n_samples:
@@ -239,7 +301,7 @@ TRIAL_CARRY = np.dtype([("i", np.int64), ("t", np.float64), ("j", np.int64), ("t
 
 
 @njit(cache=True)
-def _lane(L, start, lanes, carry, cur, tab, row, src, dst, m_from, m_to, touch, w, lo, hi, max_events, budget,
+def _lane(L, start, lanes, carry, cur, tab, rowk, nbr, near, deg, one, m_from, m_to, w, lo, hi, max_events, budget,
           c_out, t_out, code_out, max_out, ev_out):
     """The trials of lane L (trials L, L + n_lanes, ...), exact SSA as :func:`ssa`, at
     most ``budget`` events: a trial ends when j >= hi (code 1) or j <= lo (code 0),
@@ -247,15 +309,15 @@ def _lane(L, start, lanes, carry, cur, tab, row, src, dst, m_from, m_to, touch, 
     current trial's counts (with the padding compartment). Returns 1 if trials are left."""
     n_lanes = lanes.shape[0]
     m = start.shape[0]
-    n_ch = src.shape[0] - 1
+    K = nbr.shape[0] - 1
     cr = carry[L]
     i, t, j, top, ev = cr.i, cr.t, cr.j, cr.top, cr.events
     if i >= m:
         return 0
     cnt = cur[L]
-    rates = np.empty(n_ch + 1)
-    for c in range(n_ch + 1):
-        rates[c] = _rate(tab, row, src, dst, m_from, m_to, cnt, c)
+    W = np.empty(K + 1)
+    cw = np.empty((K + 1, nbr.shape[1]))
+    _weights(W, cw, tab, rowk, nbr, deg, one, m_from, m_to, cnt)
     s0, s1, s2, s3 = lanes[L, 0], lanes[L, 1], lanes[L, 2], lanes[L, 3]
     todo = budget
     while i < m:
@@ -274,32 +336,20 @@ def _lane(L, start, lanes, carry, cur, tab, row, src, dst, m_from, m_to, touch, 
                 paused = True
                 break
             todo -= 1
-            total = _total(rates, n_ch)
+            total = _total(W, K)
             if not total > 0.0:  # nothing can move: the trial is stuck for ever
                 ev = max_events
                 break
             u, s0, s1, s2, s3 = uniform(s0, s1, s2, s3)
-            x = u * total
-            c = 0
-            below = 0.0
-            acc = 0.0
-            for q in range(n_ch):
-                acc += rates[q]
-                low = acc <= x
-                c += low
-                below = acc if low else below
-            if c >= n_ch:
+            a, q, v = _pick(W, cw, tab, deg, one, cnt, K, u * total)
+            if a < 0:
                 continue
-            v = min(max((x - below) / rates[c], 5e-324), 1.0)
             t -= math.log(v) / total
-            a, b2 = src[c], dst[c]
-            cnt[a] -= 1
-            cnt[b2] += 1
+            b2 = _jump(W, cw, tab, rowk, nbr, near, deg, one, m_from, m_to, cnt, a, q)
             j += w[b2] - w[a]
             ev += 1
             if j > top:
                 top = j
-            _update(rates, tab, row, src, dst, m_from, m_to, cnt, c, touch)
         if paused:
             break
         for k in range(cnt.shape[0]):
@@ -314,8 +364,7 @@ def _lane(L, start, lanes, carry, cur, tab, row, src, dst, m_from, m_to, touch, 
             for k in range(cnt.shape[0]):
                 cnt[k] = start[i, k]
                 j += w[k] * cnt[k]
-            for c in range(n_ch + 1):
-                rates[c] = _rate(tab, row, src, dst, m_from, m_to, cnt, c)
+            _weights(W, cw, tab, rowk, nbr, deg, one, m_from, m_to, cnt)
             t = 0.0
             top = j
             ev = 0
@@ -325,23 +374,23 @@ def _lane(L, start, lanes, carry, cur, tab, row, src, dst, m_from, m_to, touch, 
 
 
 @njit(cache=True)
-def trials(start, lanes, carry, cur, tab, row, src, dst, m_from, m_to, touch, w, lo, hi, max_events, budget,
+def trials(start, lanes, carry, cur, tab, rowk, nbr, near, deg, one, m_from, m_to, w, lo, hi, max_events, budget,
            c_out, t_out, code_out, max_out, ev_out):
     """All lanes in this thread (small batches)."""
     left = 0
     for L in range(lanes.shape[0]):
-        left += _lane(L, start, lanes, carry, cur, tab, row, src, dst, m_from, m_to, touch, w, lo, hi, max_events,
+        left += _lane(L, start, lanes, carry, cur, tab, rowk, nbr, near, deg, one, m_from, m_to, w, lo, hi, max_events,
                       budget, c_out, t_out, code_out, max_out, ev_out)
     return left
 
 
 @njit(cache=True, parallel=True)
-def trials_parallel(start, lanes, carry, cur, tab, row, src, dst, m_from, m_to, touch, w, lo, hi, max_events,
+def trials_parallel(start, lanes, carry, cur, tab, rowk, nbr, near, deg, one, m_from, m_to, w, lo, hi, max_events,
                     budget, c_out, t_out, code_out, max_out, ev_out):
     """Lanes over the numba threads; the same numbers as :func:`trials`."""
     left = 0
     for L in prange(lanes.shape[0]):
-        left += _lane(L, start, lanes, carry, cur, tab, row, src, dst, m_from, m_to, touch, w, lo, hi, max_events,
+        left += _lane(L, start, lanes, carry, cur, tab, rowk, nbr, near, deg, one, m_from, m_to, w, lo, hi, max_events,
                       budget, c_out, t_out, code_out, max_out, ev_out)
     return left
 

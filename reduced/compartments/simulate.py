@@ -12,8 +12,9 @@ same tables).
 Method (:data:`METHODS`)
 ------------------------
 ``"ssa"``: the exact direct method, one uniform per event (``_kernels.ssa``): the
-rates of the 2 (K - 1) channels of a row (2 K of a ring) live in an array; a jump
-changes two occupations, so only the channels of the slits touching them are looked up
+uniform picks a compartment by its total out-rate (K weights) and then one of its slits;
+a jump changes two occupations, so only the two compartments' rates (and, for
+receiver-dependent fluxes, those of the compartments emitting into them) are looked up
 again in the rate tables. The tables hold every rate the chain can meet, built once in
 log space: log F_s(n), n = 0..N, per distinct model, or, for receiver-dependent models,
 log F_s(n_from, n_to) on the (N + 1)^2 pairs (refused, with the memory it would take,
@@ -105,11 +106,16 @@ class Tables:
         self.dst = np.full(n_ch + 1, K, np.int64)
         self.src[0:n_ch:2], self.dst[0:n_ch:2] = slits[:, 0], slits[:, 1]
         self.src[1:n_ch:2], self.dst[1:n_ch:2] = slits[:, 1], slits[:, 0]
-        # after a jump a -> b the rates that change: out of a and b, and, for receiver-
-        # dependent fluxes, into them
-        ends = [{int(self.src[c]), int(self.dst[c])} for c in range(n_ch)]
-        self.touch = _padded([[q for q in range(n_ch) if self.src[q] in ends[c] or
-                               (comp.pair and self.dst[q] in ends[c])] for c in range(n_ch)], n_ch)
+        # by compartment, for the SSA: compartment a's j-th out-channel leads to nbr[a, j]
+        # (padding: the empty compartment K, rate 0); a jump changes the rates out of the
+        # two compartments it joins and, for receiver-dependent fluxes, out of the
+        # compartments emitting into them (near)
+        outs = [[c for c in range(n_ch) if self.src[c] == a] for a in range(K + 1)]
+        self.nbr = _padded([[int(self.dst[c]) for c in o] for o in outs], K)
+        emitters = [[a] + ([int(self.src[c]) for c in range(n_ch) if self.dst[c] == a] if comp.pair else [])
+                    for a in range(K + 1)]
+        self.near = _padded(emitters, K)
+        self.deg = np.array([len(o) for o in outs], np.int64)
         if self.two:
             from ..gillespie import chain_tables  # the two-compartment chain's own tables
             ct = chain_tables(comp.flux[0])
@@ -150,7 +156,11 @@ class Tables:
             raise ValueError("the flux models give no positive rate (every state would be absorbing)")
         self.scale_exp = int(math.ceil(top / _LN2))
         with np.errstate(under="ignore"):
-            self.tab = np.exp(logs - self.scale_exp * _LN2)
+            # and a last row of zeros: the rates of the padding channels
+            self.tab = np.vstack([np.exp(logs - self.scale_exp * _LN2), np.zeros((1, logs.shape[1]))])
+        self.rowk = _padded([[int(row[c]) for c in o] for o in outs], len(models))
+        # one emitter-only model: every channel out of a holds F(N_a) (at most two: row, ring)
+        self.one = len(models) == 1 and not comp.pair and self.nbr.shape[1] <= 2
         self.max_rate = float(n_ch)
 
     @property
@@ -279,8 +289,8 @@ class SSA:
         if tb.two:
             return _kernels.ssa_two(carry, counts, state, tb.p_up, tb.inv_up, tb.inv_dn, tb.hold, t0, k0, dt_s,
                                     n_samples, budget, *rec)
-        return _kernels.ssa(carry, counts, state, tb.tab, tb.row, tb.src, tb.dst, tb.m_from, tb.m_to, tb.touch,
-                            t0, k0, dt_s, n_samples, budget, *rec)
+        return _kernels.ssa(carry, counts, state, tb.tab, tb.rowk, tb.nbr, tb.near, tb.deg, tb.one, tb.m_from, tb.m_to, t0, k0,
+                            dt_s, n_samples, budget, *rec)
 
 
 class TauLeap:

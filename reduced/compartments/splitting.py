@@ -153,7 +153,7 @@ class CompartmentDynamics:
 
     def _call(self, kernel, start, lanes, carry, lo, hi, c_out, t_out, code, mx, ev, cur):
         tb = self._tabs
-        return kernel(start, lanes, carry, cur, tb.tab, tb.row, tb.src, tb.dst, tb.m_from, tb.m_to, tb.touch,
+        return kernel(start, lanes, carry, cur, tb.tab, tb.rowk, tb.nbr, tb.near, tb.deg, tb.one, tb.m_from, tb.m_to,
                       self._w, lo, hi, self.max_events, max(CHUNK // N_LANES, 1), c_out, t_out, code, mx, ev)
 
     # -- the contract ----------------------------------------------------------------
