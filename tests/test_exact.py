@@ -391,6 +391,32 @@ def test_integrated_autocorrelation_time_against_the_generator():
             assert integrated_autocorrelation_time(m, obs) == pytest.approx(tau, rel=1e-8)
 
 
+def test_increment_variance_ratio_against_expm_and_the_ehrenfest_chain():
+    """R(dt) = Var[n(t+dt) - n(t)] / (nu dt) from the dense generator's matrix exponential
+    (C(dt) = sum_i pi_i (n_i - m) (exp(Q dt) (n - m))_i, Var = 2 (C(0) - C(dt))); the
+    Ehrenfest chain F(n) = lam n, whose autocovariance is exactly C(0) exp(-2 lam t), so
+    R = (1 - exp(-2 lam dt)) / (2 lam dt); and R -> 1 as dt -> 0 (the Dirichlet form of
+    n is nu / 2), at a clustered mu too (a slow switching mode of large weight)."""
+    import scipy.linalg
+    from reduced.models import TabulatedFlux
+    dts = np.array([0.01, 0.3, 2.0, 10.0])
+    for N, mu in ((12, 3.0), (20, 6.0), (25, 9.0)):
+        m = SimplifiedFlux(N, mu)
+        Q = naive.generator(m)
+        pi = naive.stationary(m)
+        n = np.arange(N + 1.0)
+        x = n - pi @ n
+        nu = pi @ -np.diag(Q)
+        ref = [2 * (pi @ x**2 - (pi * x) @ scipy.linalg.expm(Q * t) @ x) / (nu * t) for t in dts / N**2]
+        np.testing.assert_allclose(ex.increment_variance_ratio(m, dts / N**2), ref, rtol=1e-7)
+        assert ex.increment_variance_ratio(m, 1e-9 / N**2) == pytest.approx(1.0, rel=1e-6)
+    N, lam = 100, 0.7
+    k = np.arange(1, N + 1.0)
+    ehrenfest = TabulatedFlux(N, k, lam * k)
+    np.testing.assert_allclose(ex.increment_variance_ratio(ehrenfest, dts),
+                               (1 - np.exp(-2 * lam * dts)) / (2 * lam * dts), rtol=1e-10)
+
+
 def test_critical_constants_are_moments_of_the_quartic_law():
     """exp(-(8/3) x^4) integrated by quadrature, and the exact chain at mu = 4 and large N
     (corrections O(N^-1/2))."""

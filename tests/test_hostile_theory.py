@@ -101,6 +101,7 @@ EXACT = [
     ("log_kramers_mfpt", dict(model=MODEL, target="saddle")),
     ("kramers_mfpt", dict(model=MODEL, target="other_well")),
     ("integrated_autocorrelation_time", dict(model=MODEL, observable="eps")),
+    ("increment_variance_ratio", dict(model=MODEL, dt=[0.5, 2.0])),
     ("birth_death_autocorrelation_time", dict(log_pi=LOG_PI, log_up=LOG_UP, f=EPS)),
 ]
 CASES += [(f"exact.{name}", getattr(exact, name), kw, None, 40) for name, kw in EXACT]

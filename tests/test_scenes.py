@@ -84,6 +84,14 @@ def test_crosscheck_table(tmp_path):
         assert np.all(np.isfinite(df[col])), col
     hop = df[df.model.str.startswith("chain")]
     assert np.all(np.isfinite(hop.model_tau_int)) and np.all(hop.model_tau_int > 0)
+    # a reversible chain's increment-variance ratio is below 1 and falls with the lag
+    # (C(t) is a sum of decaying exponentials); the discs' is measured with an error
+    mem = pd.read_csv(out / "crosscheck_memory.csv")
+    assert set(mem.h) == set(df.h)
+    for _, g in mem.groupby("h"):
+        for col in ("windowed_chain_R", "paper_chain_R"):
+            assert np.all(g[col] <= 1.0) and np.all(np.diff(g[col].to_numpy()) < 0), col
+        assert np.all(g.disc_R > 0) and np.all(g.disc_R_se > 0)
     # the paper's hopping chain and its diffusion agree closely on <|eps|> (large N)
     hyd = df.set_index("model").model_mean_abs
     assert hyd["chain, paper's hydrodynamic rates"] == pytest.approx(hyd["Langevin, paper's rates (Fokker-Planck)"],

@@ -120,13 +120,15 @@ def _write_fig4(values, out, settings):
             f"place of 4: {v['shifted_std']:.4f}.")
 
 
-@output("crosscheck", needs=("crosscheck", "crosscheck_flux"),
+@output("crosscheck", needs=("crosscheck", "crosscheck_flux", "crosscheck_memory"),
         doc="discs against the hopping chain (paper's, granular, windowed and same-run rates) and Langevin")
 def _write_crosscheck(values, out, settings):
     df = values["crosscheck"]
     flux = values["crosscheck_flux"]
+    mem = values["crosscheck_memory"]
     out.table(df, "crosscheck.csv")
     out.table(flux, "crosscheck_flux.csv")
+    out.table(mem, "crosscheck_memory.csv")
     parts = []
     for m, g in df.groupby("model", sort=False):
         ok = int(np.sum((np.abs(g.z_mean_abs) < 3) & (np.abs(g.z_std) < 3)))
@@ -145,9 +147,11 @@ def _write_crosscheck(values, out, settings):
             "measured in other disc runs, held in windows of n_left (analysis.studies.windowed), so their "
             "moments are a prediction; for the rates measured in the same runs agreement in the static moments "
             "is nearly an identity, and the test of the Markov assumption (uncorrelated slit passages) is the "
-            "autocorrelation time ratio. The Langevin equation adds the diffusion approximation.")
-    fig = Figure(figsize=(9.0, 3.6), layout="constrained")
-    a, b = fig.subplots(1, 2)
+            "autocorrelation time ratio. The Langevin equation adds the diffusion approximation.\n\n"
+            + _memory_text(mem))
+    fig = Figure(figsize=(13.0, 3.6), layout="constrained")
+    a, b, c = fig.subplots(1, 3)
+    _memory_panel(c, mem)
     first = df.drop_duplicates("h")
     a.errorbar(first.h, first.disc_mean_abs, yerr=2 * first.disc_mean_abs_se, fmt="ko", ms=4, capsize=2,
                label="discs (2 SE)")
@@ -169,6 +173,32 @@ def _write_crosscheck(values, out, settings):
     out.figure(fig, "crosscheck")
     out.figure(_flux_figure(flux), "crosscheck_flux")
     return text
+
+
+def _memory_text(mem):
+    last = mem[mem.dt == mem.dt.max()]
+    dt = f"{mem.dt.max():g}"
+    vals = "; ".join(f"h = {r.h:g}: discs {r.disc_R:.3f} +- {r.disc_R_se:.3f}, chain {r.windowed_chain_R:.3f} "
+                     f"(z {(r.disc_R - r.windowed_chain_R) / r.disc_R_se:.1f})" for r in last.itertuples())
+    return ("The Markov assumption at short lags (crosscheck_memory.csv): R(dt) = Var[n_left(t + dt) - n_left(t)] "
+            "/ (nu dt), nu the slit crossings per unit time, is 1 for independent passages at dt -> 0 and falls as "
+            "the drift pulls n_left back; for the chain it is exact (reduced.exact.increment_variance_ratio), for "
+            f"the discs measured (error over run pieces). At dt = {dt}: {vals}. Where the discs' R lies below the "
+            "chain's with the same mean rates, their passages are anticorrelated beyond what N_side carries: a "
+            "disc that has crossed is likelier to cross back before it mixes into its compartment.")
+
+
+def _memory_panel(ax, mem):
+    for k, (h, g) in enumerate(mem.groupby("h", sort=False)):
+        ax.errorbar(g.dt, g.disc_R, yerr=2 * g.disc_R_se, fmt=MARKERS[k % len(MARKERS)], color=f"C{k}", ms=4,
+                    capsize=2, label=f"discs, h = {h:g} (2 SE)")
+        ax.plot(g.dt, g.windowed_chain_R, "-", color=f"C{k}", lw=1, label=f"chain, windowed rates, h = {h:g}")
+    ax.axhline(1.0, color="k", lw=0.6)
+    ax.set_xscale("log")
+    ax.set_xlabel("lag dt  [(L/g)^1/2]")
+    ax.set_ylabel("Var[n_left(t + dt) - n_left(t)] / (nu dt)")
+    ax.set_title("memory of slit passages")
+    ax.legend(fontsize=6)
 
 
 def _flux_figure(flux):

@@ -22,7 +22,7 @@ from reduced.estimators import exact_value
 from reduced.models import TabulatedFlux
 
 from ..stages import stage
-from .disc_statistics import hydro_models, measured_flux, window_chain_statistics
+from .disc_statistics import hydro_models, increment_ratio, measured_flux, window_chain_statistics
 from .discs import by_height, disc_settings, run_system
 from .windowed import windowed_model
 
@@ -132,3 +132,26 @@ def _crosscheck_flux(settings, deps, ctx):
         parts.append(pd.DataFrame({"h": h, "route": "free discs (same runs)", "N_side": m.N_side, "F": m.F,
                                    "F_err": m.F_err}))
     return pd.concat(parts, ignore_index=True)
+
+
+MEMORY_LAGS = (1, 2, 4, 8, 16)  # in units of the runs' sample_dt
+
+
+@stage("crosscheck_memory", reads=("system", "discs"), needs=("disc_sweep", "windowed_rates"))
+def _crosscheck_memory(settings, deps, ctx):
+    """The Markov assumption at short lags: the discs' increment-variance ratio R(dt)
+    against the exact R(dt) of the chain with the windowed and with the paper's rates."""
+    disc = deps["disc_sweep"]
+    d = disc_settings(settings)
+    s = run_system(settings)
+    N = d["N"]
+    dts = d["sample_dt"] * np.asarray(MEMORY_LAGS, float)
+    rows = []
+    groups = by_height(disc["runs"], d["hs"], d["n_replicas"])
+    for i, (h, paper) in enumerate(zip(d["hs"], hydro_models(s, N, d["hs"]))):
+        R, se = increment_ratio(groups[i], MEMORY_LAGS)
+        win = exact.increment_variance_ratio(windowed_model(deps["windowed_rates"]["tables"][h], N), dts)
+        pap = exact.increment_variance_ratio(paper, dts)
+        rows += [dict(h=h, dt=t, disc_R=a, disc_R_se=b, windowed_chain_R=c, paper_chain_R=e)
+                 for t, a, b, c, e in zip(dts, R, se, win, pap)]
+    return pd.DataFrame(rows)

@@ -1,6 +1,7 @@
 """Estimators on disc runs: moments of eps with batch-means errors, the integrated
-autocorrelation time, the measured slit flux, the chain fed by it, and the finite-N
-critical height from the Binder cumulant.
+autocorrelation time, the measured slit flux, the chain fed by it, the variance of the
+increments of n_left against the slit passages (the Markov assumption at short lags),
+and the finite-N critical height from the Binder cumulant.
 
 **Critical heights at finite N.** The theories' h_c is where the symmetric state loses
 stability. For finite N we use the height at which the Binder cumulant
@@ -91,6 +92,28 @@ def window_chain_statistics(flux, N):
     tau = {obs: exact.birth_death_autocorrelation_time(lp, log_up, f) for obs, f in (("abs", a), ("eps", eps))}
     return dict(mean_abs=mean_abs, std_abs=float(np.sqrt(p @ (a - mean_abs) ** 2)),
                 rms=float(np.sqrt(p @ eps**2)), states=int(n.size), tau_abs=tau["abs"], tau_eps=tau["eps"])
+
+
+_PIECES = 5  # pieces per run for the error of the increment-variance ratio
+
+
+def increment_ratio(runs, lags):
+    """The discs' ``R(dt) = Var[n_left(t + dt) - n_left(t)] / (nu dt)`` at ``dt = lag *
+    sample_dt`` for each lag (nu: the run's slit crossings per unit time), the measured
+    twin of ``reduced.exact.increment_variance_ratio``. Each run after its warm-up is cut
+    into pieces; returns (R, SE) over the pieces of all runs, arrays over ``lags``."""
+    vals = []
+    for r in runs:
+        keep = r["t"] >= r["t_warmup"]
+        n = r["N"] * np.asarray(r["eps"])[keep]
+        dt = float(np.median(np.diff(r["t"][keep])))
+        cr = r["crossings"]
+        left = cr[cr.side == "left"]  # its times add up to the measured time
+        nu = float(cr[cr.side != "both"].crossings.sum() / left.time.sum())
+        for piece in np.array_split(n, _PIECES):
+            vals.append([np.var(piece[lag:] - piece[:-lag]) / (nu * lag * dt) for lag in lags])
+    vals = np.array(vals)
+    return vals.mean(axis=0), vals.std(axis=0, ddof=1) / math.sqrt(len(vals))
 
 
 def hydro_models(s, N, hs):

@@ -29,7 +29,7 @@ Contents, by module
 ``leading_order_variance``, ``paper_std``, ``wkb_barrier``, ``fp_barrier``,
 ``log_kramers_mfpt``, ``kramers_mfpt``.
 ``autocorrelation``: ``birth_death_autocorrelation_time``,
-``integrated_autocorrelation_time``.
+``integrated_autocorrelation_time``, ``increment_variance_ratio``.
 ``critical`` (the law at mu = 4): ``C_QUARTIC``, ``X2_LIMIT``, ``X4_LIMIT``,
 ``BINDER_LIMIT`` (the Binder cumulant's critical value).
 """
@@ -40,7 +40,8 @@ from .fokker_planck import (drift, fp_log_stationary_density, fp_mfpt, fp_statio
                             noise_squared)
 from .asymptotics import (FixedPoint, NotStableError, fixed_points, fp_barrier, kramers_mfpt, leading_order_variance,
                           linear_noise_variance, log_kramers_mfpt, paper_std, wkb_barrier)
-from .autocorrelation import birth_death_autocorrelation_time, integrated_autocorrelation_time
+from .autocorrelation import (birth_death_autocorrelation_time, increment_variance_ratio,
+                              integrated_autocorrelation_time)
 from .critical import BINDER_LIMIT, C_QUARTIC, X2_LIMIT, X4_LIMIT
 
 __all__ = [
@@ -50,6 +51,6 @@ __all__ = [
     "log_fp_mfpt", "fp_mfpt", "FixedPoint", "NotStableError", "fixed_points", "linear_noise_variance",
     "leading_order_variance", "paper_std", "wkb_barrier", "fp_barrier",
     "log_kramers_mfpt", "kramers_mfpt",
-    "birth_death_autocorrelation_time", "integrated_autocorrelation_time",
+    "birth_death_autocorrelation_time", "integrated_autocorrelation_time", "increment_variance_ratio",
     "C_QUARTIC", "X2_LIMIT", "X4_LIMIT", "BINDER_LIMIT",
 ]

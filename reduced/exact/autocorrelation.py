@@ -1,12 +1,14 @@
 """Exact integrated autocorrelation times of observables of a stationary birth-death
-chain (docs/physics.md, 'The chain')."""
+chain, and the variance of its increments over a time lag (docs/physics.md, 'The
+chain')."""
 
 import math
 
 import numpy as np
+from scipy.linalg import eigh_tridiagonal
 from scipy.special import logsumexp
 
-from ..validation import array, choice
+from ..validation import array, check_memory, choice
 
 from ._common import _check_model, _checked_log_rates, _eps_grid
 from .chain import log_stationary_distribution
@@ -68,3 +70,50 @@ def integrated_autocorrelation_time(model, observable="eps"):
     eps = _eps_grid(N)
     return birth_death_autocorrelation_time(log_stationary_distribution(model), lu,
                                             eps if observable == "eps" else np.abs(eps))
+
+
+def increment_variance_ratio(model, dt):
+    """Exact ``R(dt) = Var[n(t + dt) - n(t)] / (nu dt)`` of the stationary chain, nu the
+    mean jump rate ``sum_n pi(n) (W+(n) + W-(n))``.
+
+    R -> 1 as dt -> 0 (jumps of +-1 at total rate nu) and falls as the drift pulls the
+    increments back (for a linear drift of rate gamma, R = (1 - exp(-gamma dt)) /
+    (gamma dt)). Measured on a process whose jumps are not Markov in n (a disc that has
+    just crossed a slit is likelier to cross back than the occupations alone say), R
+    falls below the chain's with the same mean rates: the test of the Markov assumption
+    at lags shorter than the relaxation time.
+
+    Computed from the spectrum of the generator made symmetric by detailed balance,
+    ``Var = 2 sum_k c_k^2 (1 - exp(lambda_k dt))`` with ``expm1`` (no cancellation at
+    small dt, nor for a slow switching mode of large weight).
+
+    Parameters
+    ----------
+    model : flux model
+        Any model of the two-compartment chain (``N``, ``log_rates``).
+    dt : float or array of float
+        Lags > 0 in the model's time unit.
+
+    Returns
+    -------
+    ndarray of the shape of ``dt``
+    """
+    N, ld, lu = _checked_log_rates(model)
+    dts = array("dt", dt, lo=0.0, lo_open=True, ndim_max=1)
+    check_memory(8.0 * (N + 1.0) ** 2, "model.N (eigenvectors over n = 0..N)")
+    lp = log_stationary_distribution(model)
+    p = np.exp(lp - logsumexp(lp))
+    n = np.arange(N + 1.0)
+    with np.errstate(under="ignore"):
+        w_up = np.concatenate([np.exp(lu[:-1]), [0.0]])
+        w_dn = np.concatenate([[0.0], np.exp(ld[1:])])
+        off = np.exp(0.5 * (lu[:-1] + ld[1:]))  # sqrt(W+(n) W-(n+1)), the symmetric generator
+    lam, phi = eigh_tridiagonal(-(w_up + w_dn), off)
+    c = phi.T @ (np.sqrt(p) * (n - p @ n))
+    nu = float(p @ (w_up + w_dn))
+    lam = np.minimum(lam, 0.0)  # the stationary mode's rounding to a positive value
+    var = 2.0 * (c * c) @ -np.expm1(np.multiply.outer(lam, dts.ravel()))
+    out = var / (nu * dts.ravel())
+    if not np.all(np.isfinite(out)):
+        raise FloatingPointError("the increment variance overflowed (rates beyond double precision)")
+    return out.reshape(dts.shape)

@@ -1,0 +1,36 @@
+"""The disc-run estimators of analysis.studies.disc_statistics on runs whose law is
+known: Markov chain trajectories (reduced.gillespie) dressed as disc-run results."""
+
+import numpy as np
+import pandas as pd
+
+from analysis.studies.disc_statistics import increment_ratio
+from reduced import exact, gillespie
+from reduced.models import SimplifiedFlux
+
+
+def _as_disc_run(t, eps, events, N, t_warmup):
+    """A disc task's result for a chain trajectory: its jumps split between the sides
+    (the estimator reads their sum) over the measured time."""
+    T = t[-1] - t_warmup
+    half = events / 2.0
+    cr = pd.DataFrame({"side": ["left", "right", "both"], "N_side": [N // 2] * 3,
+                       "crossings": [half, half, events], "time": [T, T, 2 * T]})
+    return {"t": t, "eps": eps, "t_warmup": t_warmup, "N": N, "crossings": cr}
+
+
+def test_increment_ratio_of_markov_runs_is_the_exact_chains():
+    """For Markov jumps the measured R(dt) equals the chain's exact R(dt)
+    (reduced.exact.increment_variance_ratio) within 3 SE at every lag (fixed seed)."""
+    m = SimplifiedFlux(60, 3.0)
+    dt, t_end = 0.002, 40.0
+    run = gillespie.simulate(m, t_end, dt, n_replicas=8, rng=5, progress=False)
+    # the jumps after the "warm-up" (the first half): half the run's, as the chain starts
+    # at its symmetric state and mu < 4 keeps it there (stationary from the start)
+    runs = [_as_disc_run(run.t, run.eps[i], run.events[i] / 2, m.N, t_end / 2) for i in range(8)]
+    lags = (1, 4, 16, 64)
+    R, se = increment_ratio(runs, lags)
+    ref = exact.increment_variance_ratio(m, dt * np.asarray(lags, float))
+    assert np.all(se > 0)
+    assert np.all(np.abs(R - ref) < 3 * se), (R, ref, se)
+    assert ref[-1] < 0.9  # the lags reach where the drift pulls increments back
