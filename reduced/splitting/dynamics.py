@@ -58,37 +58,40 @@ class Dynamics:
     """The contract of a dynamics for :func:`splitting_mfpt` and :func:`direct_mfpt`: a
     stochastic process read through its order parameter eps in [-1/2, 1/2].
 
-    Required methods
-    ----------------
+    Methods
+    -------
     initial(eps, size)
-        ``size`` start states at eps (at or below it, for a dynamics whose states in
-        A = {eps' <= eps} differ).
+        Required. ``size`` start states at eps (at or below it, for a dynamics whose
+        states in A = {eps' <= eps} differ).
     order(states)
-        eps of each state, as an array.
+        Required. eps of each state, as an array.
     take(states, idx)
-        The states at the indices ``idx`` (copies where states are mutable).
+        Required. The states at the indices ``idx`` (copies where states are mutable).
     streams(seed_sequence)
-        Fresh random streams for the batches of one replica, from a
+        Required. Fresh random streams for the batches of one replica, from a
         ``numpy.random.SeedSequence``.
     run_until(states, lo, hi, streams)
-        Run each state until eps <= lo or eps >= hi (``lo`` may be -inf); returns
-        :class:`Trials` or the plain tuple ``(states, elapsed, code, max_order, work)``.
-
-    Optional attributes (defaults of this class)
-    ---------------------------------------------
-    resolution : float
-        Spacing of the values eps can take (1/N for a count; 0 if continuous).
-    markov_in_order : bool
-        True if the state is its eps (its future depends on nothing else); False makes
-        the estimator measure the flux through the first interface on long basin
-        trajectories (``splitting.estimator``).
+        Required. Run each state until eps <= lo or eps >= hi (``lo`` may be -inf);
+        returns :class:`Trials` or the plain tuple ``(states, elapsed, code, max_order,
+        work)``.
     snap_up(eps)
-        The smallest value eps can take that is >= eps (identity if continuous).
-    model : flux model or None
-        Its stable states are the default end points.
+        Optional (default: identity, for a continuous eps). The smallest value eps can
+        take that is >= eps.
     expected_work(eps_start, eps_target)
-        Events or steps one direct passage is expected to take (``direct_mfpt`` refuses
-        absurd runs up front), or None if unknown.
+        Optional (default: None, unknown). Events or steps one direct passage is
+        expected to take (``direct_mfpt`` refuses absurd runs up front).
+
+    Attributes
+    ----------
+    resolution : float
+        Optional (default 0, continuous). Spacing of the values eps can take (1/N for a
+        count).
+    markov_in_order : bool
+        Optional (default True). True if the state is its eps (its future depends on
+        nothing else); False makes the estimator measure the flux through the first
+        interface on long basin trajectories (``splitting.estimator``).
+    model : flux model or None
+        Optional (default None). Its stable states are the default end points.
     """
 
     resolution = 0.0
