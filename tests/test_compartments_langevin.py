@@ -91,12 +91,36 @@ def test_seeded_runs_repeat_and_record_their_seed():
     assert not np.array_equal(a.counts[0], a.counts[1])
 
 
+def test_histogram_record_counts_the_samples():
+    """record="histogram" on the same stream: the histogram of the cluster fraction is
+    np.histogram of the kept samples' max_k N_k / N, its pooled moments are theirs, and
+    the run ends in the same compositions; edges given by the user count outliers."""
+    from reduced.recording import Histogram
+    c = compartments(3, SimplifiedFlux(300, 8.0))
+    a = simulate(c, 50.0, 1e-4, 0.05, n_replicas=3, rng=4, progress=False)
+    h = simulate(c, 50.0, 1e-4, 0.05, n_replicas=3, rng=4, record="histogram", progress=False)
+    assert h.counts is None and h.t is None
+    edges = h.summary.edges
+    assert edges[0] == pytest.approx(1 / 3) and edges[-1] == 1.0
+    np.testing.assert_array_equal(h.summary.counts, [np.histogram(x, bins=edges)[0] for x in a.cluster])
+    pooled = h.summary.pooled()
+    assert pooled["mean"] == pytest.approx(a.cluster.mean(), rel=1e-12)
+    assert pooled["var"] == pytest.approx(a.cluster.var(), rel=1e-9)
+    np.testing.assert_array_equal(h.final, a.final)
+    cut = simulate(c, 50.0, 1e-4, 0.05, n_replicas=3, rng=4, record=Histogram(bins=[0.4, 0.6, 0.8]),
+                   progress=False)
+    cl = a.cluster
+    np.testing.assert_array_equal(cut.summary.below, (cl < 0.4).sum(axis=1))
+    np.testing.assert_array_equal(cut.summary.above, (cl > 0.8).sum(axis=1))
+
+
 @pytest.mark.parametrize("kwargs, name", [
     (dict(n0=[10, 10, 9]), "n0"), (dict(n0=[31, -1, 0]), "n0"), (dict(n0=[10, 10]), "n0"),
     (dict(n0=[10, math.nan, 20]), "n0"), (dict(t_end=-1.0), "t_end"), (dict(t_end=math.inf), "t_end"),
     (dict(dt=0.0), "dt"), (dict(dt=1.0, dt_sample=1.0), "dt"), (dict(dt_sample=0.0105), "dt_sample"),
     (dict(n_replicas=0), "n_replicas"), (dict(method="milstein"), "method"), (dict(rng=-3), "rng"),
     (dict(n_grid=1), "n_grid"), (dict(dW=np.zeros((1, 5, 2))), "dW"), (dict(progress="yes"), "progress"),
+    (dict(record="all"), "record"),
 ])
 def test_hostile_arguments(kwargs, name):
     c = compartments(3, SimplifiedFlux(30, 5.0))

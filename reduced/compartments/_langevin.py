@@ -28,10 +28,11 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from .._recording import SAMPLES, column, keep
 from .._rng import ZIG_F, ZIG_X, normal
 
 CARRY = np.dtype([("j", np.int64), ("k", np.int64), ("countdown", np.int64), ("reflections", np.int64),
-                  ("escaped", np.int64)], align=True)
+                  ("escaped", np.int64), ("block", np.int64)], align=True)
 PASSES = 8  # reflection passes before a step counts as escaped
 
 
@@ -93,10 +94,27 @@ def _reflect(x, src, dst):
     return made, False
 
 
+@njit(cache=True)
+def _sample(mode, r, k, xr, N, out, hist, edges, mom, bounds, b, shift):
+    """Keep sample k of replica r: the composition (``out[r, k, :]``) or, reduced, the
+    cluster fraction max_k x_k / N in the histogram and block sums (``reduced.recording``).
+    Called, not inlined, so the recording stays out of the step loop."""
+    if mode == SAMPLES:
+        for q in range(xr.shape[0]):
+            out[r, k, q] = xr[q]
+        return b
+    m = xr[0]
+    for q in range(1, xr.shape[0]):
+        m = max(m, xr[q])
+    c = m / N
+    return keep(mode, r, k, c, column(edges, c), out[:, :, 0], hist, mom, bounds, b, shift, 0.0)
+
+
 @njit(cache=True, parallel=True)
-def em(carry, x, state, tab, row, src, dst, N, dt, n_steps, stride, use_dw, dW, budget, out):
+def em(carry, x, state, tab, row, src, dst, N, dt, n_steps, stride, use_dw, dW, budget, mode, out, hist, edges,
+       mom, bounds, shift):
     """Up to ``budget`` of the n_steps Euler-Maruyama steps per replica; sample k is the
-    composition at step k * stride (``out[r, k, :]``). Returns the replicas not finished."""
+    composition at step k * stride (:func:`_sample`). Returns the replicas not finished."""
     M = tab.shape[1] - 1
     scale = M / N
     n_sl = src.shape[0]
@@ -105,15 +123,14 @@ def em(carry, x, state, tab, row, src, dst, N, dt, n_steps, stride, use_dw, dW, 
     left = 0
     for r in prange(carry.shape[0]):
         cr = carry[r]
-        j0, k, c, nref, esc = cr.j, cr.k, cr.countdown, cr.reflections, cr.escaped
+        j0, k, c, nref, esc, b = cr.j, cr.k, cr.countdown, cr.reflections, cr.escaped, cr.block
         if j0 >= n_steps:
             continue
         xr = x[r]
         d = np.empty(n_sl)
         s0, s1, s2, s3 = state[r, 0], state[r, 1], state[r, 2], state[r, 3]
         if k == 0:
-            for q in range(K):
-                out[r, 0, q] = xr[q]
+            b = _sample(mode, r, 0, xr, N, out, hist, edges, mom, bounds, b, shift)
             k = 1
         j1 = min(n_steps, j0 + budget)
         for i in range(j0, j1):
@@ -138,11 +155,10 @@ def em(carry, x, state, tab, row, src, dst, N, dt, n_steps, stride, use_dw, dW, 
                     break
             c -= 1
             if c == 0:
-                for q in range(K):
-                    out[r, k, q] = xr[q]
+                b = _sample(mode, r, k, xr, N, out, hist, edges, mom, bounds, b, shift)
                 k += 1
                 c = stride
-        cr.j, cr.k, cr.countdown, cr.reflections, cr.escaped = j1, k, c, nref, esc
+        cr.j, cr.k, cr.countdown, cr.reflections, cr.escaped, cr.block = j1, k, c, nref, esc, b
         state[r, 0], state[r, 1], state[r, 2], state[r, 3] = s0, s1, s2, s3
         if j1 < n_steps:
             left += 1

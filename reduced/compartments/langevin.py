@@ -33,7 +33,10 @@ function of two counts): use the SSA (``reduced.compartments.simulate``).
 
 Long runs as ``reduced.langevin``: chunks of ~2**24 steps over all replicas return to
 Python (Ctrl-C, ``progress=``); replicas get SeedSequence streams (``rng=``, recorded in
-``seed``); ``dW=`` injects the increments (tests compare paths).
+``seed``); ``dW=`` injects the increments (tests compare paths); ``record="histogram"``
+keeps, per replica, the histogram of the cluster fraction max_k N_k / N and its block
+sums (``reduced.recording``; the Summary's "eps" there is the cluster fraction) instead
+of every composition, so memory does not grow with t_end.
 """
 
 from dataclasses import dataclass
@@ -42,7 +45,7 @@ import time
 
 import numpy as np
 
-from .. import _replicas
+from .. import _recording, _replicas, recording
 from .._seeding import replica_states
 from ..langevin import N_GRID, _steps
 from ..validation import array, check_memory, instance, integer
@@ -61,10 +64,11 @@ class LangevinRun:
 
     Attributes
     ----------
-    t : ndarray, shape (n_samples,)
-        Sampling times, in the flux models' unit.
-    counts : ndarray of float, shape (n_replicas, n_samples, K)
-        The compositions (real; each sums to N up to rounding).
+    t : ndarray, shape (n_samples,), or None
+        Sampling times, in the flux models' unit (None with ``record="histogram"``).
+    counts : ndarray of float, shape (n_replicas, n_samples, K), or None
+        The compositions (real; each sums to N up to rounding); None with
+        ``record="histogram"``.
     K, N : int
     ring : bool
     method : str
@@ -80,6 +84,11 @@ class LangevinRun:
         Process CPU and wall time of the integration, seconds.
     dt_sample : float
     n_samples : int
+    summary : recording.Summary or None
+        ``record="histogram"``: the histogram of the cluster fraction max_k N_k / N and
+        its block sums.
+    last : ndarray, shape (n_replicas, K)
+        The compositions at the last sample.
     """
 
     t: np.ndarray
@@ -96,17 +105,20 @@ class LangevinRun:
     wall_time: float
     dt_sample: float
     n_samples: int
+    summary: object = None
+    last: np.ndarray = None
 
     @property
     def cluster(self):
-        """max_k N_k / N at the sampling times, shape (n_replicas, n_samples)."""
-        return self.counts.max(axis=2) / self.N
+        """max_k N_k / N at the sampling times, shape (n_replicas, n_samples) (None
+        without samples)."""
+        return None if self.counts is None else self.counts.max(axis=2) / self.N
 
     @property
     def final(self):
         """The compositions at the last sample, shape (n_replicas, K) (a start ``n0``
         for a next call)."""
-        return self.counts[:, -1, :].copy()
+        return self.last.copy()
 
 
 def _tables(comp, n_grid):
@@ -168,7 +180,7 @@ def _start(comp, n0, n_replicas):
 
 
 def simulate(compartments, t_end, dt, dt_sample, *, n_replicas=1, n0=None, rng=None, dW=None, n_grid=N_GRID,
-             method="em", progress=True):
+             method="em", record="samples", progress=True):
     """Integrate independent replicas of the Langevin equation on K compartments.
 
     Parameters
@@ -197,6 +209,12 @@ def simulate(compartments, t_end, dt, dt_sample, *, n_replicas=1, n0=None, rng=N
         Intervals of the flux tables over [0, N], >= 2.
     method : {"em"}
         Euler-Maruyama.
+    record : "samples", "histogram" or recording.Histogram
+        Keep every composition (``counts``), or per replica the histogram of the cluster
+        fraction max_k N_k / N and its block sums (``summary``), whose size does not grow
+        with t_end. The histogram's ``bins``: a number of equal bins on [1/K, 1] (the
+        range of the cluster fraction), or increasing edges (samples outside them are
+        counted in ``Summary.below`` and ``above``).
     progress : bool
         A tqdm bar on runs longer than a second.
 
@@ -216,8 +234,11 @@ def simulate(compartments, t_end, dt, dt_sample, *, n_replicas=1, n0=None, rng=N
     _replicas.check_run_work(n_replicas * n_steps * n_sl, f"t_end / dt = {n_steps:.3g} steps of {n_sl} slits with "
                              f"n_replicas = {n_replicas}")
     n_samples = n_steps // stride + 1
-    check_memory(8.0 * n_replicas * n_samples * K + (0 if dW is None else 8.0 * n_replicas * n_steps * n_sl),
-                 f"{n_samples} samples of {K} counts for {n_replicas} replica(s)")
+    hist = recording.spec(record)
+    edges = np.zeros(2) if hist is None else _cluster_edges(hist, K)
+    plan = _replicas.Plan(n_replicas, n_samples, 1, hist, edges.size + 1, 8.0 * K,
+                          0.0 if dW is None else 8.0 * n_replicas * n_steps * n_sl,
+                          "" if dW is None else f"dW of {n_steps} steps")
     tab, row, _ = _tables(comp, n_grid)
     limit = step_limit(comp, n_grid)
     if dt > limit:
@@ -229,7 +250,13 @@ def simulate(compartments, t_end, dt, dt_sample, *, n_replicas=1, n0=None, rng=N
     state, seed = replica_states(rng, n_replicas)
     carry = np.zeros(n_replicas, dtype=_langevin.CARRY)
     carry["countdown"] = stride
-    out = np.empty((n_replicas, n_samples, K))
+    if hist is None:
+        mode, h, mom, bounds = _recording.SAMPLES, np.zeros((1, 1), np.int64), np.zeros((1, 1, 4)), np.zeros(2, np.int64)
+        out = np.empty((n_replicas, n_samples, K))
+    else:
+        mode, _, h, mom, bounds = plan.arrays(float)
+        out = np.empty((1, 1, 1))
+    shift = float(x[0].max() / comp.N)  # the first sample's cluster fraction: block sums near 0
     src = np.ascontiguousarray(comp.slits[:, 0], dtype=np.int64)
     dst = np.ascontiguousarray(comp.slits[:, 1], dtype=np.int64)
     dw = np.zeros((1, 1, 1)) if dW is None else dW
@@ -237,12 +264,26 @@ def simulate(compartments, t_end, dt, dt_sample, *, n_replicas=1, n0=None, rng=N
     c0, w0 = time.process_time(), time.perf_counter()
     _replicas.run_chunks(
         lambda: _langevin.em(carry, x, state, tab, row, src, dst, float(comp.N), dt, n_steps, stride,
-                             dW is not None, dw, budget, out),
+                             dW is not None, dw, budget, mode, out, h, edges, mom, bounds, shift),
         lambda: float(carry["j"].sum() * dt), n_replicas * n_steps * dt, progress, "t")
     cpu, wall = time.process_time() - c0, time.perf_counter() - w0
     if carry["escaped"].sum():
         raise FloatingPointError(f"a path left the simplex N_k >= 0 (dt = {dt:g}, step limit {limit:.3g}); the "
                                  "step is too long there, use a smaller dt")
-    return LangevinRun(np.arange(n_samples) * dt_sample, out, K, comp.N, comp.ring, "em", dt,
-                       None if dW is not None else seed, n_steps, carry["reflections"].copy(), cpu, wall, dt_sample,
-                       n_samples)
+    summary = None
+    if hist is not None:
+        summary = recording.summary_from_kernel(h, mom, bounds, edges=edges, scale=1.0, shift=shift, mid=0.0,
+                                                dt_sample=dt_sample, n_samples=n_samples, discard=hist.discard,
+                                                outside=True)
+    samples = hist is None
+    return LangevinRun(np.arange(n_samples) * dt_sample if samples else None, out if samples else None, K, comp.N,
+                       comp.ring, "em", dt, None if dW is not None else seed, n_steps, carry["reflections"].copy(),
+                       cpu, wall, dt_sample, n_samples, summary, x.copy())
+
+
+def _cluster_edges(hist, K):
+    """Bin edges of the cluster fraction: ``hist.bins`` equal bins on [1/K, 1], or the
+    edges given."""
+    if isinstance(hist.bins, np.ndarray):
+        return np.asarray(hist.bins, dtype=float)
+    return np.linspace(1.0 / K, 1.0, int(hist.bins) + 1)
