@@ -27,6 +27,12 @@ t_warmup = 20.0
 t_run = 6000.0
 n_replicas = 1
 sample_dt = 0.5
+# the windowed rates of the crosscheck kept small: the test is about the disc tasks
+[windowed]
+attempts = 50
+t_warmup = 20.0
+chunk = 100.0
+t_max = 300.0
 """
 
 THEORY = """
