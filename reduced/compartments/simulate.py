@@ -289,8 +289,8 @@ class SSA:
         if tb.two:
             return _kernels.ssa_two(carry, counts, state, tb.p_up, tb.inv_up, tb.inv_dn, tb.hold, t0, k0, dt_s,
                                     n_samples, budget, *rec)
-        return _kernels.ssa(carry, counts, state, tb.tab, tb.rowk, tb.nbr, tb.near, tb.deg, tb.one, tb.m_from, tb.m_to, t0, k0,
-                            dt_s, n_samples, budget, *rec)
+        return _kernels.ssa(carry, counts, state, tb.tab, tb.rowk, tb.nbr, tb.near, tb.deg, tb.one, tb.m_from,
+                            tb.m_to, t0, k0, dt_s, n_samples, budget, *rec)
 
 
 class TauLeap:
