@@ -12,8 +12,7 @@
 
 ``Simulation`` (``simulation.py``) holds the state and the observables of two or K
 compartments in a row or a ring (or one column), also of runs held in a window of
-n_left; ``ParticleDynamics`` (``splitting.py``) drives it for forward flux sampling and
-``weighted_ensemble`` (``ensemble.py``) for a weighted ensemble in n_left.
+n_left; ``ParticleDynamics`` (``splitting.py``) drives it for forward flux sampling.
 The numba kernels live in private modules: ``_events.py`` (exact event times),
 ``_engine.py`` (event loop, cells, queue, collision rules and event handlers),
 ``_state.py`` (the named state the kernels share, its allocation and initial state),
@@ -24,14 +23,13 @@ The numba kernels live in private modules: ``_events.py`` (exact event times),
 column. The slit convention (a centre changes compartment exactly when |z - h| < S/2,
 so ``S_eff = system.S``) is spelled out in ``simulation.py``.
 
-It imports ``reduced.system`` and ``reduced.validation``, and ``ensemble.py`` the
-algorithm its walker serves (``reduced.ensemble``), and nothing else from ``reduced``.
+It imports ``reduced.system`` and ``reduced.validation`` and nothing else from
+``reduced``.
 """
 
 from ._checkpoint import CheckpointError
 from .profile_case import paper_profile_case
 from .simulation import MODES, Simulation
-from .ensemble import weighted_ensemble
 from .splitting import ParticleDynamics
 
-__all__ = ["Simulation", "MODES", "CheckpointError", "ParticleDynamics", "paper_profile_case", "weighted_ensemble"]
+__all__ = ["Simulation", "MODES", "CheckpointError", "ParticleDynamics", "paper_profile_case"]

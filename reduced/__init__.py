@@ -8,7 +8,7 @@ and ``SimplifiedFlux``, ``TabulatedFlux``), ``bifurcation`` (stationary states, 
 height), ``exact`` (exact and asymptotic results for the chain and its diffusion),
 ``cache`` (the flux-table disk cache), ``validation`` (argument checks).
 Chain models: ``gillespie``, ``langevin``, ``switching``, ``estimators``.
-Rare events: ``splitting``; stationary distributions of dynamics with memory: ``ensemble``.
+Rare events: ``splitting``.
 """
 
 from .system import System
