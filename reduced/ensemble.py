@@ -45,8 +45,9 @@ class EnsembleResult:
         number of measured iterations times ``tau``).
     up, down : ndarray, shape (N + 1,)
         Weighted jumps n -> n + 1 and n -> n - 1 from each occupation.
-    blocks : ndarray, shape (n_blocks, N + 1)
-        ``time`` of consecutive blocks of iterations (for batch-means errors).
+    blocks : ndarray, shape (n_blocks, 3, N + 1)
+        ``time``, ``up`` and ``down`` of consecutive blocks of iterations (for
+        batch-means errors).
     iterations, burn, tau, per_bin, bin_width : run parameters
     walkers : float
         Mean number of walkers per iteration.
@@ -156,8 +157,7 @@ def run_ensemble(walker, N, *, tau, iterations, burn, bin_width, per_bin, rng, s
     check_work(float(iterations) * per_bin * (N // bin_width + 1), "iterations x walkers of the ensemble")
     walkers, weights = [walker], np.ones(1)
     size = N + 1
-    time, up, down = np.zeros(size), np.zeros(size), np.zeros(size)
-    blocks = np.zeros((n_blocks, size))
+    blocks = np.zeros((n_blocks, 3, size))
     edges = np.linspace(burn, iterations, n_blocks + 1).astype(int)
     splits = merges = 0
     count = 0.0
@@ -173,10 +173,10 @@ def run_ensemble(walker, N, *, tau, iterations, burn, bin_width, per_bin, rng, s
             for w, x in zip(walkers, weights):
                 t_n, u_n, d_n = w.advance(tau)
                 if measured:
-                    time += x * t_n
-                    up += x * u_n
-                    down += x * d_n
-                    blocks[min(k, n_blocks - 1)] += x * t_n
+                    blk = blocks[min(k, n_blocks - 1)]
+                    blk[0] += x * t_n
+                    blk[1] += x * u_n
+                    blk[2] += x * d_n
             walkers, weights, s_, m_ = _resample(walkers, weights, bin_width, per_bin, rng)
             splits += s_
             merges += m_
@@ -190,6 +190,7 @@ def run_ensemble(walker, N, *, tau, iterations, burn, bin_width, per_bin, rng, s
     finally:
         if bar is not None:
             bar.close()
+    time, up, down = blocks.sum(axis=0)
     return EnsembleResult(time=time, up=up, down=down, blocks=blocks, iterations=iterations, burn=burn,
                           tau=tau, per_bin=per_bin, bin_width=bin_width, walkers=count / max(iterations, 1),
                           splits=splits, merges=merges, seed=seed_record or {}, success=ok, message=message)

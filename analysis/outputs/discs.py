@@ -120,6 +120,12 @@ def _write_fig4(values, out, settings):
             f"place of 4: {v['shifted_std']:.4f}.")
 
 
+_WINDOW_METHOD = {
+    "reflect": "held in windows of n_left (a held compartment adapts to its occupation, which a free run only "
+               "passes through: docs/physics.md, 'Predictive rates')",
+    "ensemble": "a weighted ensemble of free runs in bins of n_left (no window, no reflection)"}
+
+
 @output("crosscheck", needs=("crosscheck", "crosscheck_flux", "crosscheck_memory"),
         doc="discs against the hopping chain (paper's, granular, windowed and same-run rates) and Langevin")
 def _write_crosscheck(values, out, settings):
@@ -144,7 +150,8 @@ def _write_crosscheck(values, out, settings):
             "crosscheck_flux.csv:\n\n" + "\n".join(parts) + "\n\n"
             "The paper's rates carry the error of its column theory; the granular rates that of Navier-Stokes "
             "hydrodynamics at a floor Knudsen number of 0.1-0.7 (reduced.granular); the windowed rates are "
-            "measured in other disc runs, held in windows of n_left (analysis.studies.windowed), so their "
+            f"measured in other disc runs, {_WINDOW_METHOD[settings['windowed']['method']]} "
+            "(analysis.studies.windowed), so their "
             "moments are a prediction; for the rates measured in the same runs agreement in the static moments "
             "is nearly an identity, and the test of the Markov assumption (uncorrelated slit passages) is the "
             "autocorrelation time ratio. The Langevin equation adds the diffusion approximation.\n\n"

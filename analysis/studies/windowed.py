@@ -41,12 +41,17 @@ from reduced.models import TabulatedFlux
 from ..executors import replica_seeds
 from ..scene import Field, positive_float, register_section, seed_field
 from ..stages import stage
+from ..ensemble_tasks import ensemble_run
 from ..tasks import window_run
 from .discs import disc_settings, run_system
 
 _MIN_ATTEMPTS = 25  # a rate from fewer attempts (relative error > 20%) is interpolated instead
 
 register_section("windowed", {
+    "method": Field("str", "reflect", "how the runs reach every occupation: 'reflect' holds one run per window "
+                    "(a crossing that would leave it is reflected); 'ensemble' runs a weighted ensemble of free "
+                    "runs in bins of n_left (no reflection; unbiased where the compartments adapt to a long stay)",
+                    choices=("reflect", "ensemble")),
     "width": Field("int", 15, "states of n_left per window", lo=3, hi=1000),
     "margin": Field("int", 5, "states at each edge of a window whose rates are not used", lo=0, hi=400),
     "attempts": Field("int", 2500, "attempts per side and occupation a window aims at (2500: 2% Poisson error)",
@@ -55,10 +60,20 @@ register_section("windowed", {
     "chunk": positive_float(500.0, "simulated time of one chunk (the batches of the error)"),
     "t_max": positive_float(60000.0, "longest simulated time of one window"),
     "n_min": Field("int", 1, "smallest n_side measured (fewer discs emit too rarely)", lo=1),
+    "ensemble_tau": positive_float(1.0, "ensemble: simulated time between resamplings"),
+    "ensemble_iterations": Field("int", 2000, "ensemble: resampling iterations per replica", lo=2),
+    "ensemble_burn": Field("int", 200, "ensemble: iterations discarded while the weights relax", lo=0),
+    "ensemble_bin_width": Field("int", 5, "ensemble: occupations of n_left per bin", lo=1),
+    "ensemble_per_bin": Field("int", 4, "ensemble: walkers kept in every visited bin", lo=1),
+    "ensemble_replicas": Field("int", 2, "ensemble: independent replicas per height (their blocks are the "
+                               "batches of the error)", lo=1, hi=1000),
+    "ensemble_perturbation": Field("float", 1e-9, "ensemble: relative velocity kick of a split copy", lo=0.0),
     "seed": seed_field(13),
 }, "emission rates measured in disc runs held in windows of n_left (its N, h, W from [discs])",
    rules=[lambda w: (f"margin must leave a centre: 2 margin < width, got width = {w['width']}, "
-                     f"margin = {w['margin']}") if 2 * w["margin"] >= w["width"] else None])
+                     f"margin = {w['margin']}") if 2 * w["margin"] >= w["width"] else None,
+          lambda w: (f"ensemble_burn must be below ensemble_iterations, got {w['ensemble_burn']} >= "
+                     f"{w['ensemble_iterations']}") if w["ensemble_burn"] >= w["ensemble_iterations"] else None])
 
 
 def windows(N, width, margin, n_min=1):
@@ -118,6 +133,35 @@ def pooled_rates(results, N, target):
     return pd.DataFrame(rows, columns=cols)
 
 
+def ensemble_rates(results, N):
+    """F(n_side) with its batch-means standard error from weighted-ensemble replicas:
+    every block of every replica is a batch; at n_left = n the left side emits with
+    N_side = n (a jump down), the right side with N_side = N - n (a jump up), so both
+    measure F(n_side) from the same walkers. ``attempts`` is the effective number
+    (F / F_err)^2 (the weighted counts are fractions of one walker's weight)."""
+    n = np.arange(N + 1)
+    a = np.concatenate([r["blocks"][:, 2, :] + r["blocks"][:, 1, ::-1] for r in results])  # (batches, N + 1)
+    t = np.concatenate([r["blocks"][:, 0, :] + r["blocks"][:, 0, ::-1] for r in results])
+    rows = []
+    m = a.shape[0]
+    for k in n:
+        T, A = t[:, k].sum(), a[:, k].sum()
+        if T <= 0.0 or A <= 0.0:
+            continue
+        F = A / T
+        used = t[:, k] > 0
+        mk = int(used.sum())
+        if mk < 2:
+            continue
+        se = math.sqrt(np.sum((a[used, k] - F * t[used, k]) ** 2) * mk / (mk - 1)) / T
+        if se <= 0.0:
+            continue
+        rows.append(dict(N_side=int(k), attempts=int(round((F / se) ** 2)), time=float(T), F=F, F_err=se,
+                         F_err_poisson=math.nan, batches=mk, edge_distance=math.nan))
+    cols = ["N_side", "attempts", "time", "F", "F_err", "F_err_poisson", "batches", "edge_distance"]
+    return pd.DataFrame(rows, columns=cols)
+
+
 def windowed_model(table, N):
     """The chain's flux model from the pooled windowed rates (``TabulatedFlux``: monotone
     interpolation of ln F in ln n_side, F ~ n_side^2 below the smallest measured one).
@@ -137,9 +181,11 @@ def windowed_model(table, N):
 
 def measure_rates(ctx, system, N, hs, w, seed, tc=1e-5, v_elastic=None):
     """Windowed rate tables {h: table} of the N-disc box of ``system`` at each height,
-    every window of every height one task of a single map on the executor; ``w`` is a
-    resolved [windowed] section. Returns (tables, CPU seconds per height, pair
-    collisions)."""
+    every window (or ensemble replica) of every height one task of a single map on the
+    executor; ``w`` is a resolved [windowed] section. Returns (tables, CPU seconds per
+    height, pair collisions; None for the ensemble, whose walkers share their past)."""
+    if w["method"] == "ensemble":
+        return _measure_ensemble(ctx, system, N, hs, w, seed, tc, v_elastic)
     wins = windows(N, w["width"], w["margin"], w["n_min"])
     seeds = replica_seeds(seed, len(hs) * len(wins))
     args = [(system.params(), N, h, lo, hi, c_lo, c_hi, w["attempts"], w["t_warmup"], w["chunk"], w["t_max"], tc,
@@ -154,6 +200,21 @@ def measure_rates(ctx, system, N, hs, w, seed, tc=1e-5, v_elastic=None):
     return tables, cpu, int(sum(r["pair_collisions"] for r in results))
 
 
+def _measure_ensemble(ctx, system, N, hs, w, seed, tc, v_elastic):
+    R = w["ensemble_replicas"]
+    seeds = replica_seeds(seed, len(hs) * R)
+    args = [(system.params(), N, h, w["ensemble_tau"], w["ensemble_iterations"], w["ensemble_burn"],
+             w["ensemble_bin_width"], w["ensemble_per_bin"], w["t_warmup"], w["ensemble_perturbation"], tc,
+             v_elastic, seeds[i * R + k], ctx.cache) for i, h in enumerate(hs) for k in range(R)]
+    results = ctx.map(ensemble_run, args, desc="ensembles")
+    tables, cpu = {}, {}
+    for i, h in enumerate(hs):
+        group = results[i * R:(i + 1) * R]
+        tables[h] = ensemble_rates(group, N)
+        cpu[h] = float(sum(r["cpu_time"] for r in group))
+    return tables, cpu, None
+
+
 @stage("windowed_rates", reads=("system", "discs", "windowed"))
 def _windowed_rates(settings, deps, ctx):
     """Windowed rate tables at every height of the [discs] sweep."""
@@ -161,5 +222,6 @@ def _windowed_rates(settings, deps, ctx):
     w = settings["windowed"]
     s = run_system(settings)
     tables, cpu, pairs = measure_rates(ctx, s, d["N"], d["hs"], w, w["seed"], d["tc"], d["v_elastic"])
-    return {"tables": tables, "cpu_time": cpu, "N": d["N"], "W": s.W, "seed": w["seed"],
-            "windows": windows(d["N"], w["width"], w["margin"], w["n_min"]), "pair_collisions": pairs}
+    wins = windows(d["N"], w["width"], w["margin"], w["n_min"]) if w["method"] == "reflect" else []
+    return {"tables": tables, "cpu_time": cpu, "N": d["N"], "W": s.W, "seed": w["seed"], "method": w["method"],
+            "windows": wins, "pair_collisions": pairs}

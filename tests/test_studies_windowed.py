@@ -1,0 +1,48 @@
+"""The rate table of the ensemble method (analysis.studies.windowed.ensemble_rates):
+from synthetic replica blocks with Poisson jumps at known, asymmetric rates it recovers
+F(n_side) (mirror bookkeeping: left emits at n_left = n_side, right at N - n_side) with
+a calibrated batch-means error; the [windowed] settings refuse a burn-in as long as the
+run."""
+
+import numpy as np
+import pytest
+
+from analysis.scene import resolve, validate
+from analysis.studies.windowed import ensemble_rates
+
+
+def _blocks(F, N, n_blocks, rng):
+    """(n_blocks, 3, N + 1): time at n_left, up-jumps (right emits F(N - n)), down-jumps
+    (left emits F(n)); weighted counts like the ensemble's (a weight of 1/50)."""
+    n = np.arange(N + 1)
+    t = rng.uniform(0.5, 1.5, (n_blocks, N + 1)) * np.exp(-0.5 * ((n - N / 2) / (N / 5)) ** 2) * 400.0
+    w = 1.0 / 50
+    up = rng.poisson(F[N - n] * t) * w
+    down = rng.poisson(F[n] * t) * w
+    return np.stack([t * w, up, down], axis=1)
+
+
+def test_ensemble_rates_recover_known_rates_with_calibrated_errors():
+    N = 60
+    n = np.arange(N + 1)
+    F = 0.5 + 0.02 * n  # rising with n_side: the mirror bookkeeping matters
+    F[0] = 0.0
+    rng = np.random.default_rng(4)
+    results = [{"blocks": _blocks(F, N, 10, rng)} for _ in range(3)]
+    tab = ensemble_rates(results, N).set_index("N_side")
+    use = tab[tab.attempts >= 100]
+    assert len(use) > 40
+    z = (use.F - F[use.index]) / use.F_err
+    assert np.abs(z).max() < 4.0
+    assert 0.6 < np.mean(z ** 2) < 1.5  # 30 batches: the error is neither optimistic nor inflated
+    assert (use.batches == 30).all()
+    # a wrong mirror would give F(N - n_side): far off at the ends
+    assert abs(use.F.iloc[-1] - F[use.index[-1]]) < 4 * use.F_err.iloc[-1]
+
+
+def test_burn_in_must_be_shorter_than_the_run():
+    with pytest.raises(ValueError, match="ensemble_burn"):
+        resolve({"windowed": {"method": "ensemble", "ensemble_iterations": 100, "ensemble_burn": 100}})
+    with pytest.raises(ValueError, match="method"):
+        validate({"name": "t", "outputs": ["crosscheck"], "windowed": {"method": "umbrella"}},
+                 outputs_known={"crosscheck"})
