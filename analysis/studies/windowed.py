@@ -46,6 +46,7 @@ from ..tasks import window_run
 from .discs import disc_settings, run_system
 
 _MIN_ATTEMPTS = 25  # a rate from fewer attempts (relative error > 20%) is interpolated instead
+_MIN_BATCHES = 5  # an ensemble rate seen in fewer blocks has no error worth the name: interpolated instead
 
 register_section("windowed", {
     "method": Field("str", "reflect", "how the runs reach every occupation: 'reflect' holds one run per window "
@@ -138,7 +139,9 @@ def ensemble_rates(results, N):
     every block of every replica is a batch; at n_left = n the left side emits with
     N_side = n (a jump down), the right side with N_side = N - n (a jump up), so both
     measure F(n_side) from the same walkers. ``attempts`` is the effective number
-    (F / F_err)^2 (the weighted counts are fractions of one walker's weight)."""
+    (F / F_err)^2 (the weighted counts are fractions of one walker's weight).
+    Occupations seen in fewer than ``_MIN_BATCHES`` blocks are left out (the chain's
+    model interpolates there)."""
     n = np.arange(N + 1)
     a = np.concatenate([r["blocks"][:, 2, :] + r["blocks"][:, 1, ::-1] for r in results])  # (batches, N + 1)
     t = np.concatenate([r["blocks"][:, 0, :] + r["blocks"][:, 0, ::-1] for r in results])
@@ -151,7 +154,7 @@ def ensemble_rates(results, N):
         F = A / T
         used = t[:, k] > 0
         mk = int(used.sum())
-        if mk < 2:
+        if mk < _MIN_BATCHES:
             continue
         se = math.sqrt(np.sum((a[used, k] - F * t[used, k]) ** 2) * mk / (mk - 1)) / T
         if se <= 0.0:
