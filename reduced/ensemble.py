@@ -190,6 +190,8 @@ def run_ensemble(walker, N, *, tau, iterations, burn, bin_width, per_bin, rng, s
     finally:
         if bar is not None:
             bar.close()
+    if ok and not np.all(np.isfinite(blocks)):
+        ok, message = False, "a walker returned a non-finite time or jump count"
     time, up, down = blocks.sum(axis=0)
     return EnsembleResult(time=time, up=up, down=down, blocks=blocks, iterations=iterations, burn=burn,
                           tau=tau, per_bin=per_bin, bin_width=bin_width, walkers=count / max(iterations, 1),

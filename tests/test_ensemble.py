@@ -174,3 +174,20 @@ def test_hostile_arguments(kw, match):
     args = dict(tau=1.0, iterations=20, burn=5, bin_width=2, per_bin=2, rng=np.random.default_rng(2)) | kw
     with pytest.raises(ValueError, match=match):
         run_ensemble(walker, 10, **args)
+
+
+def test_a_walker_returning_nan_fails_the_result():
+    up, down = ehrenfest(10, 0.1)
+
+    class Bad(ChainWalker):
+        def advance(self, tau):
+            t, u, d = super().advance(tau)
+            t[self.n] = np.nan
+            return t, u, d
+
+        def branch(self, rng):
+            return Bad(self.n, self.s, self.up, self.down, self.flip, self.carry, np.random.default_rng(1))
+
+    res = run_ensemble(Bad(5, 0, up, down, 0.0, 0.0, np.random.default_rng(1)), 10, tau=1.0, iterations=5, burn=1,
+                       bin_width=2, per_bin=2, rng=np.random.default_rng(2), n_blocks=2)
+    assert not res.success and "non-finite" in res.message
