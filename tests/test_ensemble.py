@@ -96,19 +96,21 @@ def test_birth_death_chain():
     from math import comb
     exact = np.array([comb(N, k) for k in range(N + 1)], float) / 2.0 ** N
     assert np.all(res.time[exact >= 1e-5] > 0)
-    ok = exact >= 1e-3
-    err = np.abs(np.log(res.probability[ok]) - np.log(exact[ok]))
-    assert err.max() < 0.4, err.max()
-    n = np.arange(N + 1)
-    assert _std(res.probability, n) == pytest.approx(_std(exact, n), rel=0.03)
+    _assert_marginal(res.probability, exact)
     r = res.rates().set_index("n")
     inner = r[(r.index >= 8) & (r.index <= 16)]
     assert np.allclose(inner.F_up, up[0, inner.index], rtol=0.1)
     assert np.allclose(inner.F_down, down[0, inner.index], rtol=0.1)
 
 
-def _std(p, n):
-    return float(np.sqrt(p @ n ** 2 - (p @ n) ** 2))
+def _assert_marginal(p, exact):
+    """ln p within 0.4 of the exact marginal where that is >= 1e-3, the std within 3 %."""
+    ok = exact >= 1e-3
+    err = np.abs(np.log(p[ok]) - np.log(exact[ok]))
+    assert err.max() < 0.4, err.max()
+    n = np.arange(exact.size)
+    std = [float(np.sqrt(q @ n ** 2 - (q @ n) ** 2)) for q in (p, exact)]
+    assert std[0] == pytest.approx(std[1], rel=0.03)
 
 
 def test_hidden_variable_marginal():
@@ -125,11 +127,7 @@ def test_hidden_variable_marginal():
     walker = ChainWalker(N // 2, 0, up, down, flip, carry, np.random.default_rng(111))
     res = run_ensemble(walker, N, tau=1.0, iterations=3000, burn=200, bin_width=2, per_bin=4,
                        rng=np.random.default_rng(11))
-    ok = exact >= 1e-3
-    err = np.abs(np.log(res.probability[ok]) - np.log(exact[ok]))
-    assert err.max() < 0.4, err.max()
-    n = np.arange(N + 1)
-    assert _std(res.probability, n) == pytest.approx(_std(exact, n), rel=0.03)
+    _assert_marginal(res.probability, exact)
     # the chain on n with rates conditioned on n alone (the Markov reduction that the
     # ensemble's own rates give) reproduces the marginal: flux balance of any path
     r = res.rates().set_index("n")
