@@ -12,6 +12,7 @@ from reduced.exact.critical import BINDER_LIMIT
 from ..figures import profiles_figure
 from ..stages import output
 from ..style import MARKERS, time_label
+from ..studies.disc_statistics import binder_crossing
 from ..studies.theory import profile_nbar, system_of
 
 
@@ -65,7 +66,9 @@ def _write_fig3(values, out, settings):
                                     "hopping chain, granular rates (exact, Binder)",
                                     "hopping chain, windowed rates (exact, Binder)", "disc simulation (Binder)"],
                          "h_c": [full["h_c"], simp["h_c"], hop["h_c"], chains["granular"]["h_c"],
-                                 chains["windowed"]["h_c"], disc["h_c"]]})
+                                 chains["windowed"]["h_c"], disc["h_c"]],
+                         "h_c_se": [0.0, 0.0, 0.0, 0.0, chains["windowed"].get("h_c_se", np.nan),
+                                    _disc_h_c_se(dt)]})
     out.table(crit, "fig3_critical.csv")
     fig = Figure(figsize=(5.8, 4.2), layout="constrained")
     ax = fig.subplots()
@@ -73,7 +76,7 @@ def _write_fig3(values, out, settings):
         st = df[(df.eps >= 0) & df.stable].sort_values("h")
         ax.plot(st.h, st.eps, ls, color=color, label=f"{name}: stable eps* >= 0")
     ht = hop["table"]
-    ax.plot(ht.h, ht.mean_abs, "--", color="C1", label=f"hopping chain (hydrodynamic rates), exact <|eps|>")
+    ax.plot(ht.h, ht.mean_abs, "--", color="C1", label=f"hopping chain (paper's rates), exact <|eps|>")
     for name, color, mk in (("granular", "C3", "s"), ("windowed", "C4", "D")):
         t = chains[name]["table"]
         ax.plot(t.h, t.mean_abs, mk + ":", color=color, ms=4, label=f"hopping chain, {name} rates, exact <|eps|>")
@@ -90,9 +93,24 @@ def _write_fig3(values, out, settings):
     ax.legend(loc="upper left")
     ax.set_title("asymmetry against slit height; dotted: critical heights")
     out.figure(fig, "fig3_eps_vs_h")
-    return ("Critical heights: " + "; ".join(f"{r.source}: {r.h_c:.4f}" for r in crit.itertuples()) +
+    se = lambda r: f" +- {r.h_c_se:.4f}" if r.h_c_se > 0 else ""  # noqa: E731
+    return ("Critical heights: " + "; ".join(f"{r.source}: {r.h_c:.4f}{se(r)}" for r in crit.itertuples()) +
+            " (errors: the windowed chain's from its rates' errors, the discs' from their Binder cumulants' "
+            "batch-means errors, both by resampling)" +
             f". Disc runs: {int(dt.pair_collisions.sum())} pair collisions in {dt.cpu_time.sum():.1f} s CPU "
             f"(seed {disc['seed']}). The finite-N heights use the Binder cumulant crossing U* = {BINDER_LIMIT:.4f}.")
+
+
+def _disc_h_c_se(dt, resamples=200):
+    """Standard error of the discs' Binder critical height: their cumulants resampled
+    as Gaussians with their batch-means errors (fixed seed), the crossing found again."""
+    if len(dt) < 2:
+        return float("nan")
+    rng = np.random.default_rng(7)
+    U, se = dt.binder.to_numpy(), dt.binder_se.to_numpy()
+    found = [binder_crossing(dt.h, pd.Series(U + se * rng.standard_normal(len(dt)))) for _ in range(resamples)]
+    found = np.asarray(found, float)
+    return float(np.nanstd(found, ddof=1)) if np.isfinite(found).sum() > 1 else float("nan")
 
 
 @output("fig4", needs=("fig4_runs",),

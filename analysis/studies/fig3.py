@@ -47,4 +47,30 @@ def _fig3_chains(settings, deps, ctx):
                        ("windowed", lambda h: windowed_model(deps["windowed_rates"]["tables"][h], N))):
         table = pd.DataFrame([chain_row(h, make(h)) for h in d["hs"]]).sort_values("h", ignore_index=True)
         out[name] = {"table": table, "h_c": binder_crossing(table.h, table.binder) if len(table) > 1 else np.nan}
+    out["windowed"]["h_c_se"] = critical_height_se(deps["windowed_rates"]["tables"], N, d["seed"])
     return out
+
+
+_BOOTSTRAP = 100  # resamples of the windowed rate tables for the error of the chain's h_c
+
+
+def critical_height_se(tables, N, seed):
+    """Standard error of the windowed chain's Binder critical height from the errors of
+    its rates: every table resampled lognormally with its relative errors, the exact
+    chain's Binder cumulant and its crossing found again (fixed seed; NaN with fewer
+    than two heights or when no resample crosses)."""
+    hs = sorted(tables)
+    if len(hs) < 2:
+        return float("nan")
+    rng = np.random.default_rng([seed, 3])
+    found = []
+    for _ in range(_BOOTSTRAP):
+        U = []
+        for h in hs:
+            t = tables[h].copy()
+            rel = (t.F_err / t.F).to_numpy()
+            t["F"] = t.F.to_numpy() * np.exp(rel * rng.standard_normal(rel.size))
+            U.append(exact.stationary_moments(windowed_model(t, N)).binder)
+        found.append(binder_crossing(pd.Series(hs), pd.Series(U)))
+    found = np.asarray(found, float)
+    return float(np.nanstd(found, ddof=1)) if np.isfinite(found).sum() > 1 else float("nan")

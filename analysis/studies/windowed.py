@@ -169,16 +169,18 @@ def windowed_model(table, N):
     """The chain's flux model from the pooled windowed rates (``TabulatedFlux``: monotone
     interpolation of ln F in ln n_side, F ~ n_side^2 below the smallest measured one).
     Occupations above the largest measured n_side (a compartment holding nearly every
-    disc, which no window reaches: the drift keeps the run at its lower edge) continue
-    ln F linearly from the last three measured ones; the chain never goes there."""
+    disc, which no window reaches as the drift keeps the run at its lower edge, or which
+    no walker of an ensemble reached) continue as F ~ n_side^2 too: a flux that keeps
+    growing with the occupation pushes the chain back into the measured range, where a
+    line through the last few (noisy, rarely visited) rates could bend down and invent a
+    stable state out there."""
     t = table[(table.F > 0) & (table.attempts >= _MIN_ATTEMPTS)]
     n, lF = t.N_side.to_numpy(float), np.log(t.F.to_numpy(float))
     if n.size < 3:
         raise ValueError(f"the windowed rates hold {n.size} measured occupations; at least 3 are needed")
     if n[-1] < N:
-        k = np.polyfit(n[-3:], lF[-3:], 1)
         extra = np.arange(n[-1] + 1, N + 1, dtype=float)
-        n, lF = np.concatenate([n, extra]), np.concatenate([lF, np.polyval(k, extra)])
+        n, lF = np.concatenate([n, extra]), np.concatenate([lF, lF[-1] + 2.0 * np.log(extra / n[-1])])
     return TabulatedFlux(N, n, np.exp(lF))
 
 
