@@ -25,6 +25,14 @@ rate is the batch-means error over the chunks (quick back-and-forth recrossings 
 attempts correlated, so the Poisson error would be optimistic). A window runs until every
 central occupation has ``attempts`` attempts from each side, or until ``t_max``.
 
+**The ensemble method** (``method = "ensemble"``). A held compartment adapts to its
+occupation, which a free run only passes through on excursions of a few time units, so
+held rates are biased where the free runs spend little time (docs/physics.md,
+'Predictive rates'). The ensemble replicas (``analysis.ensemble_tasks``,
+``particles.ensemble``) run free walkers resampled in bins of n_left instead; every
+block of iterations of every replica is a batch of the error, and both sides at every
+occupation measure F(n_side) as above.
+
 Below the smallest measured n_side the flux continues as F ~ n_side^2, the dilute limit of
 every column theory (``reduced.models.TabulatedFlux``): a nearly empty compartment emits
 too rarely to measure in any budget (F(1) ~ 1e-3 here), and the chain never visits those
@@ -38,10 +46,10 @@ import pandas as pd
 
 from reduced.models import TabulatedFlux
 
+from ..ensemble_tasks import ensemble_run
 from ..executors import replica_seeds
 from ..scene import Field, positive_float, register_section, seed_field
 from ..stages import stage
-from ..ensemble_tasks import ensemble_run
 from ..tasks import window_run
 from .discs import disc_settings, run_system
 
@@ -70,7 +78,8 @@ register_section("windowed", {
                                "batches of the error)", lo=1, hi=1000),
     "ensemble_perturbation": Field("float", 1e-9, "ensemble: relative velocity kick of a split copy", lo=0.0),
     "seed": seed_field(13),
-}, "emission rates measured in disc runs held in windows of n_left (its N, h, W from [discs])",
+}, "emission rates of the discs at every occupation, from runs held in windows of n_left or from a weighted "
+   "ensemble of free runs (its N, h, W from [discs])",
    rules=[lambda w: (f"margin must leave a centre: 2 margin < width, got width = {w['width']}, "
                      f"margin = {w['margin']}") if 2 * w["margin"] >= w["width"] else None,
           lambda w: (f"ensemble_burn must be below ensemble_iterations, got {w['ensemble_burn']} >= "
@@ -146,7 +155,6 @@ def ensemble_rates(results, N):
     a = np.concatenate([r["blocks"][:, 2, :] + r["blocks"][:, 1, ::-1] for r in results])  # (batches, N + 1)
     t = np.concatenate([r["blocks"][:, 0, :] + r["blocks"][:, 0, ::-1] for r in results])
     rows = []
-    m = a.shape[0]
     for k in n:
         T, A = t[:, k].sum(), a[:, k].sum()
         if T <= 0.0 or A <= 0.0:
