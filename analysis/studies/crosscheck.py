@@ -24,7 +24,7 @@ from reduced.models import TabulatedFlux
 from ..stages import stage
 from .disc_statistics import hydro_models, increment_ratio, measured_flux, window_chain_statistics
 from .discs import by_height, disc_settings, run_system
-from .windowed import windowed_model
+from .windowed import resampled, windowed_model
 
 # model labels (crosscheck.csv's "model" column): "granular" names the granular rates and
 # "windowed" the windowed disc rates only
@@ -51,12 +51,7 @@ def bootstrap_statistics(table, N, folded, seed):
     rates: each rate resampled lognormally with its relative standard error, the exact
     chain solved again ``_BOOTSTRAP`` times (fixed seed)."""
     rng = np.random.default_rng(seed)
-    rel = (table.F_err / table.F).to_numpy()
-    out = []
-    for _ in range(_BOOTSTRAP):
-        b = table.copy()
-        b["F"] = table.F.to_numpy() * np.exp(rel * rng.standard_normal(rel.size))
-        out.append(chain_statistics(windowed_model(b, N), folded)[:2])
+    out = [chain_statistics(windowed_model(resampled(table, rng), N), folded)[:2] for _ in range(_BOOTSTRAP)]
     return np.std(out, axis=0, ddof=1)
 
 

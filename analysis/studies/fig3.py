@@ -13,7 +13,7 @@ from ..stages import stage
 from .crosscheck import granular_model
 from .disc_statistics import binder_crossing, hydro_models
 from .discs import disc_settings, run_system
-from .windowed import windowed_model
+from .windowed import resampled, windowed_model
 
 
 def chain_row(h, model):
@@ -65,12 +65,7 @@ def critical_height_se(tables, N, seed):
     rng = np.random.default_rng([seed, 3])
     found = []
     for _ in range(_BOOTSTRAP):
-        U = []
-        for h in hs:
-            t = tables[h].copy()
-            rel = (t.F_err / t.F).to_numpy()
-            t["F"] = t.F.to_numpy() * np.exp(rel * rng.standard_normal(rel.size))
-            U.append(exact.stationary_moments(windowed_model(t, N)).binder)
+        U = [exact.stationary_moments(windowed_model(resampled(tables[h], rng), N)).binder for h in hs]
         found.append(binder_crossing(pd.Series(hs), pd.Series(U)))
     found = np.asarray(found, float)
     return float(np.nanstd(found, ddof=1)) if np.isfinite(found).sum() > 1 else float("nan")

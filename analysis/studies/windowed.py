@@ -173,6 +173,15 @@ def ensemble_rates(results, N):
     return pd.DataFrame(rows, columns=cols)
 
 
+def resampled(table, rng):
+    """A copy of a rate table with every F drawn lognormally with its relative
+    standard error (for the errors of what a chain predicts from it)."""
+    rel = (table.F_err / table.F).to_numpy()
+    out = table.copy()
+    out["F"] = table.F.to_numpy() * np.exp(rel * rng.standard_normal(rel.size))
+    return out
+
+
 def windowed_model(table, N):
     """The chain's flux model from the pooled windowed rates (``TabulatedFlux``: monotone
     interpolation of ln F in ln n_side, F ~ n_side^2 below the smallest measured one).
