@@ -40,11 +40,6 @@ class EnsembleResult:
 
     Attributes
     ----------
-    time : ndarray, shape (N + 1,)
-        Weighted time at each occupation (weights sum to one, so ``time.sum()`` is the
-        number of measured iterations times ``tau``).
-    up, down : ndarray, shape (N + 1,)
-        Weighted jumps n -> n + 1 and n -> n - 1 from each occupation.
     blocks : ndarray, shape (n_blocks, 3, N + 1)
         ``time``, ``up`` and ``down`` of consecutive blocks of iterations (for
         batch-means errors).
@@ -60,9 +55,6 @@ class EnsembleResult:
     message : str
     """
 
-    time: np.ndarray
-    up: np.ndarray
-    down: np.ndarray
     blocks: np.ndarray
     iterations: int
     burn: int
@@ -77,6 +69,22 @@ class EnsembleResult:
     message: str
 
     @property
+    def time(self):
+        """Weighted time at each occupation, shape (N + 1,) (weights sum to one, so
+        ``time.sum()`` is the number of measured iterations times ``tau``)."""
+        return self.blocks[:, 0].sum(axis=0)
+
+    @property
+    def up(self):
+        """Weighted jumps n -> n + 1 from each occupation, shape (N + 1,)."""
+        return self.blocks[:, 1].sum(axis=0)
+
+    @property
+    def down(self):
+        """Weighted jumps n -> n - 1 from each occupation, shape (N + 1,)."""
+        return self.blocks[:, 2].sum(axis=0)
+
+    @property
     def probability(self):
         """The stationary distribution of the occupation, shape (N + 1,)."""
         return self.time / self.time.sum()
@@ -84,11 +92,11 @@ class EnsembleResult:
     def rates(self):
         """Jump rates out of every visited occupation: columns n, time, up, down,
         F_up = up / time, F_down = down / time."""
-        n = np.arange(self.time.size)
-        keep = self.time > 0
-        t = self.time[keep]
-        return pd.DataFrame({"n": n[keep], "time": t, "up": self.up[keep], "down": self.down[keep],
-                             "F_up": self.up[keep] / t, "F_down": self.down[keep] / t})
+        time, up, down = self.blocks.sum(axis=0)
+        keep = time > 0
+        t = time[keep]
+        return pd.DataFrame({"n": np.arange(time.size)[keep], "time": t, "up": up[keep], "down": down[keep],
+                             "F_up": up[keep] / t, "F_down": down[keep] / t})
 
 
 def _resample(walkers, weights, bin_width, per_bin, rng):
@@ -192,7 +200,6 @@ def run_ensemble(walker, N, *, tau, iterations, burn, bin_width, per_bin, rng, s
             bar.close()
     if ok and not np.all(np.isfinite(blocks)):
         ok, message = False, "a walker returned a non-finite time or jump count"
-    time, up, down = blocks.sum(axis=0)
-    return EnsembleResult(time=time, up=up, down=down, blocks=blocks, iterations=iterations, burn=burn,
+    return EnsembleResult(blocks=blocks, iterations=iterations, burn=burn,
                           tau=tau, per_bin=per_bin, bin_width=bin_width, walkers=count / max(iterations, 1),
                           splits=splits, merges=merges, seed=seed_record or {}, success=ok, message=message)
