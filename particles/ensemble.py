@@ -99,6 +99,7 @@ def weighted_ensemble(simulation, *, tau=1.0, iterations=2000, burn=200, bin_wid
     >>> res = weighted_ensemble(sim, iterations=50, burn=10, rng=2)   # doctest: +SKIP
     >>> res.probability, res.rates()                                   # doctest: +SKIP
     """
+    DiscWalker(simulation, perturbation)  # validates; the ensemble runs on a copy
     walker = DiscWalker(simulation.copy(), perturbation)
     gen, record = generator(rng)
     return run_ensemble(walker, simulation.N, tau=tau, iterations=iterations, burn=burn, bin_width=bin_width,

@@ -70,3 +70,9 @@ def test_walker_refuses_a_window(template):
     sim.window = (8, 12)
     with pytest.raises(ValueError, match="without a window"):
         DiscWalker(sim)
+
+
+@pytest.mark.parametrize("bad, match", [("not a simulation", "simulation"), (None, "simulation")])
+def test_ensemble_refuses_what_is_not_a_simulation(bad, match):
+    with pytest.raises(ValueError, match=match):
+        weighted_ensemble(bad, iterations=2, burn=0)
