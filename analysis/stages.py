@@ -14,6 +14,8 @@ the stages it depends on and (c) the code that computes it. Its cache key is the
 
 so a rerun recomputes nothing, changing one setting or one line of a kernel the stage
 uses recomputes exactly the stages that depend on it, and nothing stale is ever served.
+A process runs the code it imported, not the code on disk: a stage or task whose code
+was edited after the process started is computed but not stored, with a warning.
 An *output* names the stages it needs and a writer that turns their values into files
 and a paragraph of the report; writers are cheap and always run.
 
@@ -188,6 +190,63 @@ def code_identity(module):
     return h.hexdigest()
 
 
+# -- code edited while this process runs ----------------------------------------------
+# A key hashes the source on disk, but a process runs the source it imported. Whatever
+# was changed after the process started may differ from what it runs, so a result that
+# depends on it is not stored (nor served: a key from edited source names code that ran
+# nowhere yet).
+
+def _process_start():
+    """When this process started (Linux: from /proc), and no later than this module's
+    import, whose time forked workers inherit with the modules their parent loaded."""
+    now = time.time()
+    try:
+        ticks = int(Path("/proc/self/stat").read_text().rpartition(")")[2].split()[19])
+        boot = next(int(line.split()[1]) for line in Path("/proc/stat").read_text().splitlines()
+                    if line.startswith("btime"))
+        start = min(now, boot + ticks / os.sysconf("SC_CLK_TCK"))
+    except (OSError, ValueError, IndexError, StopIteration):  # not Linux
+        start = now
+    return start - 1.0  # the boot time is whole seconds and may be stepped: err towards "edited"
+
+
+_STARTED = _process_start()
+_WARNED = set()
+
+
+def _modified(module):
+    """Modification time of a first-party module's source, None if it is gone (a hook
+    for tests)."""
+    spec = _find(module)
+    try:
+        return os.stat(spec.origin).st_mtime if spec is not None else None
+    except OSError:
+        return None
+
+
+def edited_since_start(module):
+    """The first-party modules of ``module``'s identity whose source was changed (or
+    removed) after this process started: code this process may not be running."""
+    edited = []
+    for m in code_modules(module):
+        t = _modified(m)
+        if t is None or t > _STARTED:
+            edited.append(m)
+    return edited
+
+
+def _cacheable(module, what):
+    """False, with one warning per process and module set, if ``module``'s code was
+    edited after this process started."""
+    edited = edited_since_start(module)
+    if edited and tuple(edited) not in _WARNED:
+        _WARNED.add(tuple(edited))
+        warnings.warn(f"{', '.join(edited)} changed after this process started: {what} is not cached, since "
+                      "this process may run the code as it was; start a new process (or restart the workers) "
+                      "to cache again", RuntimeWarning, stacklevel=3)
+    return not edited
+
+
 def stage_key(st, settings, dep_keys):
     """The cache key of stage ``st`` under the resolved ``settings``."""
     return make_key({"stage": st.name, "settings": subset(settings, st.reads),
@@ -272,9 +331,10 @@ class RunRecord:
 def task_cache(cache, kind, description, module):
     """(path of the finished result, path for checkpoints) of one long task inside a
     stage, keyed by its description and the code of ``module`` (the module that runs
-    it, with all it imports), or (None, None) without a cache: a stage killed half-way
-    keeps the tasks it finished and resumes the one it was running."""
-    if cache is None:
+    it, with all it imports), or (None, None) without a cache or when that code was
+    edited after this process started: a stage killed half-way keeps the tasks it
+    finished and resumes the one it was running."""
+    if cache is None or not _cacheable(module, f"the {kind} task"):
         return None, None
     key = make_key({"kind": kind, "code": code_identity(module), **description})[:40]
     folder = Path(cache) / "tasks"
@@ -331,7 +391,7 @@ def run_stages(names, settings, ctx, *, cache=None):
             t = time.perf_counter()
             value = st.func(subset(settings, st.reads), {d: rec.values[d] for d in st.needs}, ctx)
             rec.timings[name] = time.perf_counter() - t
-            if path is not None:
+            if path is not None and _cacheable(st.func.__module__, f"stage {name}"):
                 _store(path, value)
             rec.ran.append(name)
         rec.values[name] = value
