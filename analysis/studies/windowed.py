@@ -76,6 +76,10 @@ register_section("windowed", {
     "ensemble_per_bin": Field("int", 4, "ensemble: walkers kept in every visited bin", lo=1),
     "ensemble_replicas": Field("int", 2, "ensemble: independent replicas per height (their blocks are the "
                                "batches of the error)", lo=1, hi=1000),
+    "ensemble_focus": Field("list", [], "ensemble: [h_lo, h_hi], the heights of [discs] hs in this range get "
+                            "ensemble_focus_replicas replicas (where a critical height is decided); [] for none",
+                            item=Field("float", lo=0.0), min_items=0),
+    "ensemble_focus_replicas": Field("int", 8, "ensemble: replicas per height inside ensemble_focus", lo=1, hi=1000),
     "ensemble_perturbation": Field("float", 1e-9, "ensemble: relative velocity kick of a split copy", lo=0.0),
     "seed": seed_field(13),
 }, "emission rates of the discs at every occupation, from runs held in windows of n_left or from a weighted "
@@ -83,7 +87,18 @@ register_section("windowed", {
    rules=[lambda w: (f"margin must leave a centre: 2 margin < width, got width = {w['width']}, "
                      f"margin = {w['margin']}") if 2 * w["margin"] >= w["width"] else None,
           lambda w: (f"ensemble_burn must be below ensemble_iterations, got {w['ensemble_burn']} >= "
-                     f"{w['ensemble_iterations']}") if w["ensemble_burn"] >= w["ensemble_iterations"] else None])
+                     f"{w['ensemble_iterations']}") if w["ensemble_burn"] >= w["ensemble_iterations"] else None,
+          lambda w: (f"ensemble_focus must be [] or [h_lo, h_hi] with h_lo <= h_hi, got {w['ensemble_focus']}")
+          if w["ensemble_focus"] and (len(w["ensemble_focus"]) != 2 or w["ensemble_focus"][0] > w["ensemble_focus"][1])
+          else None])
+
+
+def ensemble_replicas(hs, w):
+    """Replicas of the ensemble at each height: ``ensemble_focus_replicas`` inside
+    ``ensemble_focus``, ``ensemble_replicas`` elsewhere."""
+    focus = w["ensemble_focus"]
+    return [w["ensemble_focus_replicas"] if focus and focus[0] <= h <= focus[1] else w["ensemble_replicas"]
+            for h in hs]
 
 
 def windows(N, width, margin, n_min=1):
@@ -223,15 +238,17 @@ def measure_rates(ctx, system, N, hs, w, seed, tc=1e-5, v_elastic=None):
 
 
 def _measure_ensemble(ctx, system, N, hs, w, seed, tc, v_elastic):
-    R = w["ensemble_replicas"]
-    seeds = replica_seeds(seed, len(hs) * R)
+    R = ensemble_replicas(hs, w)
+    # replica k of height i takes child i R_max + k: with one replica count for every
+    # height this is the plain layout of R children per height
+    seeds = replica_seeds(seed, len(hs) * max(R))
     args = [(system.params(), N, h, w["ensemble_tau"], w["ensemble_iterations"], w["ensemble_burn"],
              w["ensemble_bin_width"], w["ensemble_per_bin"], w["t_warmup"], w["ensemble_perturbation"], tc,
-             v_elastic, seeds[i * R + k], ctx.cache) for i, h in enumerate(hs) for k in range(R)]
+             v_elastic, seeds[i * max(R) + k], ctx.cache) for i, h in enumerate(hs) for k in range(R[i])]
     results = ctx.map(ensemble_run, args, desc="ensembles")
-    tables, cpu = {}, {}
+    tables, cpu, start = {}, {}, np.cumsum([0] + R)
     for i, h in enumerate(hs):
-        group = results[i * R:(i + 1) * R]
+        group = results[start[i]:start[i + 1]]
         tables[h] = ensemble_rates(group, N)
         cpu[h] = float(sum(r["cpu_time"] for r in group))
     return tables, cpu, None
