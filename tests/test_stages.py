@@ -1,6 +1,10 @@
 """The stage graph: a scene computes exactly what its outputs need, and caches it."""
 
 import dataclasses
+import os
+import subprocess
+import sys
+import time
 
 import pytest
 
@@ -229,3 +233,69 @@ def test_every_setting_a_stage_reads_is_declared_with_a_default():
             section, _, key = path.partition(".")
             assert section in resolved, (st.name, path)
             assert not key or key in resolved[section], (st.name, path)
+
+
+# -- code edited while a process runs ------------------------------------------------------
+
+def test_the_process_start_is_read_before_the_first_line_ran():
+    """On Linux the start comes from /proc (earlier than any line of the program, by the
+    one-second margin at least); elsewhere from the import, which is later."""
+    t0 = time.time()
+    out = subprocess.run([sys.executable, "-c", "import time; t = time.time(); import analysis.stages as s; "
+                          "print(s._STARTED, t)"], capture_output=True, text=True, check=True).stdout.split()
+    started, first = map(float, out)
+    assert t0 - 3.0 <= started <= first - (1.0 if sys.platform == "linux" else 0.0)
+
+
+def test_a_module_modified_after_the_process_started_is_found(tmp_path, monkeypatch):
+    """A real file: a first-party package imported, then rewritten on disk."""
+    pkg = tmp_path / "sdedited"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("from . import kernel\n")
+    (pkg / "kernel.py").write_text("RATE = 1.0\n")
+    past = stages._STARTED - 60.0
+    for f in pkg.iterdir():
+        os.utime(f, (past, past))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setattr(stages, "FIRST_PARTY", stages.FIRST_PARTY + ("sdedited",))
+    import sdedited  # noqa: F401
+
+    assert stages.edited_since_start("sdedited") == []
+    (pkg / "kernel.py").write_text("RATE = 2.0\n")
+    assert stages.edited_since_start("sdedited") == ["sdedited.kernel"]
+    os.utime(pkg / "kernel.py", (past, past))
+    assert stages.edited_since_start("sdedited") == []
+    (pkg / "kernel.py").unlink()  # a module gone counts as edited
+    assert stages.edited_since_start("sdedited") == ["sdedited.kernel"]
+
+
+def _edited(monkeypatch, module):
+    original = stages._modified
+    monkeypatch.setattr(stages, "_WARNED", set())
+    monkeypatch.setattr(stages, "_modified", lambda m: time.time() if m == module else original(m))
+
+
+def test_a_stage_whose_code_changed_after_the_process_started_is_computed_but_not_stored(tmp_path, monkeypatch):
+    scene = _write(tmp_path, TWO)
+    kw = dict(cache=tmp_path / "c", max_workers=1, progress=False)
+    _edited(monkeypatch, "reduced._gillespie")  # the hopping stage's kernel, not the bifurcation's
+    with pytest.warns(RuntimeWarning, match="reduced._gillespie changed after this process started") as caught:
+        rec = run_mod.run_scene(scene, tmp_path / "o1", **kw)
+    assert sorted(rec.ran) == ["bifurcation_simplified", "hopping"]
+    assert len([w for w in caught if "changed after" in str(w.message)]) == 1
+    assert (tmp_path / "o1" / "hopping_eps.csv").exists()
+    assert [p.name.split("-")[0] for p in (tmp_path / "c" / "stages").glob("*.pkl")] == ["bifurcation_simplified"]
+    monkeypatch.undo()
+    again = run_mod.run_scene(scene, tmp_path / "o2", **kw)
+    assert again.ran == ["hopping"] and again.cached == ["bifurcation_simplified"]
+
+
+def test_a_task_whose_code_changed_after_the_process_started_runs_uncached(tmp_path, monkeypatch):
+    desc = {"N": 24, "h": 0.6}
+    _edited(monkeypatch, "particles.simulation")
+    with pytest.warns(RuntimeWarning, match="particles.simulation changed"):
+        assert stages.task_cache(str(tmp_path), "disc-run", desc, "analysis.tasks") == (None, None)
+    assert not (tmp_path / "tasks").exists()
+    monkeypatch.undo()
+    done, ckpt = stages.task_cache(str(tmp_path), "disc-run", desc, "analysis.tasks")
+    assert done.parent == tmp_path / "tasks" and ckpt.suffix == ".ckpt"
