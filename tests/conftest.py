@@ -33,3 +33,22 @@ def quick_scene(tmp_path_factory):
         run_scene(name, tmp / "out", quick=True, cache=tmp / "cache", max_workers=1, progress=False)
         return tmp / "out"
     return run
+
+
+@pytest.fixture(scope="session")
+def warm_discs():
+    """``warm_discs(N, W, h)``: a free two-compartment disc gas warmed up for 20 time
+    units (seed 3, no eps samples); one run per (N, W, h), each call a fresh copy."""
+    runs = {}
+
+    def make(N, W, h):
+        if (N, W, h) not in runs:
+            import particles
+            from reduced import System
+
+            s = System(W=W)
+            sim = particles.Simulation(s, N, h, rng=3, T0=s.T_inf(N / W / 2), sample_dt=0.0)
+            sim.run(t=20.0, progress=False)
+            runs[N, W, h] = sim
+        return runs[N, W, h].copy()
+    return make

@@ -8,18 +8,14 @@ import pytest
 
 particles = pytest.importorskip("particles")
 
-from reduced import System  # noqa: E402
 from particles.ensemble import DiscWalker, weighted_ensemble  # noqa: E402
 
 N, W, H = 20, 0.1, 0.5
 
 
-@pytest.fixture(scope="module")
-def template():
-    s = System(W=W)
-    sim = particles.Simulation(s, N, H, rng=3, T0=s.T_inf(N / W / 2), sample_dt=0.0)
-    sim.run(t=20.0, progress=False)
-    return sim
+@pytest.fixture
+def template(warm_discs):
+    return warm_discs(N, W, H)
 
 
 def test_walker_books_the_engine_tables(template):
