@@ -76,10 +76,11 @@ def test_ensemble_focus_sets_the_replicas_per_height_and_each_table_gets_its_own
     tables, cpu, _ = _measure_ensemble(ctx, System(W=0.8), N, hs, w, 7, 1e-5, None)
     assert [sum(a[2] == h for a in ctx.args) for h in hs] == expected
     assert [cpu[h] for h in hs] == expected
-    # replica k of height i is child i * max(R) + k: with one count, R children per height
-    R = max(expected)
+    # the first 2 replicas of height i are children 2 i + k (the plain layout of 2 per
+    # height), a focus height's further ones have spawn key (i, k): more focus replicas
+    # keep the ones already run
     keys = [(a[2], a[12].spawn_key) for a in ctx.args]
-    assert keys == [(h, (i * R + k,)) for i, h in enumerate(hs) for k in range(expected[i])]
+    assert keys == [(h, (2 * i + k,) if k < 2 else (i, k)) for i, h in enumerate(hs) for k in range(expected[i])]
     assert all(a[12].entropy == np.random.SeedSequence(7).entropy for a in ctx.args)
     for h in hs:  # ~2e5 synthetic jumps per table: the pooled rate is h to <1 %, the heights 14-25 % apart
         tab = tables[h]

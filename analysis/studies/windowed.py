@@ -93,6 +93,18 @@ register_section("windowed", {
           else None])
 
 
+def ensemble_seeds(seed, hs, w):
+    """The replicas' seeds, a list per height. The first ``ensemble_replicas`` of height
+    i are children i R + k of ``seed`` (R children per height, in order); a focus
+    height's further replicas are the children with spawn key (i, k), so raising
+    ``ensemble_focus_replicas`` keeps every replica already run."""
+    R = w["ensemble_replicas"]
+    plain = replica_seeds(seed, len(hs) * R)
+    entropy = np.random.SeedSequence(seed).entropy
+    return [[plain[i * R + k] if k < R else np.random.SeedSequence(entropy, spawn_key=(i, k)) for k in range(r)]
+            for i, r in enumerate(ensemble_replicas(hs, w))]
+
+
 def ensemble_replicas(hs, w):
     """Replicas of the ensemble at each height: ``ensemble_focus_replicas`` inside
     ``ensemble_focus``, ``ensemble_replicas`` elsewhere."""
@@ -238,15 +250,12 @@ def measure_rates(ctx, system, N, hs, w, seed, tc=1e-5, v_elastic=None):
 
 
 def _measure_ensemble(ctx, system, N, hs, w, seed, tc, v_elastic):
-    R = ensemble_replicas(hs, w)
-    # replica k of height i takes child i R_max + k: with one replica count for every
-    # height this is the plain layout of R children per height
-    seeds = replica_seeds(seed, len(hs) * max(R))
+    seeds = ensemble_seeds(seed, hs, w)
     args = [(system.params(), N, h, w["ensemble_tau"], w["ensemble_iterations"], w["ensemble_burn"],
              w["ensemble_bin_width"], w["ensemble_per_bin"], w["t_warmup"], w["ensemble_perturbation"], tc,
-             v_elastic, seeds[i * max(R) + k], ctx.cache) for i, h in enumerate(hs) for k in range(R[i])]
+             v_elastic, s, ctx.cache) for h, group in zip(hs, seeds) for s in group]
     results = ctx.map(ensemble_run, args, desc="ensembles")
-    tables, cpu, start = {}, {}, np.cumsum([0] + R)
+    tables, cpu, start = {}, {}, np.cumsum([0] + [len(group) for group in seeds])
     for i, h in enumerate(hs):
         group = results[start[i]:start[i + 1]]
         tables[h] = ensemble_rates(group, N)
