@@ -3,6 +3,8 @@ Fig. 3 (eps against h from the theories, the hopping chain and the discs, with a
 height from each), Fig. 4 (eps(t) of the discs beside the hopping chain and Langevin)
 and the three-way cross-check."""
 
+import math
+
 import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
@@ -62,13 +64,13 @@ def _write_fig3(values, out, settings):
               "fig3_chains.csv")
     dt = disc["table"]
     out.table(dt, "fig3_discs.csv")
+    win_se, disc_se = chains["windowed"].get("h_c_se", np.nan), _disc_h_c_se(dt)
     crit = pd.DataFrame({"source": ["full theory", "simplified theory", "hopping chain, paper's rates (exact, Binder)",
                                     "hopping chain, granular rates (exact, Binder)",
                                     "hopping chain, windowed rates (exact, Binder)", "disc simulation (Binder)"],
                          "h_c": [full["h_c"], simp["h_c"], hop["h_c"], chains["granular"]["h_c"],
                                  chains["windowed"]["h_c"], disc["h_c"]],
-                         "h_c_se": [0.0, 0.0, 0.0, 0.0, chains["windowed"].get("h_c_se", np.nan),
-                                    _disc_h_c_se(dt)]})
+                         "h_c_se": [0.0, 0.0, 0.0, 0.0, win_se, disc_se]})
     out.table(crit, "fig3_critical.csv")
     fig = Figure(figsize=(5.8, 4.2), layout="constrained")
     ax = fig.subplots()
@@ -93,11 +95,14 @@ def _write_fig3(values, out, settings):
     ax.legend(loc="upper left")
     ax.set_title("asymmetry against slit height; dotted: critical heights")
     out.figure(fig, "fig3_eps_vs_h")
-    se = lambda r: f" +- {r.h_c_se:.4f}" if r.h_c_se > 0 else ""  # noqa: E731
+    se = lambda r: f" +- {r.h_c_se:.4f}" if r.h_c_se > 0 and np.isfinite(r.h_c) else ""  # noqa: E731
+    diff, diff_se = chains["windowed"]["h_c"] - disc["h_c"], math.hypot(win_se, disc_se)
+    gap = (f" Windowed chain minus discs: {diff:+.4f} +- {diff_se:.4f} ({abs(diff) / diff_se:.1f} of its errors)."
+           if np.isfinite(diff) and diff_se > 0 else "")
     return ("Critical heights: " + "; ".join(f"{r.source}: {r.h_c:.4f}{se(r)}" for r in crit.itertuples()) +
             " (errors: the windowed chain's from its rates' errors, the discs' from their Binder cumulants' "
-            "batch-means errors, both by resampling)" +
-            f". Disc runs: {int(dt.pair_collisions.sum())} pair collisions in {dt.cpu_time.sum():.1f} s CPU "
+            "batch-means errors, both by resampling)." + gap +
+            f" Disc runs: {int(dt.pair_collisions.sum())} pair collisions in {dt.cpu_time.sum():.1f} s CPU "
             f"(seed {disc['seed']}). The finite-N heights use the Binder cumulant crossing U* = {BINDER_LIMIT:.4f}.")
 
 
