@@ -45,8 +45,8 @@ def windowed(N=180, W=0.8, h=0.9, attempts=2500, t_max=20000.0, workers=2, seed=
     w = resolve({"windowed": {"attempts": attempts, "t_max": t_max, **more}})["windowed"]
     t0 = time.perf_counter()
     with executor(max_workers=workers) as pool:
-        tables, cpu, pairs = measure_rates(Context(executor=pool, progress=False), System(W=W), N, [h], w, seed)
-    return tables[h], time.perf_counter() - t0, cpu[h], pairs
+        m = measure_rates(Context(executor=pool, progress=False), System(W=W), N, [h], w, seed)
+    return m.tables[h], time.perf_counter() - t0, m.cpu_time[h], m.pair_collisions
 
 
 def main(argv=None):

@@ -9,6 +9,7 @@ import pytest
 
 from analysis.scene import resolve, validate
 from analysis.studies.windowed import ensemble_rates
+from reduced.models import TabulatedFlux
 
 
 def _blocks(F, N, n_blocks, rng):
@@ -73,9 +74,11 @@ def test_ensemble_focus_sets_the_replicas_per_height_and_each_table_gets_its_own
     w = resolve({"windowed": {"method": "ensemble", "ensemble_focus": focus, "ensemble_focus_replicas": 5}})["windowed"]
     assert ensemble_replicas(hs, w) == expected
     ctx = _Recorder(N)
-    tables, cpu, _ = _measure_ensemble(ctx, System(W=0.8), N, hs, w, 7, 1e-5, None)
+    m = _measure_ensemble(ctx, System(W=0.8), N, hs, w, 7, 1e-5, None)
+    tables = m.tables
     assert [sum(a[2] == h for a in ctx.args) for h in hs] == expected
-    assert [cpu[h] for h in hs] == expected
+    assert [m.cpu_time[h] for h in hs] == expected
+    assert [m.batches[h][0].shape for h in hs] == [(5 * r, N + 1) for r in expected]  # 5 blocks a replica
     # the first 2 replicas of height i are children 2 i + k (the plain layout of 2 per
     # height), a focus height's further ones have spawn key (i, k): more focus replicas
     # keep the ones already run
@@ -92,3 +95,43 @@ def test_ensemble_focus_sets_the_replicas_per_height_and_each_table_gets_its_own
 def test_ensemble_focus_must_be_a_range(focus):
     with pytest.raises(ValueError, match="ensemble_focus"):
         resolve({"windowed": {"ensemble_focus": focus}})
+
+
+def _correlated_batches(F, N, n_batches, rng, bin_width=8, spread=0.08):
+    """Synthetic ensemble batches (attempts, time) indexed by n_side whose rates share a
+    batch-to-batch fluctuation across each bin of ``bin_width`` occupations, as the
+    walkers of one bin share their past."""
+    n = np.arange(N + 1)
+    t = rng.uniform(0.5, 1.5, (n_batches, N + 1)) * 40.0
+    shared = np.exp(spread * rng.standard_normal((n_batches, N // bin_width + 1)))[:, n // bin_width]
+    return rng.poisson(F * shared * t) / 50.0, t / 50.0
+
+
+def test_the_jackknife_carries_the_correlation_between_neighbouring_rates():
+    """Over independent synthetic data sets the spread of the chain's <|eps|> is the
+    jackknife's error (calibrated within sampling error), while resampling each rate
+    alone underestimates it: the rates of one bin err together."""
+    from analysis.studies.crosscheck import static_statistics
+    from analysis.studies.windowed import batch_rates, jackknife, resampled, windowed_model
+
+    N = 40
+    x = np.arange(N + 1) / N
+    F = 2.0 * (N * x) ** 2 * np.exp(-3.0 * x ** 2)  # mu = 3: one state, <|eps|> set by the rates' slope
+
+    def mean_abs(table):
+        return static_statistics(windowed_model(table, N), False)[0]
+
+    rng = np.random.default_rng(11)
+    values, jk, single = [], [], []
+    for _ in range(60):
+        batches = _correlated_batches(F, N, 20, rng)
+        value, se = jackknife(batches, N, mean_abs)
+        table = batch_rates(*batches, N)
+        values.append(float(value))
+        jk.append(float(se))
+        single.append(np.std([mean_abs(resampled(table, rng)) for _ in range(30)], ddof=1))
+    spread = np.std(values, ddof=1)  # 60 data sets: known to ~9 %
+    assert 0.75 < np.mean(jk) / spread < 1.3
+    assert np.mean(single) / spread < 0.7
+    exact_value = static_statistics(TabulatedFlux(N, np.arange(1.0, N + 1), F[1:]), False)[0]
+    assert abs(np.mean(values) - exact_value) < 3 * spread / np.sqrt(len(values))

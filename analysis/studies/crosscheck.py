@@ -24,7 +24,7 @@ from reduced.models import TabulatedFlux
 from ..stages import stage
 from .disc_statistics import hydro_models, increment_ratio, measured_flux, window_chain_statistics
 from .discs import by_height, disc_settings, run_system
-from .windowed import resampled, windowed_model
+from .windowed import jackknife, resampled, windowed_model
 
 # model labels (crosscheck.csv's "model" column): "granular" names the granular rates and
 # "windowed" the windowed disc rates only
@@ -34,24 +34,32 @@ PAPER, GRANULAR, WINDOWED, SAME_RUN, LANGEVIN = (
 MODELS = (PAPER, GRANULAR, WINDOWED, SAME_RUN, LANGEVIN)
 
 
-def chain_statistics(model, folded):
-    """<|eps|>, the within-state std and tau_int of the exact stationary chain, each in
-    the discs' definition (|eps| when the runs sit in one state, else eps)."""
+def static_statistics(model, folded):
+    """<|eps|> and the within-state std of the exact stationary chain, each in the discs'
+    definition (|eps| when the runs sit in one state, else eps)."""
     m = exact.stationary_moments(model)
-    std = exact.well_moments(model, split="halves").std if folded else math.sqrt(m.second)
+    return m.mean_abs, exact.well_moments(model, split="halves").std if folded else math.sqrt(m.second)
+
+
+def chain_statistics(model, folded):
+    """<|eps|>, the within-state std and tau_int of the exact stationary chain."""
     tau = exact.integrated_autocorrelation_time(model, "abs_eps" if folded else "eps")
-    return m.mean_abs, std, tau
+    return *static_statistics(model, folded), tau
 
 
-_BOOTSTRAP = 200  # resamples of a measured rate table for the prediction's own error
+_BOOTSTRAP = 200  # resamples of a held windows' rate table for the prediction's own error
 
 
-def bootstrap_statistics(table, N, folded, seed):
-    """Standard errors of the windowed chain's <|eps|> and std from the errors of its
-    rates: each rate resampled lognormally with its relative standard error, the exact
-    chain solved again ``_BOOTSTRAP`` times (fixed seed)."""
+def prediction_errors(rates, h, N, folded, seed):
+    """Standard errors of the windowed chain's <|eps|> and std from what its rates were
+    measured with: from the ensemble a delete-one jackknife over its batches (which
+    carries the correlation between neighbouring rates); from held windows each rate
+    resampled lognormally with its relative standard error, the exact chain solved again
+    ``_BOOTSTRAP`` times (fixed seed)."""
+    if h in rates.get("batches", {}):
+        return jackknife(rates["batches"][h], N, lambda table: static_statistics(windowed_model(table, N), folded))[1]
     rng = np.random.default_rng(seed)
-    out = [chain_statistics(windowed_model(resampled(table, rng), N), folded)[:2] for _ in range(_BOOTSTRAP)]
+    out = [static_statistics(windowed_model(resampled(rates["tables"][h], rng), N), folded) for _ in range(_BOOTSTRAP)]
     return np.std(out, axis=0, ddof=1)
 
 
@@ -100,7 +108,8 @@ def _crosscheck(settings, deps, ctx):
                        meas["tau_abs"] if folded else meas["tau_eps"]),
             LANGEVIN: (fp_mean, fp_std, np.nan),
         }
-        rows += _rows(h, st, models, {WINDOWED: bootstrap_statistics(win, N, folded, [d["seed"], i])})
+        se = prediction_errors(deps["windowed_rates"], h, N, folded, [d["seed"], i])
+        rows += _rows(h, st, models, {WINDOWED: se})
     return pd.DataFrame(rows)
 
 

@@ -249,20 +249,21 @@ def windowed_predictions(settings, ctx, system, N, nA, nB):
     points = [(N, system)] + [(M, dataclasses.replace(system, W=M / nbar)) for M in ps["predict_N"]]
     rows = []
     for k, (M, sys_M) in enumerate(points):
-        tables, cpu, pairs = measure_rates(ctx, sys_M, M, [ps["h"]], w, [ps["seed"], 100 + k])
-        model = windowed_model(tables[ps["h"]], M)
+        m = measure_rates(ctx, sys_M, M, [ps["h"]], w, [ps["seed"], 100 + k])
+        cpu, pairs = m.cpu_time[ps["h"]], m.pair_collisions
+        model = windowed_model(m.tables[ps["h"]], M)
         if M == N:
             a, b = nA, nB
         else:
             e = stable_asymmetry(model)
             if e is None:
-                rows.append(dict(N=M, W=sys_M.W, nA=np.nan, nB=np.nan, log10_T=np.nan, cpu_time=cpu[ps["h"]],
+                rows.append(dict(N=M, W=sys_M.W, nA=np.nan, nB=np.nan, log10_T=np.nan, cpu_time=cpu,
                                  pair_collisions=pairs, note="the windowed chain is monostable here"))
                 continue
             b = int(round(M * (0.5 + e)))
             a = M - b
         rows.append(dict(N=M, W=sys_M.W, nA=a, nB=b, log10_T=exact.log_mfpt(model, a, b) / LN10,
-                         cpu_time=cpu[ps["h"]], pair_collisions=pairs, note=""))
+                         cpu_time=cpu, pair_collisions=pairs, note=""))
     return pd.DataFrame(rows)
 
 

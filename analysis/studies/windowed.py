@@ -39,6 +39,7 @@ too rarely to measure in any budget (F(1) ~ 1e-3 here), and the chain never visi
 states.
 """
 
+from dataclasses import dataclass, field
 import math
 
 import numpy as np
@@ -170,19 +171,30 @@ def pooled_rates(results, N, target):
     return pd.DataFrame(rows, columns=cols)
 
 
-def ensemble_rates(results, N):
-    """F(n_side) with its batch-means standard error from weighted-ensemble replicas:
-    every block of every replica is a batch; at n_left = n the left side emits with
+def ensemble_batches(results):
+    """(attempts, time), each of shape (batches, N + 1) indexed by n_side: every block of
+    every weighted-ensemble replica is a batch; at n_left = n the left side emits with
     N_side = n (a jump down), the right side with N_side = N - n (a jump up), so both
-    measure F(n_side) from the same walkers. ``attempts`` is the effective number
-    (F / F_err)^2 (the weighted counts are fractions of one walker's weight).
-    Occupations seen in fewer than ``_MIN_BATCHES`` blocks are left out (the chain's
-    model interpolates there)."""
-    n = np.arange(N + 1)
-    a = np.concatenate([r["blocks"][:, 2, :] + r["blocks"][:, 1, ::-1] for r in results])  # (batches, N + 1)
+    measure F(n_side) from the same walkers."""
+    a = np.concatenate([r["blocks"][:, 2, :] + r["blocks"][:, 1, ::-1] for r in results])
     t = np.concatenate([r["blocks"][:, 0, :] + r["blocks"][:, 0, ::-1] for r in results])
+    return a, t
+
+
+def ensemble_rates(results, N):
+    """F(n_side) with its batch-means standard error from weighted-ensemble replicas
+    (:func:`ensemble_batches`, :func:`batch_rates`)."""
+    return batch_rates(*ensemble_batches(results), N)
+
+
+def batch_rates(a, t, N):
+    """F(n_side) = attempts / time with its batch-means standard error, from the
+    ensemble's batches ``a``, ``t`` (shape (batches, N + 1)). ``attempts`` is the
+    effective number (F / F_err)^2 (the weighted counts are fractions of one walker's
+    weight). Occupations seen in fewer than ``_MIN_BATCHES`` batches are left out (the
+    chain's model interpolates there)."""
     rows = []
-    for k in n:
+    for k in range(N + 1):
         T, A = t[:, k].sum(), a[:, k].sum()
         if T <= 0.0 or A <= 0.0:
             continue
@@ -198,6 +210,19 @@ def ensemble_rates(results, N):
                          F_err_poisson=math.nan, batches=mk, edge_distance=math.nan))
     cols = ["N_side", "attempts", "time", "F", "F_err", "F_err_poisson", "batches", "edge_distance"]
     return pd.DataFrame(rows, columns=cols)
+
+
+def jackknife(batches, N, statistic):
+    """Delete-one jackknife of ``statistic(table)`` (a number or a tuple of numbers) over
+    the ensemble's batches: (its value on every batch, its standard error). Unlike the
+    per-rate errors it carries the correlation between the rates of neighbouring
+    occupations, which the walkers of one bin share with their past."""
+    a, t = batches
+    value = np.asarray(statistic(batch_rates(a, t, N)), float)
+    n = len(a)
+    left_out = np.array([statistic(batch_rates(np.delete(a, b, axis=0), np.delete(t, b, axis=0), N))
+                         for b in range(n)], float)
+    return value, np.sqrt((n - 1) / n * np.sum((left_out - left_out.mean(axis=0)) ** 2, axis=0))
 
 
 def resampled(table, rng):
@@ -228,11 +253,34 @@ def windowed_model(table, N):
     return TabulatedFlux(N, n, np.exp(lF))
 
 
+@dataclass(frozen=True)
+class MeasuredRates:
+    """Windowed rate tables of a sweep of heights.
+
+    Attributes
+    ----------
+    tables : dict
+        {h: DataFrame} of F(n_side) with its error (:func:`pooled_rates`,
+        :func:`batch_rates`).
+    cpu_time : dict
+        {h: CPU seconds of its runs}.
+    pair_collisions : int or None
+        Of every window (None for the ensemble, whose walkers share their past).
+    batches : dict
+        {h: (attempts, time)}, the ensemble's batches behind each table, each of shape
+        (batches, N + 1), for :func:`jackknife` errors; empty for windows.
+    """
+
+    tables: dict
+    cpu_time: dict
+    pair_collisions: object = None
+    batches: dict = field(default_factory=dict)
+
+
 def measure_rates(ctx, system, N, hs, w, seed, tc=1e-5, v_elastic=None):
-    """Windowed rate tables {h: table} of the N-disc box of ``system`` at each height,
-    every window (or ensemble replica) of every height one task of a single map on the
-    executor; ``w`` is a resolved [windowed] section. Returns (tables, CPU seconds per
-    height, pair collisions; None for the ensemble, whose walkers share their past)."""
+    """Windowed rate tables of the N-disc box of ``system`` at each height, every window
+    (or ensemble replica) of every height one task of a single map on the executor;
+    ``w`` is a resolved [windowed] section. Returns :class:`MeasuredRates`."""
     if w["method"] == "ensemble":
         return _measure_ensemble(ctx, system, N, hs, w, seed, tc, v_elastic)
     wins = windows(N, w["width"], w["margin"], w["n_min"])
@@ -246,7 +294,7 @@ def measure_rates(ctx, system, N, hs, w, seed, tc=1e-5, v_elastic=None):
         group = results[i * len(wins):(i + 1) * len(wins)]
         tables[h] = pooled_rates(group, N, w["attempts"])
         cpu[h] = float(sum(r["cpu_time"] for r in group))
-    return tables, cpu, int(sum(r["pair_collisions"] for r in results))
+    return MeasuredRates(tables, cpu, int(sum(r["pair_collisions"] for r in results)))
 
 
 def _measure_ensemble(ctx, system, N, hs, w, seed, tc, v_elastic):
@@ -255,12 +303,13 @@ def _measure_ensemble(ctx, system, N, hs, w, seed, tc, v_elastic):
              w["ensemble_bin_width"], w["ensemble_per_bin"], w["t_warmup"], w["ensemble_perturbation"], tc,
              v_elastic, s, ctx.cache) for h, group in zip(hs, seeds) for s in group]
     results = ctx.map(ensemble_run, args, desc="ensembles")
-    tables, cpu, start = {}, {}, np.cumsum([0] + [len(group) for group in seeds])
+    tables, cpu, batches, start = {}, {}, {}, np.cumsum([0] + [len(group) for group in seeds])
     for i, h in enumerate(hs):
         group = results[start[i]:start[i + 1]]
-        tables[h] = ensemble_rates(group, N)
+        batches[h] = ensemble_batches(group)
+        tables[h] = batch_rates(*batches[h], N)
         cpu[h] = float(sum(r["cpu_time"] for r in group))
-    return tables, cpu, None
+    return MeasuredRates(tables, cpu, None, batches)
 
 
 @stage("windowed_rates", reads=("system", "discs", "windowed"))
@@ -269,7 +318,7 @@ def _windowed_rates(settings, deps, ctx):
     d = disc_settings(settings)
     w = settings["windowed"]
     s = run_system(settings)
-    tables, cpu, pairs = measure_rates(ctx, s, d["N"], d["hs"], w, w["seed"], d["tc"], d["v_elastic"])
+    m = measure_rates(ctx, s, d["N"], d["hs"], w, w["seed"], d["tc"], d["v_elastic"])
     wins = windows(d["N"], w["width"], w["margin"], w["n_min"]) if w["method"] == "reflect" else []
-    return {"tables": tables, "cpu_time": cpu, "N": d["N"], "W": s.W, "seed": w["seed"], "method": w["method"],
-            "windows": wins, "pair_collisions": pairs}
+    return {"tables": m.tables, "cpu_time": m.cpu_time, "N": d["N"], "W": s.W, "seed": w["seed"],
+            "method": w["method"], "windows": wins, "pair_collisions": m.pair_collisions, "batches": m.batches}
