@@ -142,7 +142,7 @@ def write_movie(frames, box, path, *, eps=None, fps=12, dpi=90):
         t_all, e_all = (np.asarray(a) for a in eps)
         bx.plot(t_all, e_all, color="0.8", lw=0.6)
         (line,) = bx.plot([], [], color="C0", lw=0.9)
-        (dot,) = bx.plot([], [], "o", color="C3", ms=4, clip_on=False)  # the last frame's dot sits on the edge
+        (dot,) = bx.plot([], [], "o", color="C3", ms=4)
         bx.set_xlim(t_all[0], t_all[-1])
         bx.set_ylim(-0.5, 0.5)
         bx.axhline(0.0, color="0.5", lw=0.5)
@@ -153,6 +153,9 @@ def write_movie(frames, box, path, *, eps=None, fps=12, dpi=90):
     canvas = FigureCanvasAgg(fig)
     canvas.draw()  # lays the figure out once
     fig.set_layout_engine("none")
+    if bx is not None:
+        dot.set_clip_on(False)  # the last frame's dot sits on the right edge (after the layout: an empty
+        # unclipped line has no extent to lay out)
     for a in moving:
         a.set_animated(True)
     canvas.draw()
