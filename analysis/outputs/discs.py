@@ -100,8 +100,9 @@ def _write_fig3(values, out, settings):
     gap = (f" Windowed chain minus discs: {diff:+.4f} +- {diff_se:.4f} ({abs(diff) / diff_se:.1f} of its errors)."
            if np.isfinite(diff) and diff_se > 0 else "")
     return ("Critical heights: " + "; ".join(f"{r.source}: {r.h_c:.4f}{se(r)}" for r in crit.itertuples()) +
-            " (errors: the windowed chain's from its rates' errors, the discs' from their Binder cumulants' "
-            "batch-means errors, both by resampling)." + gap +
+            " (errors: the windowed chain's from its rates' errors, for the ensemble by a jackknife over its "
+            "batches, for held windows by resampling each rate; the discs' from their Binder cumulants' "
+            "batch-means errors, by resampling)." + gap +
             f" Disc runs: {int(dt.pair_collisions.sum())} pair collisions in {dt.cpu_time.sum():.1f} s CPU "
             f"(seed {disc['seed']}). The finite-N heights use the Binder cumulant crossing U* = {BINDER_LIMIT:.4f}.")
 
@@ -168,7 +169,8 @@ def _write_crosscheck(values, out, settings):
                      + (f"; tau_int(discs)/tau_int(chain) = {tau}" if tau else ""))
     heights = ", ".join(f"{h:g}" for h in df.h.unique())
     text = ("Differences disc - model in units of their standard error (the discs' batch means, and for the windowed "
-            "chain its own error from the errors of its rates, by resampling), at h = "
+            "chain its own error from the errors of its rates: for the ensemble a jackknife over its batches, "
+            "for held windows by resampling each rate), at h = "
             f"{heights}; one row per height and model in crosscheck.csv, and F(N_side) of every route in "
             "crosscheck_flux.csv:\n\n" + "\n".join(parts) + "\n\n"
             "The paper's rates carry the error of its column theory; the granular rates that of Navier-Stokes "
