@@ -31,7 +31,10 @@ held rates are biased where the free runs spend little time (docs/physics.md,
 'Predictive rates'). The ensemble replicas (``analysis.ensemble_tasks``,
 ``particles.ensemble``) run free walkers resampled in bins of n_left instead; every
 block of iterations of every replica is a batch of the error, and both sides at every
-occupation measure F(n_side) as above.
+occupation measure F(n_side) as above. What a chain predicts from the table gets its
+error from a delete-one jackknife over these batches (:func:`jackknife`), since the
+rates of one bin's occupations err together. ``ensemble_focus`` gives more replicas to
+the heights where a critical height is decided.
 
 Below the smallest measured n_side the flux continues as F ~ n_side^2, the dilute limit of
 every column theory (``reduced.models.TabulatedFlux``): a nearly empty compartment emits
