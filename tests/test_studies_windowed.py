@@ -78,7 +78,8 @@ def test_ensemble_focus_sets_the_replicas_per_height_and_each_table_gets_its_own
     tables = m.tables
     assert [sum(a[2] == h for a in ctx.args) for h in hs] == expected
     assert [m.cpu_time[h] for h in hs] == expected
-    assert [m.batches[h][0].shape for h in hs] == [(5 * r, N + 1) for r in expected]  # 5 blocks a replica
+    # 5 blocks a replica; from 5 replicas on, each replica is one batch
+    assert [m.batches[h][0].shape for h in hs] == [(r if r >= 5 else 5 * r, N + 1) for r in expected]
     # the first 2 replicas of height i are children 2 i + k (the plain layout of 2 per
     # height), a focus height's further ones have spawn key (i, k): more focus replicas
     # keep the ones already run

@@ -30,8 +30,8 @@ occupation, which a free run only passes through on excursions of a few time uni
 held rates are biased where the free runs spend little time (docs/physics.md,
 'Predictive rates'). The ensemble replicas (``analysis.ensemble_tasks``,
 ``particles.ensemble``) run free walkers resampled in bins of n_left instead; every
-block of iterations of every replica is a batch of the error, and both sides at every
-occupation measure F(n_side) as above. What a chain predicts from the table gets its
+block of iterations of every replica is a batch of the error (every replica, when there
+are enough of them), and both sides at every occupation measure F(n_side) as above. What a chain predicts from the table gets its
 error from a delete-one jackknife over these batches (:func:`jackknife`), since the
 rates of one bin's occupations err together. ``ensemble_focus`` gives more replicas to
 the heights where a critical height is decided.
@@ -58,7 +58,7 @@ from ..tasks import window_run
 from .discs import disc_settings, run_system
 
 _MIN_ATTEMPTS = 25  # a rate from fewer attempts (relative error > 20%) is interpolated instead
-_MIN_BATCHES = 5  # an ensemble rate seen in fewer blocks has no error worth the name: interpolated instead
+_MIN_BATCHES = 5  # an ensemble rate seen in fewer batches has no error worth the name: interpolated instead
 
 register_section("windowed", {
     "method": Field("str", "reflect", "how the runs reach every occupation: 'reflect' holds one run per window "
@@ -79,7 +79,7 @@ register_section("windowed", {
     "ensemble_bin_width": Field("int", 5, "ensemble: occupations of n_left per bin", lo=1),
     "ensemble_per_bin": Field("int", 4, "ensemble: walkers kept in every visited bin", lo=1),
     "ensemble_replicas": Field("int", 2, "ensemble: independent replicas per height (their blocks are the "
-                               "batches of the error)", lo=1, hi=1000),
+                               "batches of the error; from 5 replicas on, the replicas are)", lo=1, hi=1000),
     "ensemble_focus": Field("list", [], "ensemble: [h_lo, h_hi], the heights of [discs] hs in this range get "
                             "ensemble_focus_replicas replicas (where a critical height is decided); [] for none",
                             item=Field("float", lo=0.0), min_items=0),
@@ -175,13 +175,18 @@ def pooled_rates(results, N, target):
 
 
 def ensemble_batches(results):
-    """(attempts, time), each of shape (batches, N + 1) indexed by n_side: every block of
-    every weighted-ensemble replica is a batch; at n_left = n the left side emits with
-    N_side = n (a jump down), the right side with N_side = N - n (a jump up), so both
-    measure F(n_side) from the same walkers."""
-    a = np.concatenate([r["blocks"][:, 2, :] + r["blocks"][:, 1, ::-1] for r in results])
-    t = np.concatenate([r["blocks"][:, 0, :] + r["blocks"][:, 0, ::-1] for r in results])
-    return a, t
+    """(attempts, time), each of shape (batches, N + 1) indexed by n_side, from
+    weighted-ensemble replicas; at n_left = n the left side emits with N_side = n (a jump
+    down), the right side with N_side = N - n (a jump up), so both measure F(n_side)
+    from the same walkers. With at least ``_MIN_BATCHES`` replicas each replica is a
+    batch: the blocks of one replica share the lineages of its walkers (at fig3's
+    h = 0.75 the spread between 8 replicas is twice what their blocks suggest). With
+    fewer, every block of every replica is a batch."""
+    a = np.stack([r["blocks"][:, 2, :] + r["blocks"][:, 1, ::-1] for r in results])  # (replicas, blocks, N + 1)
+    t = np.stack([r["blocks"][:, 0, :] + r["blocks"][:, 0, ::-1] for r in results])
+    if len(results) >= _MIN_BATCHES:
+        return a.sum(axis=1), t.sum(axis=1)
+    return a.reshape(-1, a.shape[-1]), t.reshape(-1, t.shape[-1])
 
 
 def ensemble_rates(results, N):
