@@ -4,7 +4,7 @@ known: Markov chain trajectories (reduced.gillespie) dressed as disc-run results
 import numpy as np
 import pandas as pd
 
-from analysis.studies.disc_statistics import increment_ratio
+from analysis.studies.disc_statistics import eps_statistics, increment_ratio
 from reduced import exact, gillespie
 from reduced.models import SimplifiedFlux
 
@@ -34,3 +34,20 @@ def test_increment_ratio_of_markov_runs_is_the_exact_chains():
     assert np.all(se > 0)
     assert np.all(np.abs(R - ref) < 3 * se), (R, ref, se)
     assert ref[-1] < 0.9  # the lags reach where the drift pulls increments back
+
+
+def test_binder_cumulant_and_its_jackknife_error_on_runs_of_a_known_chain():
+    """At mu = 4 the chain's eps is far from Gaussian (U = 0.348): over 80 independent
+    pairs of runs the pooled Binder cumulant is unbiased against the exact one and its
+    jackknife error matches the spread (fixed seed)."""
+    m = SimplifiedFlux(60, 4.0)
+    tau = exact.integrated_autocorrelation_time(m, "eps")
+    t_end = 800 * tau  # half of it measured: 20 blocks of 20 tau
+    run = gillespie.simulate(m, t_end, tau / 4, n_replicas=160, rng=3, progress=False)
+    stats = [eps_statistics([{"t": run.t, "eps": run.eps[2 * k + j], "t_warmup": t_end / 2, "cpu_time": 0.0,
+                              "counts": {"pair": 0}} for j in range(2)]) for k in range(80)]
+    U = np.array([s["binder"] for s in stats])
+    se = np.array([s["binder_se"] for s in stats])
+    spread = U.std(ddof=1)  # known to 8 %
+    assert abs(U.mean() - exact.stationary_moments(m).binder) < 3 * spread / np.sqrt(U.size)
+    assert 0.8 < se.mean() / spread < 1.25

@@ -24,17 +24,15 @@ from reduced.flux import flux_table
 from reduced.models import TabulatedFlux
 
 
-
 def eps_statistics(runs):
     """Pooled statistics of eps after the warm-up, with batch-means standard errors."""
     eps = np.array([r["eps"][r["t"] >= r["t_warmup"]] for r in runs])
     n_b = max(4, min(20, eps.shape[1] // 10))
     mean_abs, se_abs = batch_means(eps, "mean_abs", n_batches=n_b)
     m2, se2 = batch_means(eps, "second_moment", n_batches=n_b)
-    blocks = np.array_split(eps, n_b, axis=1)
-    U = [1.0 - np.mean(b**4) / (3.0 * np.mean(b**2) ** 2) for b in blocks]
     e2 = np.mean(eps**2)
     binder = 1.0 - np.mean(eps**4) / (3.0 * e2 * e2)
+    binder_se = _binder_jackknife(np.array_split(eps, n_b, axis=1))
     a = np.abs(eps)
     folded = mean_abs > 3.0 * a.std()  # two separated states: fold them onto one
     within = batch_means(a if folded else eps, "well_std", n_batches=n_b)
@@ -45,11 +43,25 @@ def eps_statistics(runs):
     bm = np.array([b.mean() for b in np.array_split(obs, n_b, axis=1)])
     tau = (bm.var(ddof=1) / n_b) * obs.size * dt / (2.0 * obs.var())
     return dict(mean_abs=mean_abs, mean_abs_se=se_abs, second=m2, second_se=se2, binder=binder,
-                binder_se=float(np.std(U, ddof=1) / math.sqrt(n_b)), std_within=within[0],
+                binder_se=binder_se, std_within=within[0],
                 std_within_se=within[1], folded=bool(folded), samples=int(eps.size),
                 tau_int=float(tau), tau_int_rel_se=math.sqrt(2.0 / (n_b - 1)),
                 cpu_time=float(sum(r["cpu_time"] for r in runs)),
                 pair_collisions=int(sum(r["counts"]["pair"] for r in runs)))
+
+
+def _binder_jackknife(blocks):
+    """Standard error of the pooled Binder cumulant by a delete-one jackknife over
+    consecutive blocks of time (a block's own cumulant, from a few correlation times
+    of data, is biased, so the spread of the blocks' cumulants is not the error of the
+    pooled one)."""
+    size = np.array([b.size for b in blocks], float)
+    m2 = np.array([np.sum(b**2) for b in blocks])
+    m4 = np.array([np.sum(b**4) for b in blocks])
+    rest = size.sum() - size
+    U = 1.0 - ((m4.sum() - m4) / rest) / (3.0 * ((m2.sum() - m2) / rest) ** 2)
+    n = len(blocks)
+    return float(math.sqrt((n - 1) / n * np.sum((U - U.mean()) ** 2)))
 
 
 def measured_flux(runs, min_crossings=20):
