@@ -25,7 +25,8 @@ from reduced.models import TabulatedFlux
 
 
 def eps_statistics(runs):
-    """Pooled statistics of eps after the warm-up, with batch-means standard errors."""
+    """Pooled statistics of eps after the warm-up, with batch-means standard errors (the
+    Binder cumulant's by a jackknife over the same blocks)."""
     eps = np.array([r["eps"][r["t"] >= r["t_warmup"]] for r in runs])
     n_b = max(4, min(20, eps.shape[1] // 10))
     mean_abs, se_abs = batch_means(eps, "mean_abs", n_batches=n_b)
