@@ -197,17 +197,16 @@ def code_identity(module):
 # nowhere yet).
 
 def _process_start():
-    """When this process started (Linux: from /proc), and no later than this module's
-    import, whose time forked workers inherit with the modules their parent loaded."""
+    """When this process started (Linux: its start in clock ticks since boot, from
+    /proc), and no later than this module's import, whose time forked workers inherit
+    with the modules their parent loaded."""
     now = time.time()
     try:
         ticks = int(Path("/proc/self/stat").read_text().rpartition(")")[2].split()[19])
-        boot = next(int(line.split()[1]) for line in Path("/proc/stat").read_text().splitlines()
-                    if line.startswith("btime"))
-        start = min(now, boot + ticks / os.sysconf("SC_CLK_TCK"))
-    except (OSError, ValueError, IndexError, StopIteration):  # not Linux
+        start = now - (time.clock_gettime(time.CLOCK_BOOTTIME) - ticks / os.sysconf("SC_CLK_TCK"))
+    except (OSError, ValueError, IndexError, AttributeError):  # not Linux
         start = now
-    return start - 1.0  # the boot time is whole seconds and may be stepped: err towards "edited"
+    return min(start, now) - 0.02  # the start is known to a clock tick (10 ms): err towards "edited"
 
 
 _STARTED = _process_start()

@@ -239,12 +239,12 @@ def test_every_setting_a_stage_reads_is_declared_with_a_default():
 
 def test_the_process_start_is_read_before_the_first_line_ran():
     """On Linux the start comes from /proc (earlier than any line of the program, by the
-    one-second margin at least); elsewhere from the import, which is later."""
+    margin of a clock tick at least); elsewhere from the import, which is later."""
     t0 = time.time()
     out = subprocess.run([sys.executable, "-c", "import time; t = time.time(); import analysis.stages as s; "
                           "print(s._STARTED, t)"], capture_output=True, text=True, check=True).stdout.split()
     started, first = map(float, out)
-    assert t0 - 3.0 <= started <= first - (1.0 if sys.platform == "linux" else 0.0)
+    assert t0 - 0.5 <= started < first - (0.02 if sys.platform == "linux" else 0.0)
 
 
 def test_a_module_modified_after_the_process_started_is_found(tmp_path, monkeypatch):
