@@ -197,16 +197,15 @@ def code_identity(module):
 # nowhere yet).
 
 def _process_start():
-    """When this process started (Linux: its start in clock ticks since boot, from
-    /proc), and no later than this module's import, whose time forked workers inherit
-    with the modules their parent loaded."""
-    now = time.time()
-    try:
-        ticks = int(Path("/proc/self/stat").read_text().rpartition(")")[2].split()[19])
-        start = now - (time.clock_gettime(time.CLOCK_BOOTTIME) - ticks / os.sysconf("SC_CLK_TCK"))
-    except (OSError, ValueError, IndexError, AttributeError):  # not Linux
-        start = now
-    return min(start, now) - 0.02  # the start is known to a clock tick (10 ms): err towards "edited"
+    """When this process began to run the project's code: the import of ``reduced``
+    (which every first-party package imports first, or nearly) or of this module, the
+    earlier. Not the process's own start: a process that execs long after it was
+    forked (``bash -c 'pip install . && sanddemon run'`` execs the last command in the
+    shell's process) would see every file written in between as edited. Forked workers
+    inherit it with the modules their parent loaded."""
+    import reduced
+
+    return min(reduced._IMPORTED_AT, time.time()) - 0.02  # clock resolution: err towards "edited"
 
 
 _STARTED = _process_start()

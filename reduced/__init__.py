@@ -11,6 +11,10 @@ Chain models: ``gillespie``, ``langevin``, ``switching``, ``estimators``.
 Rare events: ``splitting``.
 """
 
-from .system import System
+import time
+
+_IMPORTED_AT = time.time()  # when this process began to run our code: analysis.stages caches nothing edited since
+
+from .system import System  # noqa: E402
 
 __all__ = ["System"]

@@ -237,14 +237,18 @@ def test_every_setting_a_stage_reads_is_declared_with_a_default():
 
 # -- code edited while a process runs ------------------------------------------------------
 
-def test_the_process_start_is_read_before_the_first_line_ran():
-    """On Linux the start comes from /proc (earlier than any line of the program, by the
-    margin of a clock tick at least); elsewhere from the import, which is later."""
-    t0 = time.time()
-    out = subprocess.run([sys.executable, "-c", "import time; t = time.time(); import analysis.stages as s; "
-                          "print(s._STARTED, t)"], capture_output=True, text=True, check=True).stdout.split()
-    started, first = map(float, out)
-    assert t0 - 0.5 <= started < first - (0.02 if sys.platform == "linux" else 0.0)
+def test_the_start_is_the_first_import_of_the_project_not_the_fork_of_the_process():
+    """The reference time is when the process began to run the project's code. A
+    process that the shell execs after a second's work (as ``bash -c 'pip install . &&
+    sanddemon run'`` does) has its /proc start a second earlier: files written in that
+    second must not count as edited."""
+    code = ("import time; t0 = time.time(); import reduced; t1 = time.time(); import analysis.stages as s; "
+            "print(t0, t1, s._STARTED)")
+    before = time.time()
+    out = subprocess.run(["bash", "-c", f"sleep 1; exec {sys.executable} -c '{code}'"], capture_output=True,
+                         text=True, check=True).stdout.split()
+    t0, t1, started = map(float, out)
+    assert before + 1.0 < t0 and t0 - 0.025 <= started <= t1 - 0.015
 
 
 def test_a_module_modified_after_the_process_started_is_found(tmp_path, monkeypatch):
