@@ -239,7 +239,8 @@ def _cacheable(module, what):
     edited = edited_since_start(module)
     if edited and tuple(edited) not in _WARNED:
         _WARNED.add(tuple(edited))
-        warnings.warn(f"{', '.join(edited)} changed after this process started: {what} is not cached, since "
+        names = ", ".join(edited[:3]) + (f" and {len(edited) - 3} more modules" if len(edited) > 3 else "")
+        warnings.warn(f"{names} changed after this process started: {what} is not cached, since "
                       "this process may run the code as it was; start a new process (or restart the workers) "
                       "to cache again", RuntimeWarning, stacklevel=3)
     return not edited
