@@ -43,6 +43,14 @@ WELL_WIDTHS = 30  # ... spanning +-30 linear-noise standard deviations
 THEORIES = ("chain", "diffusion")
 
 
+def jackknife_error(left_out):
+    """Delete-one jackknife standard error from a statistic's values with each batch
+    left out in turn (shape (n,) or (n, k): k statistics at once)."""
+    v = np.asarray(left_out, dtype=float)
+    n = v.shape[0]
+    return np.sqrt((n - 1) / n * np.sum((v - v.mean(axis=0)) ** 2, axis=0))
+
+
 def _per_block(name, x):
     if name == "well_std":
         return float(x.std())

@@ -47,3 +47,12 @@ def test_simulated_estimates_agree_with_their_exact_values():
 def test_unknown_estimator():
     with pytest.raises(ValueError, match="name"):
         exact_value(SimplifiedFlux(10, 5.0), "kurtosis")
+
+
+def test_the_jackknife_of_a_mean_is_its_standard_error():
+    """For the sample mean the delete-one jackknife gives exactly s / sqrt(n)."""
+    from reduced.estimators import jackknife_error
+
+    x = np.random.default_rng(2).standard_normal((25, 3))
+    left_out = (x.sum(axis=0) - x) / (len(x) - 1)
+    assert np.allclose(jackknife_error(left_out), x.std(axis=0, ddof=1) / np.sqrt(len(x)), rtol=1e-12)

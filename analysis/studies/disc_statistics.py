@@ -19,7 +19,7 @@ import pandas as pd
 
 from reduced import exact
 from reduced.exact.critical import BINDER_LIMIT
-from reduced.estimators import batch_means
+from reduced.estimators import batch_means, jackknife_error
 from reduced.flux import flux_table
 from reduced.models import TabulatedFlux
 
@@ -60,9 +60,7 @@ def _binder_jackknife(blocks):
     m2 = np.array([np.sum(b**2) for b in blocks])
     m4 = np.array([np.sum(b**4) for b in blocks])
     rest = size.sum() - size
-    U = 1.0 - ((m4.sum() - m4) / rest) / (3.0 * ((m2.sum() - m2) / rest) ** 2)
-    n = len(blocks)
-    return float(math.sqrt((n - 1) / n * np.sum((U - U.mean()) ** 2)))
+    return float(jackknife_error(1.0 - ((m4.sum() - m4) / rest) / (3.0 * ((m2.sum() - m2) / rest) ** 2)))
 
 
 def measured_flux(runs, min_crossings=20):

@@ -48,6 +48,7 @@ import math
 import numpy as np
 import pandas as pd
 
+from reduced.estimators import jackknife_error
 from reduced.models import TabulatedFlux
 
 from ..ensemble_tasks import ensemble_run
@@ -227,10 +228,8 @@ def jackknife(batches, N, statistic):
     occupations, which the walkers of one bin share with their past."""
     a, t = batches
     value = np.asarray(statistic(batch_rates(a, t, N)), float)
-    n = len(a)
-    left_out = np.array([statistic(batch_rates(np.delete(a, b, axis=0), np.delete(t, b, axis=0), N))
-                         for b in range(n)], float)
-    return value, np.sqrt((n - 1) / n * np.sum((left_out - left_out.mean(axis=0)) ** 2, axis=0))
+    left_out = [statistic(batch_rates(np.delete(a, b, axis=0), np.delete(t, b, axis=0), N)) for b in range(len(a))]
+    return value, jackknife_error(left_out)
 
 
 def resampled(table, rng):
