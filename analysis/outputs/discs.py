@@ -102,14 +102,14 @@ def _write_fig3(values, out, settings):
     return ("Critical heights: " + "; ".join(f"{r.source}: {r.h_c:.4f}{se(r)}" for r in crit.itertuples()) +
             " (errors: the windowed chain's from its rates' errors, for the ensemble by a jackknife over its "
             "batches, for held windows by resampling each rate; the discs' from their Binder cumulants' "
-            "batch-means errors, by resampling)." + gap +
+            "jackknife errors over blocks of time, by resampling)." + gap +
             f" Disc runs: {int(dt.pair_collisions.sum())} pair collisions in {dt.cpu_time.sum():.1f} s CPU "
             f"(seed {disc['seed']}). The finite-N heights use the Binder cumulant crossing U* = {BINDER_LIMIT:.4f}.")
 
 
 def _disc_h_c_se(dt, resamples=200):
     """Standard error of the discs' Binder critical height: their cumulants resampled
-    as Gaussians with their batch-means errors (fixed seed), the crossing found again."""
+    as Gaussians with their jackknife errors (fixed seed), the crossing found again."""
     if len(dt) < 2:
         return float("nan")
     rng = np.random.default_rng(7)
