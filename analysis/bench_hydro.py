@@ -8,9 +8,9 @@ import time
 import numpy as np
 
 from reduced import System
-from reduced.bifurcation import bifurcation_diagram
-from reduced.flux import flux_table
-from reduced.hydro import solve_profile
+from reduced.theory.bifurcation import bifurcation_diagram
+from reduced.theory.flux import flux_table
+from reduced.theory.profile import solve_profile
 
 
 def timed(f, repeat):

@@ -1,9 +1,9 @@
-"""Benchmark of the splitting estimator (``reduced.splitting``): CPU time to reach a 10 %
+"""Benchmark of the splitting estimator (``reduced.rare``): CPU time to reach a 10 %
 relative error of the mean first-passage time of the chain at MFPTs of about 1e6, 1e12
 and 1e20 (target: under a minute for 1e20 on one core).
 
 Run ``python -m analysis.bench_rare [--quick] [--rel-error 0.1]``. Each case is the
-simplified model at mu = 6 with the N whose exact MFPT (``reduced.exact.mfpt``) is
+simplified model at mu = 6 with the N whose exact MFPT (``reduced.chain.exact.mfpt``) is
 nearest the target; forward flux sampling runs on one numba thread with
 ``n_trials="auto"`` and stops at the first replica count whose jackknife relative error
 is below the target (a sequential stop; the table also shows the actual error against
@@ -20,10 +20,11 @@ import time
 import numba
 import numpy as np
 
-from reduced import exact, gillespie, splitting
-from reduced.models import SimplifiedFlux
-from reduced.switching import stable_asymmetry
-from reduced.system import nearest_count
+from reduced import rare as splitting
+from reduced.chain import exact, gillespie
+from reduced.chain.exact.asymptotics import stable_asymmetry
+from reduced.core.system import nearest_count
+from reduced.theory.models import SimplifiedFlux
 
 MU = 6.0
 TARGETS = (6, 12, 20)

@@ -16,11 +16,9 @@ the relative error reached (batch means) and how far from a window's edge the ra
 import argparse
 import time
 
-import numpy as np
-
 from reduced import System
-from reduced.granular import solve_granular_profile, time_flux_table
-from reduced.hydro import solve_profile
+from reduced.theory.granular import solve_granular_profile, time_flux_table
+from reduced.theory.profile import solve_profile
 
 from .bench_hydro import timed
 
@@ -58,7 +56,7 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="a small windowed table (N = 60, fewer attempts)")
     args = ap.parse_args(argv)
     rows, table_s = granular(5 if args.quick else 20)
-    print("granular theory (reduced.granular) against the paper's theory (reduced.hydro), median and best of runs:")
+    print("granular theory (reduced.theory.granular) against the paper's theory (reduced.theory.profile), median and best of runs:")
     for nbar, (pm, pb), (gm, gb) in rows:
         print(f"  Nbar = {nbar:5.0f}: paper {1e3 * pm:6.2f} ms (best {1e3 * pb:.2f}), granular {1e3 * gm:6.2f} ms "
               f"(best {1e3 * gb:.2f}): ratio of medians {gm / pm:.2f}")

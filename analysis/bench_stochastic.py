@@ -5,7 +5,7 @@ Run ``python -m analysis.bench_stochastic [--quick]``. Throughputs are per core 
 numba thread, one replica, best of 3 runs, process CPU time) and for the whole machine
 (all threads, several replicas, wall time); the sdeint rates are single runs;
 first-call times (compilation, or loading numba's cache) are reported separately.
-The exact values of the error tables come from ``reduced.exact`` (the chain's, and the
+The exact values of the error tables come from ``reduced.chain.exact`` (the chain's, and the
 diffusion's Fokker-Planck ones) through ``analysis.work_precision``.
 """
 
@@ -15,10 +15,10 @@ import time
 import numba
 import numpy as np
 
-from reduced import gillespie, langevin
+from reduced.chain import gillespie, langevin
 from reduced.compartments import compartments
-from reduced.compartments.simulate import simulate as simulate_k
-from reduced.models import SimplifiedFlux
+from reduced.compartments.gillespie import simulate as simulate_k
+from reduced.theory.models import SimplifiedFlux
 
 from .work_precision import error_vs_time
 
@@ -60,7 +60,7 @@ def throughput(quick):
     r = gillespie.simulate(m, t_ssa / k, 10.0, n_replicas=4 * k, rng=2, progress=False)
     out["ssa_all"] = r.events.sum() / r.wall_time
 
-    # K = 5 compartments in a row, N = 1000 (reduced.compartments.simulate), mu = 10:
+    # K = 5 compartments in a row, N = 1000 (reduced.compartments.gillespie), mu = 10:
     # between the saddle-node (8.6) and the uniform state's instability (25), from the
     # uniform state (~2e5 events per time unit)
     c5 = compartments(5, SimplifiedFlux(1000, 10.0))
@@ -97,6 +97,7 @@ def _sdeint_lean(n_steps, dt=1e-4):
     """sdeint.itoEuler with the leanest drift and noise (the paper's g in plain math,
     no model object): the fairest baseline for the ratio."""
     import math
+
     import sdeint
 
     g = lambda x: x * x * math.exp(-MU * x * x)

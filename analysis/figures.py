@@ -9,8 +9,8 @@ return matplotlib Figures (no pyplot state).
   unstable ones dashed, with the critical heights.
 """
 
-import numpy as np
 from matplotlib.figure import Figure
+import numpy as np
 
 
 def profiles_figure(full, const, *, title="", simulation=None, granular=None):
@@ -36,7 +36,7 @@ def profiles_figure(full, const, *, title="", simulation=None, granular=None):
 
 def bifurcation_figure(full, simplified, leading_order, critical, *, title=""):
     """eps against h. ``full``, ``simplified``: tables of
-    :func:`reduced.bifurcation.bifurcation_diagram`; ``leading_order``: table h, eps of
+    :func:`reduced.theory.bifurcation.bifurcation_diagram`; ``leading_order``: table h, eps of
     sqrt(3(mu-4)/16); ``critical``: {theory: h_c}."""
     fig = Figure(figsize=(5.5, 4.0), layout="constrained")
     ax = fig.subplots()

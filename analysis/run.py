@@ -6,10 +6,9 @@ import time
 
 import matplotlib
 
-from reduced import validation
+from reduced.core import validation
 
-from . import scene as scene_mod
-from . import outputs, studies  # noqa: F401  (register outputs and stages)
+from . import outputs, scene as scene_mod, studies  # noqa: F401  (register outputs and stages)
 from .executors import executor
 from .report import OutputFolder, report_text
 from .stages import OUTPUTS, STAGES, Context, plan, run_stages, writable

@@ -29,8 +29,8 @@ import ast
 from dataclasses import dataclass, field
 from functools import lru_cache
 import hashlib
-import importlib.util
 from importlib import metadata
+import importlib.util
 import os
 from pathlib import Path
 import pickle
@@ -38,7 +38,7 @@ import tempfile
 import time
 import warnings
 
-from reduced.cache import cache_dir, make_key
+from reduced.core.cache import cache_dir, make_key
 
 FIRST_PARTY = ("reduced", "particles", "analysis")
 _MAGIC = b"sanddemon-pickle-v1\n"
@@ -205,7 +205,7 @@ def _process_start():
     inherit it with the modules their parent loaded."""
     import reduced
 
-    return min(reduced._IMPORTED_AT, time.time()) - 0.02  # clock resolution: err towards "edited"
+    return min(reduced.IMPORTED_AT, time.time()) - 0.02  # clock resolution: err towards "edited"
 
 
 _STARTED = _process_start()

@@ -1,6 +1,6 @@
 """Error against run time: every method on every estimator, as a tidy table.
 
-For a flux model, an estimator (``reduced.estimators``) and a list of methods with their
+For a flux model, an estimator (``reduced.core.estimators``) and a list of methods with their
 budgets, each run gives one row: the CPU time, the estimate, its batch-means standard
 error, the exact value of the method's own model (chain for Gillespie, diffusion for the
 Langevin integrators), the error against it (numerical bias plus sampling) and against
@@ -11,9 +11,10 @@ one integrator give the Langevin bias against dt.
 import numpy as np
 import pandas as pd
 
-from reduced import gillespie, langevin
-from reduced.estimators import batch_means, exact_value, mfpt_estimate
-from reduced.switching import hysteresis_threshold
+from reduced.chain import gillespie, langevin
+from reduced.chain.exact.asymptotics import hysteresis_threshold
+from reduced.chain.exact.reference import exact_value
+from reduced.core.estimators import batch_means, mfpt_estimate
 
 COLUMNS = ["estimator", "method", "dt", "t_end", "n_replicas", "cpu_time", "estimate", "se",
            "exact_own", "error_own", "exact_chain", "error_chain", "z", "seed"]
@@ -35,7 +36,7 @@ def error_vs_time(model, estimator, runs, *, dt_sample, seed=0, n_replicas=2, ep
     ----------
     model : flux model
     estimator : str
-        One of ``reduced.estimators.ESTIMATORS``.
+        One of ``reduced.core.estimators.ESTIMATORS``.
     runs : list of (method, dt, t_end)
         ``method`` as in ``gillespie.simulate`` ("ssa", "tau-leap") or
         ``langevin.simulate`` ("em", "weak2", "sdeint-euler", ...); ``dt`` None for

@@ -23,13 +23,13 @@ The numba kernels live in private modules: ``_events.py`` (exact event times),
 column. The slit convention (a centre changes compartment exactly when |z - h| < S/2,
 so ``S_eff = system.S``) is spelled out in ``simulation.py``.
 
-It imports ``reduced.system`` and ``reduced.validation`` and nothing else from
+It imports ``reduced.core.system`` and ``reduced.core.validation`` and nothing else from
 ``reduced``.
 """
 
 from ._checkpoint import CheckpointError
+from .dynamics import ParticleDynamics
 from .profile_case import paper_profile_case
 from .simulation import MODES, Simulation
-from .splitting import ParticleDynamics
 
 __all__ = ["Simulation", "MODES", "CheckpointError", "ParticleDynamics", "paper_profile_case"]

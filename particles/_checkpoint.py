@@ -35,8 +35,8 @@ import os
 
 import numpy as np
 
-from reduced.system import System
-from reduced.validation import memory_limit
+from reduced.core.system import System
+from reduced.core.validation import memory_limit
 
 from . import _layout as L
 from ._state import FIELDS, FLOAT_FIELDS, dividers_of, shapes, state_type, tree_width

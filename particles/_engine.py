@@ -45,19 +45,74 @@ than the arithmetic they skipped.
 
 import math
 
-import numpy as np
 from numba import njit
 from numba.extending import overload
+import numpy as np
 
 from ._events import INF, fall_time, line_time, pair_time, rise_time
-from ._layout import (C_CUT, C_ENTRY, C_GRAZE, C_REFLECT, C_STALE, C_TC, CH, CHECK,
-                      COLL_LOSS, CW, DTS, DZP, E, EDGE_IMPULSE, EV_CELL, EV_CROSS,
-                      EV_DIVIDER, EV_EDGE, EV_EXIT, EV_FLOOR, EV_PAIR, EV_WALL, FACE_HI,
-                      FACE_LO, FILL, FLOOR_ENERGY, FLOOR_IMPULSE, G, LAST_I, LAST_J,
-                      LAST_KIND, LINE_HI, LINE_LO, LINK_HI, LINK_LO, M, MAX_OVERLAP, NCOMP,
-                      NPROF, NX, NZ, PAIRS, PERIOD, PROF_SAMPLES, R, SAMPLE_K, SLIT_H,
-                      SLIT_HALF, SLIT_IMPULSE_X, STATIC, T, TC, VB, VEL, VIOLATIONS,
-                      WALL_IMPULSE_X, WIN_HI, WIN_LO, X0, XHI, XLO)
+from ._layout import (
+    C_CUT,
+    C_ENTRY,
+    C_GRAZE,
+    C_REFLECT,
+    C_STALE,
+    C_TC,
+    CH,
+    CHECK,
+    COLL_LOSS,
+    CW,
+    DTS,
+    DZP,
+    EDGE_IMPULSE,
+    EV_CELL,
+    EV_CROSS,
+    EV_DIVIDER,
+    EV_EDGE,
+    EV_EXIT,
+    EV_FLOOR,
+    EV_PAIR,
+    EV_WALL,
+    FACE_HI,
+    FACE_LO,
+    FILL,
+    FLOOR_ENERGY,
+    FLOOR_IMPULSE,
+    LAST_I,
+    LAST_J,
+    LAST_KIND,
+    LINE_HI,
+    LINE_LO,
+    LINK_HI,
+    LINK_LO,
+    MAX_OVERLAP,
+    NCOMP,
+    NPROF,
+    NX,
+    NZ,
+    PAIRS,
+    PERIOD,
+    PROF_SAMPLES,
+    SAMPLE_K,
+    SLIT_H,
+    SLIT_HALF,
+    SLIT_IMPULSE_X,
+    STATIC,
+    TC,
+    VB,
+    VEL,
+    VIOLATIONS,
+    WALL_IMPULSE_X,
+    WIN_HI,
+    WIN_LO,
+    X0,
+    XHI,
+    XLO,
+    E,
+    G,
+    M,
+    R,
+    T,
+)
 from ._state import RingState
 
 _FAST = dict(cache=True, error_model="numpy", _nrt=False)

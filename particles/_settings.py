@@ -1,5 +1,5 @@
 """The settings of a :class:`particles.Simulation`: every argument validated (with
-``reduced.validation``) and every default resolved, before anything is allocated.
+``reduced.core.validation``) and every default resolved, before anything is allocated.
 
 The resolved settings are a JSON-able dict (``Simulation.info``, the checkpoint's
 ``meta``); :func:`parameters_of` turns them into the engine's fixed arrays, and
@@ -7,7 +7,7 @@ The resolved settings are a JSON-able dict (``Simulation.info``, the checkpoint'
 defaults of the cell grid only set how the engine books its neighbours (the top row is
 open upwards; results do not depend on the grid), so they follow a rough temperature
 scale of the gas, not the slit alone: a slit far above the gas does not make the grid
-grow. Settings whose arrays would exceed ``reduced.validation.check_memory`` are refused
+grow. Settings whose arrays would exceed ``reduced.core.validation.check_memory`` are refused
 with the parameters named.
 """
 
@@ -16,9 +16,19 @@ import os
 
 import numpy as np
 
-from reduced.system import System
-from reduced.validation import (array, check_memory, check_work, choice, flag, instance,
-                                integer, integer_array, nonnegative, positive)
+from reduced.core.system import System
+from reduced.core.validation import (
+    array,
+    check_memory,
+    check_work,
+    choice,
+    flag,
+    instance,
+    integer,
+    integer_array,
+    nonnegative,
+    positive,
+)
 
 from ._state import bytes_needed, grid_cells, pair_bytes, parameters
 

@@ -1,5 +1,5 @@
 """The event-driven disc simulation as the dynamics of a weighted ensemble in n_left
-(``reduced.ensemble``): the stationary distribution of eps and the emission rates at
+(``reduced.rare.weighted_ensemble``): the stationary distribution of eps and the emission rates at
 every occupation, the barrier and the tails included, without holding the discs in a
 window.
 
@@ -8,16 +8,15 @@ runs it freely for ``tau`` and reads its occupation times and slit crossings (th
 side emits at n_left = N_side, a jump n_left -> n_left - 1; the right side at
 N_side = N - n_left, a jump up). A split copies the simulation and kicks the copy's
 velocities by a relative ``perturbation`` (rescaled to the same kinetic energy, as in
-forward flux sampling, ``particles.splitting``): the dynamics is deterministic, so an
+forward flux sampling, ``particles.dynamics``): the dynamics is deterministic, so an
 unperturbed copy would repeat its original, and a kick of 1e-9 grows to O(1) within
 about one time unit while changing the physics less than the rounding of a few
 collisions.
 """
 
-import numpy as np
 
-from reduced.ensemble import run_ensemble
-from reduced.validation import instance, nonnegative
+from reduced.core.validation import instance, nonnegative
+from reduced.rare.weighted_ensemble import run_ensemble
 
 from ._settings import generator
 from .simulation import Simulation
@@ -50,9 +49,8 @@ class DiscWalker:
         sim = self.sim
         sim.reset_averages()
         sim.run(t=tau, progress=False)
-        s = sim._s
-        crossed = s.crossed[0]
-        return s.occ_time[0].copy(), crossed[1][::-1].astype(float), crossed[0].astype(float)
+        occ_time, crossed = sim.slit_books()
+        return occ_time, crossed[1][::-1].astype(float), crossed[0].astype(float)
 
     def branch(self, rng):
         twin = self.sim.copy()
@@ -85,7 +83,7 @@ def weighted_ensemble(simulation, *, tau=1.0, iterations=2000, burn=200, bin_wid
 
     Returns
     -------
-    reduced.ensemble.EnsembleResult
+    reduced.rare.weighted_ensemble.EnsembleResult
         Weighted occupation times and jumps at every n_left; ``probability`` is the
         stationary distribution of n_left, ``rates()`` the emission rates
         (``F_down`` at n_left = n is the left side's F(N_side = n), ``F_up`` the right

@@ -1,7 +1,7 @@
 """The paper's profile case (Eggers 1999, Fig. 2): N = 320 discs in one column of width
 1.6, r = 0.01, e = 0.95, v_b = 0.149, g = m = 1 (Nbar = 200)."""
 
-from reduced.system import System
+from reduced.core.system import System
 
 from .simulation import Simulation
 

@@ -75,14 +75,12 @@ import time
 import numpy as np
 import pandas as pd
 
-from reduced.system import System
-from reduced.validation import check_work, flag, instance, integer, nonnegative, positive
+from reduced.core.system import System
+from reduced.core.validation import check_work, flag, instance, integer, nonnegative, positive
 
-from . import _checkpoint, _engine, _tables
-from . import _layout as L
+from . import _checkpoint, _engine, _layout as L, _tables
 from ._checkpoint import CheckpointError
-from ._settings import (MODES, generator, heights_of, parameters_of, path_arg, settings,
-                        settings_of_file, window_of)
+from ._settings import MODES, generator, heights_of, parameters_of, path_arg, settings, settings_of_file, window_of
 from ._state import allocate
 
 _EPS_BUFFER = 1 << 12  # samples the kernel records before it returns to be drained
@@ -165,7 +163,7 @@ class Simulation:
     ------
     ValueError
         For any invalid argument (the message names it), and for settings whose arrays
-        would exceed the memory limit of ``reduced.validation.check_memory``.
+        would exceed the memory limit of ``reduced.core.validation.check_memory``.
     """
 
     def __init__(self, system, N, h, *, K=None, ring=False, mode=None, rng=None, tc=1e-5,
@@ -220,7 +218,7 @@ class Simulation:
         return int(c[:L.C_TC].sum() + c[L.C_REFLECT])
 
     def _check_cost(self, events, what):
-        """Refuse work beyond ``reduced.validation.check_work``; test modes cost O(N)
+        """Refuse work beyond ``reduced.core.validation.check_work``; test modes cost O(N)
         (check=1) or O(N^2) (check=2) per event."""
         per = {0: 1.0, 1: float(self.N), 2: float(self.N) ** 2}[self._meta["check"]]
         check_work(events * per, what)
@@ -244,7 +242,7 @@ class Simulation:
         ist = self._s.ist
         return int(ist[L.LAST_KIND]), int(ist[L.LAST_I]), int(ist[L.LAST_J])
 
-    def _events_per_time(self):
+    def events_per_time(self):
         """An estimate of events per unit time, to refuse absurd runs before they start:
         the rate measured so far, or, before any, the cell crossings, floor and wall
         hits of discs at the rms speed of the mean energy per disc (cell crossings
@@ -309,7 +307,7 @@ class Simulation:
         ------
         ValueError
             For invalid arguments, a run that cannot end (collisions with one disc) or
-            one beyond ``reduced.validation.check_work``.
+            one beyond ``reduced.core.validation.check_work``.
         RuntimeError
             If simulated time stops advancing (an inelastic collapse: with a static
             floor and e < 1 the gas can freeze into infinitely many collisions).
@@ -350,7 +348,7 @@ class Simulation:
             if t is not None:
                 raise ValueError(f"t = {t} takes the simulated time beyond the float range")
         elif collisions is None:
-            self._check_cost(t * self._events_per_time(), "t (or until)")
+            self._check_cost(t * self.events_per_time(), "t (or until)")
         if bounds is False:
             return self
         target = _NO_TARGET if collisions is None else self.counts["pair"] + collisions
@@ -573,6 +571,13 @@ class Simulation:
         reset (exact, booked at every crossing): DataFrame compartment, N_k, time; rows
         with time > 0. Normalised per compartment, the time-averaged law of N_k."""
         return _tables.occupation_time(self._s)
+
+    def slit_books(self):
+        """The raw books of slit 0 since the last reset: (time the first compartment held
+        each number of discs, shape (N + 1,); the crossings through slit 0 by direction
+        and by the first compartment's occupation at the crossing, shape (2, N + 1)),
+        copies (the arrays behind :meth:`occupation_time` and :meth:`crossings`)."""
+        return self._s.occ_time[0].copy(), self._s.crossed[0].copy()
 
     @property
     def info(self):

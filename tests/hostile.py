@@ -7,7 +7,7 @@ valid baseline call with one parameter replaced by a drawn value (:func:`hostile
 and hand the call to :func:`meets_contract`.
 
 Hypothesis runs derandomized (a fixed sequence of examples) so the suite stays
-deterministic; the memory and work limits of ``reduced.validation`` are lowered for the
+deterministic; the memory and work limits of ``reduced.core.validation`` are lowered for the
 test process so that a value which implies an absurd run is refused in milliseconds
 rather than attempted.
 """
@@ -16,9 +16,8 @@ import dataclasses
 import math
 import signal
 
+from hypothesis import HealthCheck, settings, strategies as st
 import numpy as np
-from hypothesis import HealthCheck, settings
-from hypothesis import strategies as st
 
 # derandomized: the same examples every run; no example database on disk
 settings.register_profile("hostile", derandomize=True, database=None, deadline=None, max_examples=60,

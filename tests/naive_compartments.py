@@ -13,7 +13,7 @@ import math
 import numpy as np
 import scipy.linalg
 
-from reduced.models import FluxModel
+from reduced.theory.models import FluxModel
 
 
 @dataclass(frozen=True)

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from reduced import System
-from reduced.bifurcation import bifurcation_diagram, critical_height, eps_leading_order, simplified_root
-from reduced.flux import log_slit_flux, slit_flux
+from reduced.theory.bifurcation import bifurcation_diagram, critical_height, eps_leading_order, simplified_root
+from reduced.theory.flux import log_slit_flux, slit_flux
 
 NBAR = 225.0
 

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from reduced import System
-from reduced import cache as disk_cache
-from reduced.flux import flux_table
+from reduced.core import cache as disk_cache
+from reduced.theory.flux import flux_table
 
 NB = np.linspace(10.0, 40.0, 5)
 

@@ -4,21 +4,23 @@ samples of the same streams in bounded memory, and the runs start at the wall wh
 stable state is the wall."""
 
 import os
+from pathlib import Path
 import signal
 import subprocess
 import sys
 import time
 import tracemalloc
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from reduced import _replicas, exact, gillespie, langevin, recording, splitting
-from reduced.estimators import batch_means
-from reduced.models import SimplifiedFlux
-from reduced.splitting import dynamics as sdyn
-from reduced.system import count_at_least, count_at_most
+from reduced import rare as splitting
+from reduced.chain import exact, gillespie, langevin, replicas
+from reduced.core import recording
+from reduced.core.estimators import batch_means
+from reduced.core.system import count_at_least, count_at_most
+from reduced.rare import dynamics as sdyn
+from reduced.theory.models import SimplifiedFlux
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -37,8 +39,8 @@ def test_chunk_boundaries_change_no_number(monkeypatch):
     """Every kernel cut into chunks of a few events (down from 2**24) gives the numbers
     of the uncut run: the carried state is the whole state."""
     ref = _runs()
-    monkeypatch.setattr(_replicas, "CHUNK", 1)
-    monkeypatch.setattr(_replicas, "MIN_CHUNK", 7)  # odd: boundaries fall anywhere
+    monkeypatch.setattr(replicas, "CHUNK", 1)
+    monkeypatch.setattr(replicas, "MIN_CHUNK", 7)  # odd: boundaries fall anywhere
     cut = _runs()
     for i, (a, b) in enumerate(zip(ref, cut)):
         if a.eps is not None:
@@ -74,7 +76,7 @@ _SCRIPT = """
 import sys
 import numpy as np
 from reduced import gillespie, langevin, splitting
-from reduced.models import SimplifiedFlux
+from reduced.theory.models import SimplifiedFlux
 m = SimplifiedFlux(200, 6.0)
 kind = sys.argv[1]
 if kind == "ssa":

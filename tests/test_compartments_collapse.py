@@ -9,7 +9,7 @@ from scipy.integrate import quad
 
 from reduced.compartments import compartments, saddle_node_mu
 from reduced.compartments.collapse import bottleneck, cluster_lifetime, reduced_lifetime
-from reduced.models import SimplifiedFlux
+from reduced.theory.models import SimplifiedFlux
 
 
 @pytest.mark.parametrize("K", [3, 4, 5])

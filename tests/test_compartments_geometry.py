@@ -1,17 +1,33 @@
 """Geometry and flux of K compartments: slits, Laplacian, the product/generator case, and
 bad input refused with the parameter named (hostile inputs through tests/hostile.py)."""
 
+from hypothesis import given, settings
 import numpy as np
 import pytest
-from hypothesis import given, settings
 
 from reduced import System
-from reduced.flux import HydroFlux
-from reduced.models import SimplifiedFlux
-from reduced.compartments import (CompositionLattice, Compartments, Geometry, bifurcation_h, bifurcation_mu,
-                                  cluster_fraction_distribution, cluster_law, cluster_passage, compartments,
-                                  eigenvalues, flow, generator, jacobian, lattice_law, mfpt, saddle_node_mu,
-                                  stationary_law, stationary_states)
+from reduced.compartments import (
+    Compartments,
+    CompositionLattice,
+    Geometry,
+    bifurcation_h,
+    bifurcation_mu,
+    cluster_fraction_distribution,
+    cluster_law,
+    cluster_passage,
+    compartments,
+    eigenvalues,
+    flow,
+    generator,
+    jacobian,
+    lattice_law,
+    mfpt,
+    saddle_node_mu,
+    stationary_law,
+    stationary_states,
+)
+from reduced.theory.flux import HydroFlux
+from reduced.theory.models import SimplifiedFlux
 
 from . import naive_compartments as naive
 from .hostile import HOSTILE, hostile_values, meets_contract, small_limits

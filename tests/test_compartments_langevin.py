@@ -8,10 +8,10 @@ import math
 import numpy as np
 import pytest
 
-from reduced import langevin as two
+from reduced.chain import langevin as two
 from reduced.compartments import cluster_fraction_distribution, compartments
 from reduced.compartments.langevin import simulate, step_limit
-from reduced.models import SimplifiedFlux
+from reduced.theory.models import SimplifiedFlux
 
 from .hostile import meets_contract
 from .test_compartments_simulate import PairFlux
@@ -20,7 +20,7 @@ from .test_compartments_simulate import PairFlux
 @pytest.mark.parametrize("mu, eps0, n_grid, atol", [(6.0, [0.1, -0.2, 0.3], 2**14, 1e-3),
                                                     (14.0, [0.499, -0.499, 0.4991], 2**16, 1e-4)])
 def test_two_compartments_are_the_scalar_sde(mu, eps0, n_grid, atol):
-    """K = 2: N_0 = n_left = N (1/2 + eps) of reduced.langevin's EM on the same increments
+    """K = 2: N_0 = n_left = N (1/2 + eps) of reduced.chain.langevin's EM on the same increments
     (dW_0 = -dW: slit 0 carries discs out of compartment 0), reflections included. That
     module interpolates the noise b = sqrt(F_l + F_r) / N linearly, this one F (and takes
     the square root), so the paths differ by the tables' interpolation error, which
@@ -95,7 +95,7 @@ def test_histogram_record_counts_the_samples():
     """record="histogram" on the same stream: the histogram of the cluster fraction is
     np.histogram of the kept samples' max_k N_k / N, its pooled moments are theirs, and
     the run ends in the same compositions; edges given by the user count outliers."""
-    from reduced.recording import Histogram
+    from reduced.core.recording import Histogram
     c = compartments(3, SimplifiedFlux(300, 8.0))
     a = simulate(c, 50.0, 1e-4, 0.05, n_replicas=3, rng=4, progress=False)
     h = simulate(c, 50.0, 1e-4, 0.05, n_replicas=3, rng=4, record="histogram", progress=False)

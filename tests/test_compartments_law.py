@@ -1,7 +1,7 @@
 """The exact stationary law of K compartments, against independent references: brute-force
 enumeration of the compositions, the null vector of a dense generator built from the
 hopping rule (tests/naive_compartments.py), the two-compartment birth-death law of
-reduced.exact, a plain O(N^2) log-space convolution written here, and the balance
+reduced.chain.exact, a plain O(N^2) log-space convolution written here, and the balance
 pi Q = 0 with the sparse generator."""
 
 import math
@@ -10,11 +10,18 @@ import numpy as np
 import pytest
 from scipy.special import logsumexp
 
-from reduced import exact
-from reduced.models import SimplifiedFlux, TabulatedFlux
-from reduced.compartments import (cluster_fraction_distribution, cluster_law, compartments, generator, lattice_law,
-                                  stationary_law, time_stationary_law)
+from reduced.chain import exact
+from reduced.compartments import (
+    cluster_fraction_distribution,
+    cluster_law,
+    compartments,
+    generator,
+    lattice_law,
+    stationary_law,
+    time_stationary_law,
+)
 from reduced.compartments.lattice import CompositionLattice, lattice_log_pi
+from reduced.theory.models import SimplifiedFlux, TabulatedFlux
 
 from . import naive_compartments as naive
 

@@ -2,7 +2,7 @@
 per compartment (tests/naive_compartments.py), finite differences, the conservation of N
 along an ODE solution, closed forms (uniform instability at mu = K^2, the inertia count
 of unstable directions), saddle-nodes recomputed here by two other formulations, and the
-two-compartment bifurcation of reduced.bifurcation."""
+two-compartment bifurcation of reduced.theory.bifurcation."""
 
 import itertools
 import math
@@ -13,12 +13,21 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq, minimize_scalar
 
 from reduced import System
-from reduced.bifurcation import bifurcation_diagram
-from reduced.flux import flux_table
-from reduced.models import FluxModel, SimplifiedFlux
-from reduced.compartments import (Geometry, bifurcation_h, bifurcation_mu, compartments, eigenvalues, flow,
-                                  jacobian, saddle_node_mu, stationary_states)
+from reduced.compartments import (
+    Geometry,
+    bifurcation_h,
+    bifurcation_mu,
+    compartments,
+    eigenvalues,
+    flow,
+    jacobian,
+    saddle_node_mu,
+    stationary_states,
+)
 from reduced.compartments.meanfield import arrangements
+from reduced.theory.bifurcation import bifurcation_diagram
+from reduced.theory.flux import flux_table
+from reduced.theory.models import FluxModel, SimplifiedFlux
 
 from . import naive_compartments as naive
 

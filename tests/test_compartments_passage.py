@@ -1,4 +1,4 @@
-"""Exact mean first-passage times on the composition lattice, against reduced.exact's
+"""Exact mean first-passage times on the composition lattice, against reduced.chain.exact's
 birth-death sums (K = 2, up to 1e19), a dense linear solve of the backward equation
 built from the hopping rule (tests/naive_compartments.py), and the symmetries of the
 row and the ring."""
@@ -6,10 +6,10 @@ row and the ring."""
 import numpy as np
 import pytest
 
-from reduced import exact
-from reduced.models import SimplifiedFlux
+from reduced.chain import exact
 from reduced.compartments import cluster_passage, compartments, mfpt
 from reduced.compartments.lattice import CompositionLattice
+from reduced.theory.models import SimplifiedFlux
 
 from . import naive_compartments as naive
 

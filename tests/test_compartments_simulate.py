@@ -10,10 +10,10 @@ import textwrap
 import numpy as np
 import pytest
 
-from reduced import gillespie
+from reduced.chain import gillespie
 from reduced.compartments import cluster_fraction_distribution, compartments, lattice_law, stationary_law
-from reduced.compartments.simulate import ChainState, default_start, ramp, simulate
-from reduced.models import SimplifiedFlux
+from reduced.compartments.gillespie import ChainState, default_start, ramp, simulate
+from reduced.theory.models import SimplifiedFlux
 
 from .hostile import meets_contract
 
@@ -166,9 +166,9 @@ def test_interrupt_reaches_python(tmp_path):
     """Ctrl-C during a long run ends it with KeyboardInterrupt within a few seconds."""
     code = textwrap.dedent("""
         import os, signal, threading, time
-        from reduced.models import SimplifiedFlux
+        from reduced.theory.models import SimplifiedFlux
         from reduced.compartments import compartments
-        from reduced.compartments.simulate import simulate
+        from reduced.compartments.gillespie import simulate
         c = compartments(5, SimplifiedFlux(1000, 10.0))
         simulate(c, 1.0, 1.0, rng=0, progress=False)  # compile
         threading.Timer(1.0, lambda: os.kill(os.getpid(), signal.SIGINT)).start()

@@ -1,14 +1,14 @@
 """The cluster's hop from one end of a row to the other: direct SSA first passages and
-forward flux sampling (reduced.compartments.splitting) against the exact mean
+forward flux sampling (reduced.compartments.dynamics) against the exact mean
 first-passage time of the composition lattice."""
 
 import numpy as np
 import pytest
 
 from reduced.compartments import compartments, mfpt
-from reduced.compartments.splitting import CompartmentDynamics, cluster_start, order
-from reduced.models import SimplifiedFlux
-from reduced.splitting import direct_mfpt, splitting_mfpt
+from reduced.compartments.dynamics import CompartmentDynamics, cluster_start, order
+from reduced.rare import direct_mfpt, splitting_mfpt
+from reduced.theory.models import SimplifiedFlux
 
 
 @pytest.fixture(scope="module")

@@ -15,7 +15,7 @@ MODULES = sorted(
 
 
 def test_there_are_examples():
-    assert {"reduced.estimators", "reduced.granular", "particles"} <= set(MODULES)
+    assert {"reduced.core.estimators", "reduced.theory.granular", "particles"} <= set(MODULES)
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -1,4 +1,4 @@
-"""The weighted ensemble (reduced.ensemble) against exact stationary distributions:
+"""The weighted ensemble (reduced.rare.weighted_ensemble) against exact stationary distributions:
 a birth-death chain whose tails fall to 1e-9 (where a free run of the same cost never
 goes) and a chain with a hidden variable (the occupation alone not Markov), whose
 marginal is solved exactly; resampling conserves the weight of every bin."""
@@ -6,7 +6,7 @@ marginal is solved exactly; resampling conserves the weight of every bin."""
 import numpy as np
 import pytest
 
-from reduced.ensemble import _resample, run_ensemble
+from reduced.rare.weighted_ensemble import _resample, run_ensemble
 
 
 class ChainWalker:

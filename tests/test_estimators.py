@@ -2,8 +2,9 @@ import numpy as np
 import pytest
 
 from analysis.work_precision import error_vs_time
-from reduced.estimators import batch_means, exact_value, integrated_time
-from reduced.models import SimplifiedFlux
+from reduced.chain.exact.reference import exact_value
+from reduced.core.estimators import batch_means, integrated_time
+from reduced.theory.models import SimplifiedFlux
 
 
 def test_batch_means_error_is_honest_on_correlated_data():
@@ -51,7 +52,7 @@ def test_unknown_estimator():
 
 def test_the_jackknife_of_a_mean_is_its_standard_error():
     """For the sample mean the delete-one jackknife gives exactly s / sqrt(n)."""
-    from reduced.estimators import jackknife_error
+    from reduced.core.estimators import jackknife_error
 
     x = np.random.default_rng(2).standard_normal((25, 3))
     left_out = (x.sum(axis=0) - x) / (len(x) - 1)

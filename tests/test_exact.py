@@ -1,4 +1,4 @@
-"""Tests of reduced.exact, each against something independent of the code under test:
+"""Tests of reduced.chain.exact, each against something independent of the code under test:
 linear-algebra oracles (float64 and 60-digit decimal, tests/naive.py), an ODE
 integration of the Fokker-Planck double integral, closed forms derived by hand for the
 simplified model, and asymptotic relations between the different references."""
@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from reduced import exact as ex
-from reduced.models import SimplifiedFlux, FluxModel
+from reduced.chain import exact as ex
+from reduced.theory.models import FluxModel, SimplifiedFlux
 
 from . import naive
 
@@ -342,8 +342,8 @@ def test_fp_mfpt_large_N_follows_fp_barrier():
 
 def test_only_the_model_interface_is_used():
     # a tabulated copy of the simplified model (through its values at integer n) gives
-    # the same chain: nothing in reduced.exact's chain part knows the formula
-    from reduced.models import TabulatedFlux
+    # the same chain: nothing in reduced.chain.exact's chain part knows the formula
+    from reduced.theory.models import TabulatedFlux
     s = SimplifiedFlux(60, 7.0)
     n = np.arange(1, 61.0)
     tab = TabulatedFlux(60, n, np.exp(s.log_rate(n)))
@@ -358,20 +358,21 @@ def test_fp_quadrature_is_converged_at_large_N(N, mu, x0, y):
     # error control: finer panels and a wider relevance cutoff change nothing; without
     # the panel refinement the first case is off by 0.05 in log T (by 8 at N = 1e6)
     m = SimplifiedFlux(N, mu)
-    from reduced.exact import _quadrature as quad
-    d = quad._Diffusion(m)
+    from reduced.chain.exact import _quadrature as quad
+    d = quad.Diffusion(m)
     if y < x0:
         x0, y = -x0, -y
-    fine = quad._log_fp_mfpt_up(d, x0, y, max_dphi=2.0, cutoff=150.0)
+    fine = quad.log_fp_mfpt_up(d, x0, y, max_dphi=2.0, cutoff=150.0)
     assert ex.log_fp_mfpt(m, x0, y) == pytest.approx(fine, abs=1e-7)
-    assert quad._log_normalization(d) == pytest.approx(quad._log_normalization(d, 1.0, 200.0), abs=1e-9)
+    assert quad.log_normalization(d) == pytest.approx(quad.log_normalization(d, 1.0, 200.0), abs=1e-9)
 
 
 def test_integrated_autocorrelation_time_against_the_generator():
     """tau = int C(t) dt / C(0) from the dense generator: C(t) = f' P diag(pi) exp(Qt) f,
     integrated as -f' diag(pi) Q^+ f (pseudo-inverse on the mean-zero subspace)."""
     import scipy.linalg
-    from reduced.exact import integrated_autocorrelation_time
+
+    from reduced.chain.exact import integrated_autocorrelation_time
     for N, mu in ((12, 3.0), (20, 5.0), (25, 6.5)):
         m = SimplifiedFlux(N, mu)
         ld, lu = m.log_rates()
@@ -398,7 +399,8 @@ def test_increment_variance_ratio_against_expm_and_the_ehrenfest_chain():
     R = (1 - exp(-2 lam dt)) / (2 lam dt); and R -> 1 as dt -> 0 (the Dirichlet form of
     n is nu / 2), at a clustered mu too (a slow switching mode of large weight)."""
     import scipy.linalg
-    from reduced.models import TabulatedFlux
+
+    from reduced.theory.models import TabulatedFlux
     dts = np.array([0.01, 0.3, 2.0, 10.0])
     for N, mu in ((12, 3.0), (20, 6.0), (25, 9.0)):
         m = SimplifiedFlux(N, mu)
@@ -438,7 +440,8 @@ def test_autocorrelation_time_is_accurate_when_the_tails_are_far_below_rounding(
     used to dominate tau. Oracle: the same summation-by-parts formula in 80-digit decimal
     arithmetic from the exact rates."""
     from decimal import Decimal, localcontext
-    from reduced.exact import integrated_autocorrelation_time
+
+    from reduced.chain.exact import integrated_autocorrelation_time
     N, mu = 200, 2.0
     m = SimplifiedFlux(N, mu)
     with localcontext() as ctx:

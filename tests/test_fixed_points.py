@@ -8,10 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from reduced import exact as ex
-from reduced import gillespie
-from reduced.models import FluxModel, SimplifiedFlux
-from reduced.switching import stable_asymmetry
+from reduced.chain import exact as ex, gillespie
+from reduced.chain.exact.asymptotics import stable_asymmetry
+from reduced.theory.models import FluxModel, SimplifiedFlux
 
 
 def _gap(mu):

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from reduced import System
-from reduced import cache as disk_cache
-from reduced.flux import HydroFlux, flux_table, log_slit_flux, slit_flux
-from reduced.hydro import solve_profile
+from reduced.core import cache as disk_cache
+from reduced.theory.flux import HydroFlux, flux_table, log_slit_flux, slit_flux
+from reduced.theory.profile import solve_profile
 
 
 def _constant_T_flux(s, nbar_side, nbar, h):

@@ -5,10 +5,12 @@ import numpy as np
 import pytest
 from scipy import stats
 
+from reduced.chain import gillespie
+from reduced.core import _rng
+from reduced.core.switching import threshold_states
+from reduced.theory.models import FluxModel, SimplifiedFlux
+
 from . import naive
-from reduced import _rng, gillespie
-from reduced.models import FluxModel, SimplifiedFlux
-from reduced.switching import threshold_states
 
 
 def test_rng_matches_python_xoshiro256starstar():
@@ -101,7 +103,7 @@ def test_ssa_stationary_histogram_chi_square():
 def test_ssa_mfpt_against_exact_chain():
     m = SimplifiedFlux(30, 5.0)
     res = gillespie.simulate(m, 8000.0, 1.0, n_replicas=8, rng=5)
-    from reduced.switching import mean_first_passage_time, residence_times
+    from reduced.core.switching import mean_first_passage_time, residence_times
     est = mean_first_passage_time(residence_times(res.switching))
     n_lo, n_hi = threshold_states(30, res.switching.eps_in)
     exact = naive.mfpt(m, n_hi, n_lo)  # from the entry state to the other threshold
@@ -228,7 +230,7 @@ def test_extreme_sizes_finite_and_in_the_well():
     assert abs(b.mean() - pi[2]) < 3 * b.std(ddof=1) / np.sqrt(b.size)
     # N = 1e6 by tau-leaping: stays at the exact stable state within a few linear-noise
     # standard deviations (~5e-4)
-    from reduced.switching import stable_asymmetry
+    from reduced.chain.exact.asymptotics import stable_asymmetry
     big = SimplifiedFlux(10**6, 6.0)
     res = gillespie.simulate(big, 2e-3, 2e-5, n_replicas=2, rng=6, method="tau-leap")
     assert np.all(res.clipped == 0) and res.leaps.sum() > 0
@@ -239,8 +241,8 @@ def test_ssa_with_hydrodynamic_rates_samples_the_exact_chain():
     """The hopping model fed by the hydrodynamic flux (N = 36 discs, slit near the
     transition) against the exact stationary law of the same chain (dense generator)."""
     from reduced import System
-    from reduced.exact import mfpt
-    from reduced.flux import HydroFlux
+    from reduced.chain.exact import mfpt
+    from reduced.theory.flux import HydroFlux
     s = System(W=0.16)  # Nbar = 225 as in Fig. 3, with 36 discs
     m = HydroFlux(s, 36, 0.9)
     t_mix = 20 * mfpt(m, 18, 36)  # far beyond the slowest passage from the centre

@@ -10,9 +10,9 @@ import pytest
 from scipy.integrate import quad
 
 from reduced import System
-from reduced.hydro import solve_profile
-from reduced.granular import GranularProfileError, exobase_mass, solve_granular_profile
-from reduced.granular.transport import conductivity, cooling_rate, density_coefficient
+from reduced.theory.granular import GranularProfileError, exobase_mass, solve_granular_profile
+from reduced.theory.granular.transport import conductivity, cooling_rate, density_coefficient
+from reduced.theory.profile import solve_profile
 
 REF = Path(__file__).parent / "validation" / "column_profiles.csv"
 PAPER = dict(coefficients="paper", floor="maxwellian", walls=False, z_floor=0.0, top="infinity")

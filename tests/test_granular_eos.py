@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from reduced.granular.eos import compressibility, contact_value, pressure_factor
+from reduced.theory.granular.eos import compressibility, contact_value, pressure_factor
 
 # Reduced virial coefficients B_k / B_2^(k-1) of hard discs: B3 exact (4/3 - sqrt(3)/pi),
 # B4 exact, B5..B10 by Clisby and McCoy, J. Stat. Phys. 122, 15 (2006), Table 3.

@@ -1,12 +1,12 @@
 """Hostile inputs to the public granular entry points (contract of tests/hostile.py)."""
 
-import pytest
 from hypothesis import given
+import pytest
 
 from reduced import System
-from reduced.granular import GranularFlux, solve_granular_profile, solve_pair
-from reduced.granular.eos import contact_value, pressure_factor
-from reduced.granular.transport import conductivity, cooling_rate, density_coefficient
+from reduced.theory.granular import GranularFlux, solve_granular_profile, solve_pair
+from reduced.theory.granular.eos import contact_value, pressure_factor
+from reduced.theory.granular.transport import conductivity, cooling_rate, density_coefficient
 
 from .hostile import HOSTILE, hostile_values, meets_contract, small_limits
 

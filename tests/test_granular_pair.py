@@ -10,7 +10,7 @@ import pytest
 from scipy.integrate import quad
 
 from reduced import System
-from reduced.granular import (GranularFlux, slit_emission, solve_granular_profile, solve_pair)
+from reduced.theory.granular import GranularFlux, slit_emission, solve_granular_profile, solve_pair
 
 REF = Path(__file__).parent / "validation" / "pair_slit.csv"
 BOX = System(W=0.8)

@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 from reduced import System
-from reduced.bifurcation import bifurcation_diagram, critical_height
-from reduced.flux import HydroFlux, flux_table, slit_flux
-from reduced.granular import slit_emission, solve_granular_profile, solve_pair
-from reduced.hydro import solve_profile
+from reduced.theory.bifurcation import bifurcation_diagram, critical_height
+from reduced.theory.flux import HydroFlux, flux_table, slit_flux
+from reduced.theory.granular import slit_emission, solve_granular_profile, solve_pair
+from reduced.theory.profile import solve_profile
 
 S = System(W=0.8)  # the crosscheck's box: N = 180 discs, Nbar = 225 as in the paper's Fig. 3
 N = 180

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from reduced.granular import transport as tr
-from reduced.granular.eos import compressibility, contact_value
+from reduced.theory.granular import transport as tr
+from reduced.theory.granular.eos import compressibility, contact_value
 
 
 def test_elastic_dilute_limit():
@@ -74,10 +74,10 @@ def test_d_dimensional_reading_reproduces_gd99_at_d3(a, phi):
     chi = float(contact_value(phi))
     c, zeta, kappa, mu_dilute = _gd99_d3(phi, chi, a)
     assert tr._c(a, 3) == pytest.approx(c, rel=1e-13)
-    assert tr._zeta_star(phi, a, 3) == pytest.approx(zeta, rel=1e-13)
-    assert tr._kappa_star(phi, a, 3) == pytest.approx(kappa, rel=1e-12)
+    assert tr.zeta_star(phi, a, 3) == pytest.approx(zeta, rel=1e-13)
+    assert tr.kappa_star(phi, a, 3) == pytest.approx(kappa, rel=1e-12)
     if phi == 0.0:
-        assert tr._mu_star(phi, a, 3) == pytest.approx(mu_dilute, rel=1e-12)
+        assert tr.mu_star(phi, a, 3) == pytest.approx(mu_dilute, rel=1e-12)
 
 
 def test_coefficients_are_positive_over_the_validity_range():

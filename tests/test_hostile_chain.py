@@ -3,13 +3,17 @@ entry points: each parameter of each call, replaced by any hostile value
 (``tests/hostile.py``), gives a NaN-free result or a ValueError/TypeError naming the
 parameter, within the time limit; never another exception, a hang or a NaN."""
 
+from hypothesis import given
 import numpy as np
 import pytest
-from hypothesis import given
 
-from reduced import estimators, gillespie, langevin, recording, splitting, switching
-from reduced.langevin import SDETable
-from reduced.models import SimplifiedFlux
+from reduced import rare as splitting
+from reduced.chain import gillespie, langevin
+from reduced.chain.exact.asymptotics import hysteresis_threshold
+from reduced.chain.exact.reference import exact_value
+from reduced.chain.langevin import SDETable
+from reduced.core import estimators, recording, switching
+from reduced.theory.models import SimplifiedFlux
 
 from .hostile import HOSTILE, hostile_values, meets_contract, small_limits
 
@@ -48,12 +52,12 @@ CASES = {
     "switching.residence_times": (switching.residence_times, dict(events=EVENTS, state=None)),
     "switching.mean_first_passage_time": (switching.mean_first_passage_time, dict(times=[1.0, 2.0, 3.0])),
     "switching.survival_function": (switching.survival_function, dict(times=[1.0, 2.0])),
-    "switching.hysteresis_threshold": (switching.hysteresis_threshold, dict(model=M, fraction=0.5)),
+    "asymptotics.hysteresis_threshold": (hysteresis_threshold, dict(model=M, fraction=0.5)),
     "switching.threshold_states": (switching.threshold_states, dict(N=12, eps_in=0.2)),
     "estimators.batch_means": (estimators.batch_means, dict(eps=EPS, name="second_moment", n_batches=5,
                                                             discard=0)),
     "estimators.mfpt_estimate": (estimators.mfpt_estimate, dict(switching=EVENTS)),
-    "estimators.exact_value": (estimators.exact_value, dict(model=M, name="mfpt", of="chain", eps_in=0.2)),
+    "reference.exact_value": (exact_value, dict(model=M, name="mfpt", of="chain", eps_in=0.2)),
     "splitting.splitting_mfpt": (splitting.splitting_mfpt, dict(
         dynamics=M, eps_start=None, eps_target=None, n_trials=20, n_replicas=2, p_target=0.2, n_pilot=100,
         interfaces=None, lambda0=None, cpu_budget=None, max_trajectories=None, rel_error=None,

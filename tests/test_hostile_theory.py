@@ -4,17 +4,19 @@ registry and the cache. Each case replaces one argument of a valid baseline call
 drawn value and asserts the contract of tests/hostile.py (a NaN-free result or a
 ValueError/TypeError naming that argument, within a time limit)."""
 
+from hypothesis import given, settings
 import numpy as np
 import pytest
-from hypothesis import given, settings
 
-from reduced import System, exact, theories
-from reduced import cache as disk_cache
-from reduced.bifurcation import bifurcation_diagram, critical_height, eps_leading_order, simplified_root
-from reduced.flux import HydroFlux, flux_table, log_slit_flux, slit_flux
-from reduced.hydro import constant_temperature_profile, solve_profile
-from reduced.models import SimplifiedFlux, TabulatedFlux
-from reduced.system import count_at_least, count_at_most, eps_of_count, nearest_count
+from reduced import System
+from reduced.chain import exact
+from reduced.core import cache as disk_cache
+from reduced.core.system import count_at_least, count_at_most, eps_of_count, nearest_count
+from reduced.theory import registry as theories
+from reduced.theory.bifurcation import bifurcation_diagram, critical_height, eps_leading_order, simplified_root
+from reduced.theory.flux import HydroFlux, flux_table, log_slit_flux, slit_flux
+from reduced.theory.models import SimplifiedFlux, TabulatedFlux
+from reduced.theory.profile import constant_temperature_profile, solve_profile
 
 from .hostile import HOSTILE, hostile_values, meets_contract, small_limits
 
@@ -78,7 +80,7 @@ CASES = [
     ("cache.make_key", disk_cache.make_key, dict(description={"a": 1.0}), None, 60),
 ]
 
-# every public function of reduced.exact, on a bistable chain (N = 10, mu = 5)
+# every public function of reduced.chain.exact, on a bistable chain (N = 10, mu = 5)
 EXACT = [
     ("log_stationary_distribution", dict(model=MODEL)),
     ("stationary_distribution", dict(model=MODEL)),

@@ -5,7 +5,7 @@ import pytest
 from scipy.integrate import quad
 
 from reduced import System
-from reduced.hydro import ProfileError, constant_temperature_profile, solve_profile
+from reduced.theory.profile import ProfileError, constant_temperature_profile, solve_profile
 
 CASES = [(0.95, 200.0), (0.95, 10.0), (0.5, 50.0), (0.9, 400.0), (0.99, 1000.0), (0.9999, 1.0)]
 

@@ -6,11 +6,12 @@ import numba
 import numpy as np
 import pytest
 
+from reduced.chain import langevin
+from reduced.chain.langevin import SDETable
+from reduced.core.switching import mean_first_passage_time, residence_times
+from reduced.theory.models import SimplifiedFlux
+
 from . import naive
-from reduced import langevin
-from reduced.langevin import SDETable
-from reduced.models import SimplifiedFlux
-from reduced.switching import mean_first_passage_time, residence_times
 
 
 def g(x, mu):
@@ -211,7 +212,7 @@ def test_validation_messages():
 
 @pytest.mark.parametrize("N, mu, dt", [(400, 20.0, 1e-4), (10**6, 6.0, 1e-7)])
 def test_extreme_inputs_finite_and_in_the_well(N, mu, dt):
-    from reduced.switching import stable_asymmetry
+    from reduced.chain.exact.asymptotics import stable_asymmetry
     m = SimplifiedFlux(N, mu)
     e = stable_asymmetry(m)
     res = langevin.simulate(m, 2000 * dt, dt, 100 * dt, method="weak2", n_replicas=2, rng=3)

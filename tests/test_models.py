@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from reduced.models import SimplifiedFlux, TabulatedFlux
+from reduced.theory.models import SimplifiedFlux, TabulatedFlux
 
 
 def test_simplified_flux_is_N2_g():

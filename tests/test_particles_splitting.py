@@ -1,4 +1,4 @@
-"""The disc-simulation adapter of the splitting estimator (particles.splitting):
+"""The disc-simulation adapter of the splitting estimator (particles.dynamics):
 branching needs the velocity perturbation (the engine is deterministic), the
 perturbation leaves energy and positions alone, and FFS on the engine agrees with
 direct first passages of the same engine."""
@@ -10,8 +10,8 @@ import pytest
 
 particles = pytest.importorskip("particles")
 
-from reduced import splitting  # noqa: E402
-from particles.splitting import ParticleDynamics  # noqa: E402
+from particles.dynamics import ParticleDynamics  # noqa: E402
+from reduced import rare as splitting  # noqa: E402
 
 N, W, H = 20, 0.1, 0.5
 

@@ -1,6 +1,6 @@
-"""Forward flux sampling (reduced.splitting) against independent answers: the chain's
-exact birth-death sums (reduced.exact.mfpt), the Fokker-Planck quadrature
-(reduced.exact.fp_mfpt), an in-test quadrature of a double well, and direct simulation.
+"""Forward flux sampling (reduced.rare) against independent answers: the chain's
+exact birth-death sums (reduced.chain.exact.mfpt), the Fokker-Planck quadrature
+(reduced.chain.exact.fp_mfpt), an in-test quadrature of a double well, and direct simulation.
 All runs use fixed seeds."""
 
 import math
@@ -10,10 +10,11 @@ import numpy as np
 import pytest
 from scipy.integrate import cumulative_trapezoid
 
-from reduced import exact, splitting
-from reduced.langevin import SDETable
-from reduced.models import SimplifiedFlux
-from reduced.switching import stable_asymmetry
+from reduced import rare as splitting
+from reduced.chain import exact
+from reduced.chain.exact.asymptotics import stable_asymmetry
+from reduced.chain.langevin import SDETable
+from reduced.theory.models import SimplifiedFlux
 
 
 def _chain_states(res, N):

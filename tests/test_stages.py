@@ -8,9 +8,9 @@ import time
 
 import pytest
 
-import reduced.hydro
 from analysis import run as run_mod
 from analysis.stages import plan
+import reduced.theory.profile
 
 SIMPLIFIED = """
 name = "t-simplified"
@@ -46,7 +46,7 @@ def test_simplified_scene_never_solves_a_profile(tmp_path, monkeypatch):
     def forbidden(*a, **k):
         raise AssertionError("a profile was solved")
 
-    monkeypatch.setattr(reduced.hydro, "solve_profile", forbidden)  # where every theory's profile is solved
+    monkeypatch.setattr(reduced.theory.profile, "solve_profile", forbidden)  # where every theory's profile is solved
     rec = run_mod.run_scene(_write(tmp_path, SIMPLIFIED), tmp_path / "out", cache=tmp_path / "c", max_workers=1)
     assert rec.ran == ["bifurcation_simplified"] and rec.cached == []
     assert plan(["bifurcation_simplified"]) == ["bifurcation_simplified"]
@@ -122,7 +122,7 @@ def test_hydrodynamic_rates_are_solved_once_and_reused(tmp_path, monkeypatch):
     def forbidden(*a, **k):
         raise AssertionError("a profile was solved again")
 
-    monkeypatch.setattr("reduced.hydro.solve_profile", forbidden)  # where every theory's profile is solved
+    monkeypatch.setattr("reduced.theory.profile.solve_profile", forbidden)  # where every theory's profile is solved
     # another seed: the hopping stage runs again, its flux table comes from the cache
     rec = run_mod.run_scene(_write(tmp_path, HYDRO_HOPPING.replace("seed = 1", "seed = 2"), "s2.toml"),
                             tmp_path / "o2", **kw)
@@ -133,8 +133,10 @@ def test_hydrodynamic_rates_are_solved_once_and_reused(tmp_path, monkeypatch):
 
 from dataclasses import replace  # noqa: E402
 
-from analysis import scene as scene_mod  # noqa: E402
-from analysis import stages  # noqa: E402
+from analysis import (
+    scene as scene_mod,  # noqa: E402
+    stages,  # noqa: E402
+)
 
 TWO = """
 name = "t-two"
@@ -165,13 +167,13 @@ def test_changing_one_line_of_a_kernel_recomputes_the_stages_that_import_it(tmp_
     scene = _write(tmp_path, TWO)
     kw = dict(cache=tmp_path / "c", max_workers=1, progress=False)
     run_mod.run_scene(scene, tmp_path / "o1", **kw)
-    assert "reduced._gillespie" in stages.code_modules("analysis.studies.hopping")
-    assert "reduced._gillespie" not in stages.code_modules("analysis.studies.theory")
+    assert "reduced.chain._gillespie" in stages.code_modules("analysis.studies.hopping")
+    assert "reduced.chain._gillespie" not in stages.code_modules("analysis.studies.theory")
     original = stages._source
 
     def edited(module):
         src = original(module)
-        return src.replace(b"HOLD_MAX = 1e300", b"HOLD_MAX = 1e300  # one line changed") if module == "reduced._gillespie" else src
+        return src.replace(b"HOLD_MAX = 1e300", b"HOLD_MAX = 1e300  # one line changed") if module == "reduced.chain._gillespie" else src
 
     monkeypatch.setattr(stages, "_source", edited)
     rec = run_mod.run_scene(scene, tmp_path / "o2", **kw)
@@ -282,8 +284,8 @@ def _edited(monkeypatch, module):
 def test_a_stage_whose_code_changed_after_the_process_started_is_computed_but_not_stored(tmp_path, monkeypatch):
     scene = _write(tmp_path, TWO)
     kw = dict(cache=tmp_path / "c", max_workers=1, progress=False)
-    _edited(monkeypatch, "reduced._gillespie")  # the hopping stage's kernel, not the bifurcation's
-    with pytest.warns(RuntimeWarning, match="reduced._gillespie changed after this process started") as caught:
+    _edited(monkeypatch, "reduced.chain._gillespie")  # the hopping stage's kernel, not the bifurcation's
+    with pytest.warns(RuntimeWarning, match="reduced.chain._gillespie changed after this process started") as caught:
         rec = run_mod.run_scene(scene, tmp_path / "o1", **kw)
     assert sorted(rec.ran) == ["bifurcation_simplified", "hopping"]
     assert len([w for w in caught if "changed after" in str(w.message)]) == 1

@@ -8,7 +8,7 @@ import pytest
 from scipy.integrate import quad
 
 from analysis.studies import critical
-from reduced.models import SimplifiedFlux
+from reduced.theory.models import SimplifiedFlux
 
 
 @pytest.fixture(scope="module")

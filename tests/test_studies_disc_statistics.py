@@ -1,12 +1,12 @@
 """The disc-run estimators of analysis.studies.disc_statistics on runs whose law is
-known: Markov chain trajectories (reduced.gillespie) dressed as disc-run results."""
+known: Markov chain trajectories (reduced.chain.gillespie) dressed as disc-run results."""
 
 import numpy as np
 import pandas as pd
 
 from analysis.studies.disc_statistics import eps_statistics, increment_ratio
-from reduced import exact, gillespie
-from reduced.models import SimplifiedFlux
+from reduced.chain import exact, gillespie
+from reduced.theory.models import SimplifiedFlux
 
 
 def _as_disc_run(t, eps, events, N, t_warmup):
@@ -21,7 +21,7 @@ def _as_disc_run(t, eps, events, N, t_warmup):
 
 def test_increment_ratio_of_markov_runs_is_the_exact_chains():
     """For Markov jumps the measured R(dt) equals the chain's exact R(dt)
-    (reduced.exact.increment_variance_ratio) within 3 SE at every lag (fixed seed)."""
+    (reduced.chain.exact.increment_variance_ratio) within 3 SE at every lag (fixed seed)."""
     m = SimplifiedFlux(60, 3.0)
     dt, t_end = 0.002, 40.0
     run = gillespie.simulate(m, t_end, dt, n_replicas=8, rng=5, progress=False)

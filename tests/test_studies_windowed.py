@@ -9,7 +9,7 @@ import pytest
 
 from analysis.scene import resolve, validate
 from analysis.studies.windowed import ensemble_rates
-from reduced.models import TabulatedFlux
+from reduced.theory.models import TabulatedFlux
 
 
 def _blocks(F, N, n_blocks, rng):

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from reduced import gillespie
-from reduced.models import SimplifiedFlux
-from reduced.switching import (hysteresis_threshold, mean_first_passage_time, residence_times,
-                               stable_asymmetry, survival_function, switching_times)
+from reduced.chain import gillespie
+from reduced.chain.exact.asymptotics import hysteresis_threshold, stable_asymmetry
+from reduced.core.switching import mean_first_passage_time, residence_times, survival_function, switching_times
+from reduced.theory.models import SimplifiedFlux
 
 
 def test_hysteresis_on_a_hand_made_trajectory():

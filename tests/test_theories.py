@@ -4,11 +4,12 @@ critical height; a theory registered by another module works everywhere at once.
 import numpy as np
 import pytest
 
-from reduced import System, theories
-from reduced.bifurcation import bifurcation_diagram, critical_height
-from reduced.flux import HydroFlux, flux_table, log_slit_flux
-from reduced.hydro import ConstantTemperatureProfile
-from reduced.models import SimplifiedFlux
+from reduced import System
+from reduced.theory import registry as theories
+from reduced.theory.bifurcation import bifurcation_diagram, critical_height
+from reduced.theory.flux import HydroFlux, flux_table, log_slit_flux
+from reduced.theory.models import SimplifiedFlux
+from reduced.theory.profile import ConstantTemperatureProfile
 
 NBAR = 225.0
 

@@ -3,8 +3,9 @@ relaxation time against N with their limits."""
 
 from matplotlib.figure import Figure
 
+from reduced.chain.exact.critical import BINDER_LIMIT, X2_LIMIT
+
 from ..stages import output
-from reduced.exact.critical import BINDER_LIMIT, X2_LIMIT
 
 
 @output("critical", needs=("critical_exact", "critical_sim", "critical_limits"),

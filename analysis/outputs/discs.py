@@ -5,18 +5,18 @@ and the three-way cross-check."""
 
 import math
 
-import numpy as np
-import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.ticker import NullFormatter
+import numpy as np
+import pandas as pd
 
-from reduced.exact.critical import BINDER_LIMIT
+from reduced.chain.exact.critical import BINDER_LIMIT
 
 from ..figures import profiles_figure
 from ..stages import output
-from ..style import MARKERS, time_label
 from ..studies.disc_statistics import binder_crossing
 from ..studies.theory import profile_nbar, system_of
+from ..style import MARKERS, time_label
 
 
 @output("profiles_with_discs", needs=("profile_full", "profile_const", "profile_granular", "disc_profile"),
@@ -198,7 +198,7 @@ def _write_crosscheck(values, out, settings):
             f"{heights}; one row per height and model in crosscheck.csv, and F(N_side) of every route in "
             "crosscheck_flux.csv:\n\n" + "\n".join(parts) + "\n\n"
             "The paper's rates carry the error of its column theory; the granular rates that of Navier-Stokes "
-            "hydrodynamics at a floor Knudsen number of 0.1-0.7 (reduced.granular); the windowed rates are "
+            "hydrodynamics at a floor Knudsen number of 0.1-0.7 (reduced.theory.granular); the windowed rates are "
             f"measured in other disc runs, {_WINDOW_METHOD[settings['windowed']['method']]} "
             "(analysis.studies.windowed), so their "
             "moments are a prediction; for the rates measured in the same runs agreement in the static moments "
@@ -238,7 +238,7 @@ def _memory_text(mem):
                      f"(z {(r.disc_R - r.windowed_chain_R) / r.disc_R_se:.1f})" for r in last.itertuples())
     return ("The Markov assumption at short lags (crosscheck_memory.csv): R(dt) = Var[n_left(t + dt) - n_left(t)] "
             "/ (nu dt), nu the slit crossings per unit time, is 1 for independent passages at dt -> 0 and falls as "
-            "the drift pulls n_left back; for the chain it is exact (reduced.exact.increment_variance_ratio), for "
+            "the drift pulls n_left back; for the chain it is exact (reduced.chain.exact.increment_variance_ratio), for "
             f"the discs measured (error over run pieces). At dt = {dt}: {vals}. Where the discs' R lies below the "
             "chain's with the same mean rates, their passages are anticorrelated beyond what N_side carries: a "
             "disc that has crossed is likelier to cross back before it mixes into its compartment.")

@@ -3,11 +3,11 @@ Fokker-Planck, Kramers, WKB and simulations, and how much the Langevin equation 
 
 import math
 
+from matplotlib.figure import Figure
 import numpy as np
 import pandas as pd
-from matplotlib.figure import Figure
 
-from reduced.switching import survival_function
+from reduced.core.switching import survival_function
 
 from ..stages import output
 

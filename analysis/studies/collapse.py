@@ -26,15 +26,14 @@ import pandas as pd
 from scipy.optimize import brentq
 
 from reduced.compartments import bottleneck, cluster_lifetime, compartments, mfpt, reduced_lifetime
-from reduced.flux import HydroFlux
-from reduced.models import SimplifiedFlux
+from reduced.theory.flux import HydroFlux
+from reduced.theory.models import SimplifiedFlux
 
 from ..executors import replica_seeds
 from ..scene import Field, positive_float, register_section, seed_field
 from ..stages import stage
 from ..tasks import compartment_run
 from .theory import system_of
-
 
 register_section("collapse", {
     "K": Field("int", 3, "compartments in the row", lo=3, hi=12),

@@ -3,7 +3,7 @@ work-precision, stiff)."""
 
 import numpy as np
 
-from reduced import exact
+from reduced.chain import exact
 
 
 def relaxation_time(model):
@@ -11,7 +11,7 @@ def relaxation_time(model):
     one above the pitchfork, eps = 0 below it).
 
     From the linear-noise variance ``var = b^2(eps*) / (2 |a'(eps*)|)``
-    (``reduced.exact.linear_noise_variance``): ``|a'| = b^2 / (2 var)``.
+    (``reduced.chain.exact.linear_noise_variance``): ``|a'| = b^2 / (2 var)``.
     """
     stable = [p for p in exact.fixed_points(model) if p.stable and p.eps >= 0]
     e = stable[-1].eps

@@ -18,11 +18,18 @@ Lohse, PRE 63, 061304 (2001)).
 import numpy as np
 import pandas as pd
 
-from reduced.compartments import (bifurcation_mu, cluster_fraction_distribution, cluster_law, compartments, ramp,
-                                  saddle_node_mu, stationary_states)
-from reduced.estimators import batch_means
-from reduced.flux import HydroFlux
-from reduced.models import SimplifiedFlux
+from reduced.compartments import (
+    bifurcation_mu,
+    cluster_fraction_distribution,
+    cluster_law,
+    compartments,
+    ramp,
+    saddle_node_mu,
+    stationary_states,
+)
+from reduced.core.estimators import batch_means
+from reduced.theory.flux import HydroFlux
+from reduced.theory.models import SimplifiedFlux
 
 from ..executors import replica_seeds
 from ..scene import Field, positive_float, register_section, seed_field

@@ -49,15 +49,14 @@ import numpy as np
 import pandas as pd
 from scipy.linalg import eigh_tridiagonal
 
-from reduced import exact, gillespie
-from reduced.exact.critical import BINDER_LIMIT, C_QUARTIC, X2_LIMIT, X4_LIMIT
-from reduced.estimators import batch_means
-from reduced.models import SimplifiedFlux
+from reduced.chain import exact, gillespie
+from reduced.chain.exact.critical import BINDER_LIMIT, C_QUARTIC, X2_LIMIT, X4_LIMIT
+from reduced.core.estimators import batch_means
+from reduced.theory.models import SimplifiedFlux
 
 from ..scene import Field, register_section, seed_field
 from ..stages import stage
 from .common import per_particle_hop_rate
-
 
 register_section("critical", {
     "N": Field("list", [16, 32, 64, 128, 256, 512, 1024, 4096, 16384, 65536, 262144, 1048576], "N of the exact table",

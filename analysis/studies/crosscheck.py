@@ -1,5 +1,5 @@
 """Stage of the cross-check of the reduced models against the discs: the hopping chain
-with the paper's hydrodynamic rates, the granular rates (``reduced.granular``), the
+with the paper's hydrodynamic rates, the granular rates (``reduced.theory.granular``), the
 windowed disc rates (``analysis.studies.windowed``) and the rates measured in the same
 runs, and the Langevin equation with the paper's rates, against the discs in <|eps|>, the
 within-state std and the integrated autocorrelation time, at each height of the sweep.
@@ -17,9 +17,9 @@ import math
 import numpy as np
 import pandas as pd
 
-from reduced import exact
-from reduced.estimators import exact_value
-from reduced.models import TabulatedFlux
+from reduced.chain import exact
+from reduced.chain.exact.reference import exact_value
+from reduced.theory.models import TabulatedFlux
 
 from ..stages import stage
 from .disc_statistics import hydro_models, increment_ratio, measured_flux, window_chain_statistics

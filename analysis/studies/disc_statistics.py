@@ -1,5 +1,5 @@
 """Estimators on disc runs: moments of eps with their errors, the integrated
-autocorrelation time (``reduced.estimators.integrated_time``), the measured slit flux,
+autocorrelation time (``reduced.core.estimators.integrated_time``), the measured slit flux,
 the chain fed by it, the variance of the increments of n_left against the slit passages
 (the Markov assumption at short lags), and the finite-N critical height from the Binder
 cumulant.
@@ -18,17 +18,17 @@ import math
 import numpy as np
 import pandas as pd
 
-from reduced import exact
-from reduced.exact.critical import BINDER_LIMIT
-from reduced.estimators import batch_means, integrated_time, jackknife_error
-from reduced.flux import flux_table
-from reduced.models import TabulatedFlux
+from reduced.chain import exact
+from reduced.chain.exact.critical import BINDER_LIMIT
+from reduced.core.estimators import batch_means, integrated_time, jackknife_error
+from reduced.theory.flux import flux_table
+from reduced.theory.models import TabulatedFlux
 
 
 def eps_statistics(runs):
     """Pooled statistics of eps after the warm-up. The errors of the means <|eps|> and
     <eps^2> are 2 tau Var / (total time) with the integrated autocorrelation time of
-    |eps| and eps^2 (Sokal's window, :func:`reduced.estimators.integrated_time`: not
+    |eps| and eps^2 (Sokal's window, :func:`reduced.core.estimators.integrated_time`: not
     biased low where batch means of blocks a few tau long are, and less noisy); those of
     the nonlinear statistics are batch means (the within-state std) and a jackknife over
     the same blocks (the Binder cumulant)."""
@@ -119,7 +119,7 @@ _PIECES = 5  # pieces per run for the error of the increment-variance ratio
 def increment_ratio(runs, lags):
     """The discs' ``R(dt) = Var[n_left(t + dt) - n_left(t)] / (nu dt)`` at ``dt = lag *
     sample_dt`` for each lag (nu: the run's slit crossings per unit time), the measured
-    twin of ``reduced.exact.increment_variance_ratio``. Each run after its warm-up is cut
+    twin of ``reduced.chain.exact.increment_variance_ratio``. Each run after its warm-up is cut
     into pieces; returns (R, SE) over the pieces of all runs, arrays over ``lags``."""
     vals = []
     for r in runs:

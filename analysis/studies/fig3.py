@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pandas as pd
 
-from reduced import exact
+from reduced.chain import exact
 
 from ..stages import stage
 from .crosscheck import granular_model

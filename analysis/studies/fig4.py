@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 
-from reduced import exact, gillespie, langevin
-from reduced.flux import HydroFlux
+from reduced.chain import exact, gillespie, langevin
+from reduced.theory.flux import HydroFlux
 
 from ..scene import positive_float, register_section, seed_field
 from ..stages import stage

@@ -1,10 +1,10 @@
 """Stage of the granular rates: the coupled granular hydrodynamics' flux F(N_l, N_r) of
-the [discs] box at each height of its sweep (``reduced.granular``, theory "granular";
-one coupled table of N/2 + 1 solves per height, cached on disk by ``reduced.cache``)."""
+the [discs] box at each height of its sweep (``reduced.theory.granular``, theory "granular";
+one coupled table of N/2 + 1 solves per height, cached on disk by ``reduced.core.cache``)."""
 
 import time
 
-from reduced.flux import HydroFlux
+from reduced.theory.flux import HydroFlux
 
 from ..stages import stage
 from .discs import disc_settings, run_system

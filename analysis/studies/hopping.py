@@ -1,14 +1,15 @@
-"""Stage of the hopping model: a Gillespie simulation of the chain (``reduced.gillespie``)
-against its exact stationary law (``reduced.exact``)."""
+"""Stage of the hopping model: a Gillespie simulation of the chain (``reduced.chain.gillespie``)
+against its exact stationary law (``reduced.chain.exact``)."""
 
 import dataclasses
 
 import numpy as np
 
-from reduced import exact, gillespie, validation
-from reduced.flux import HydroFlux
-from reduced.models import SimplifiedFlux
-from reduced.switching import stable_asymmetry
+from reduced.chain import exact, gillespie
+from reduced.chain.exact.asymptotics import stable_asymmetry
+from reduced.core import validation
+from reduced.theory.flux import HydroFlux
+from reduced.theory.models import SimplifiedFlux
 
 from ..executors import replica_seeds
 from ..scene import Field, positive_float, register_section, seed_field

@@ -1,9 +1,9 @@
 """Stages and outputs of the rare-switching scene: forward flux sampling
-(``reduced.splitting``) of the mean first-passage time between the two asymmetric
-states, against the exact chain value (``reduced.exact.mfpt``) and the Fokker-Planck
-value of the Langevin equation (``reduced.exact.fp_mfpt``), for the simplified and the
+(``reduced.rare``) of the mean first-passage time between the two asymmetric
+states, against the exact chain value (``reduced.chain.exact.mfpt``) and the Fokker-Planck
+value of the Langevin equation (``reduced.chain.exact.fp_mfpt``), for the simplified and the
 hydrodynamic flux models, with its error against run time beside brute-force
-Gillespie simulation (``reduced.gillespie``) where that is feasible.
+Gillespie simulation (``reduced.chain.gillespie``) where that is feasible.
 
 The first passage is from n_A = N - n_B to n_B = round(N (1/2 + eps*)) for the chain
 (so that ``exact.mfpt(model, n_A, n_B)`` is the reference) and from -eps* to +eps* for
@@ -16,10 +16,12 @@ import math
 import numpy as np
 import pandas as pd
 
-from reduced import exact, gillespie, splitting
-from reduced.flux import HydroFlux
-from reduced.models import SimplifiedFlux
-from reduced.switching import mean_first_passage_time, residence_times, stable_asymmetry
+from reduced import rare as splitting
+from reduced.chain import exact, gillespie
+from reduced.chain.exact.asymptotics import stable_asymmetry
+from reduced.core.switching import mean_first_passage_time, residence_times
+from reduced.theory.flux import HydroFlux
+from reduced.theory.models import SimplifiedFlux
 
 from ..executors import replica_seeds
 from ..scene import Field, positive_float, register_section, seed_field
@@ -187,7 +189,7 @@ def measured_flux_model(crossings, N):
     least one crossing). Occupations the run never emitted from are filled by linear
     extrapolation of ln F in N_side from the nearest three measured points: the chain
     needs a rate in every state, and unvisited states carry no weight in the passage."""
-    from reduced.models import TabulatedFlux
+    from reduced.theory.models import TabulatedFlux
 
     b = crossings[(crossings.side == "both") & (crossings.crossings > 0)]
     n, lF = b.N_side.to_numpy(float), np.log(b.F.to_numpy(float))
@@ -202,7 +204,6 @@ def measured_flux_model(crossings, N):
 
 def _direct_disc_task(args):
     from particles import Simulation
-    from reduced.switching import switching_times
 
     system, ps, seed = args
     N = ps["N"]
@@ -223,7 +224,7 @@ def _direct_disc_task(args):
 
 def _ffs_disc_task(args):
     from particles import Simulation
-    from particles.splitting import ParticleDynamics
+    from particles.dynamics import ParticleDynamics
 
     system, ps, nA, nB, seed = args
     N = ps["N"]
@@ -269,7 +270,7 @@ def windowed_predictions(settings, ctx, system, N, nA, nB):
 
 @stage("rare_particles", reads=("system", "rare_particles", "windowed"))
 def _rare_particles(settings, deps, ctx):
-    from reduced.switching import switching_times
+    from reduced.core.switching import switching_times
 
     ps = settings["rare_particles"]
     if not ps["enabled"]:

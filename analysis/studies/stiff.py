@@ -26,12 +26,14 @@ import time
 import numpy as np
 import pandas as pd
 
-from reduced import System, exact, gillespie, langevin
-from reduced.bifurcation import critical_height, eps_leading_order, simplified_root
-from reduced.estimators import batch_means, exact_value, mfpt_estimate
-from reduced.flux import HydroFlux, log_slit_flux
-from reduced.hydro import constant_temperature_profile, solve_profile
-from reduced.models import SimplifiedFlux
+from reduced import System
+from reduced.chain import exact, gillespie, langevin
+from reduced.chain.exact.reference import exact_value
+from reduced.core.estimators import batch_means, mfpt_estimate
+from reduced.theory.bifurcation import critical_height, eps_leading_order, simplified_root
+from reduced.theory.flux import HydroFlux, log_slit_flux
+from reduced.theory.models import SimplifiedFlux
+from reduced.theory.profile import constant_temperature_profile, solve_profile
 
 from ..scene import Field, register_section, seed_field
 from ..stages import stage
@@ -165,7 +167,7 @@ def _f4(rng):
 def _b1(rng):
     root = simplified_root(20.0)
     fp = max(p.eps for p in exact.fixed_points(SimplifiedFlux(10 ** 6, 20.0)) if p.stable)
-    return abs(root - fp), 1e-9, "zero of the chain's log-rate ratio (reduced.exact.fixed_points)"
+    return abs(root - fp), 1e-9, "zero of the chain's log-rate ratio (reduced.chain.exact.fixed_points)"
 
 
 @cell("bifurcation", "simplified root at mu = 4 + 1e-10")
@@ -313,7 +315,7 @@ def _g2(rng):
     r = gillespie.simulate(m, 400 * tau, tau, n_replicas=2, rng=rng, method="tau-leap", tau_error=0.03, eps_in=None)
     est, se = batch_means(r.eps, "well_std", n_batches=20, discard=20)
     ex = exact.well_moments(m, +1, split="halves").std
-    # tau-leaping biases the variance by ~ +tau_error/2 (reduced.gillespie), the std by half that
+    # tau-leaping biases the variance by ~ +tau_error/2 (reduced.chain.gillespie), the std by half that
     return abs(est / ex - 1.0), 0.03 / 4 * 2 + 4 * se / ex, "exact chain std; tolerance documented bias + 4 SE"
 
 

@@ -1,7 +1,7 @@
 """The ``switching`` scene: mean first-passage times between the two states.
 
 For the simplified model at several mu and N: the exact chain MFPT between the
-hysteresis thresholds +-eps_in (``reduced.exact.log_mfpt``), the Fokker-Planck MFPT of the
+hysteresis thresholds +-eps_in (``reduced.chain.exact.log_mfpt``), the Fokker-Planck MFPT of the
 Langevin equation (``log_fp_mfpt``), Kramers' formula (``log_kramers_mfpt``, well to the
 other well) and the master-equation WKB estimate. Simulations (Gillespie SSA for the
 chain, the weak order 2 Langevin scheme for the diffusion) where enough switches fit into
@@ -28,10 +28,11 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from reduced import exact, gillespie, langevin
-from reduced.estimators import mfpt_estimate
-from reduced.models import SimplifiedFlux
-from reduced.switching import hysteresis_threshold, residence_times, threshold_states
+from reduced.chain import exact, gillespie, langevin
+from reduced.chain.exact.asymptotics import hysteresis_threshold
+from reduced.core.estimators import mfpt_estimate
+from reduced.core.switching import residence_times, threshold_states
+from reduced.theory.models import SimplifiedFlux
 
 from ..scene import Field, positive_float, register_section, seed_field
 from ..stages import stage

@@ -1,13 +1,13 @@
 """Stages of the hydrodynamic theory: the profiles of one column (paper Fig. 2) and the
 bifurcation diagram of the two compartments (Fig. 3), in the full and the simplified
-theory (``reduced.hydro``, ``reduced.bifurcation``)."""
+theory (``reduced.theory.profile``, ``reduced.theory.bifurcation``)."""
 
 import numpy as np
 import pandas as pd
 
 from reduced import System
-from reduced.bifurcation import bifurcation_diagram, critical_height, eps_leading_order
-from reduced.hydro import constant_temperature_profile, solve_profile
+from reduced.theory.bifurcation import bifurcation_diagram, critical_height, eps_leading_order
+from reduced.theory.profile import constant_temperature_profile, solve_profile
 
 from ..scene import Field, positive_float, register_section
 from ..stages import stage
@@ -68,7 +68,7 @@ def _profile_const(settings, deps, ctx):
 
 @stage("profile_granular", reads=("system", "profile"))
 def _profile_granular(settings, deps, ctx):
-    """The granular theory's column (``reduced.granular``, an isolated column): heights of
+    """The granular theory's column (``reduced.theory.granular``, an isolated column): heights of
     disc centres, the floor at z = r."""
     s = system_of(settings)
     p = solve_profile(s, profile_nbar(settings, s), theory="granular")

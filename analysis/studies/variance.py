@@ -13,7 +13,7 @@ docs/physics.md ('Fluctuations and the variance formula'): it is the leading ord
   ``R = std * sqrt(4N(mu-4)) = 2 sqrt(s) std_x(s)`` is a function of s alone there,
   tending to 1 as s -> infinity and to 0 as s -> 0;
 - away from mu = 4 at any N, where the exact linear-noise variance
-  ``1 / (N (ell'(x_l) + ell'(x_r)))`` (``reduced.exact.linear_noise_variance``) departs
+  ``1 / (N (ell'(x_l) + ell'(x_r)))`` (``reduced.chain.exact.linear_noise_variance``) departs
   from its leading order.
 
 So at fixed N the formula holds in a window ``N^(-1/2) << mu - 4 << 1`` that opens as
@@ -28,10 +28,11 @@ import math
 import numpy as np
 import pandas as pd
 
-from reduced import exact, gillespie, langevin
-from reduced.exact.critical import C_QUARTIC
-from reduced.estimators import batch_means, exact_value
-from reduced.models import SimplifiedFlux
+from reduced.chain import exact, gillespie, langevin
+from reduced.chain.exact.critical import C_QUARTIC
+from reduced.chain.exact.reference import exact_value
+from reduced.core.estimators import batch_means
+from reduced.theory.models import SimplifiedFlux
 
 from ..scene import Field, positive_float, register_section, seed_field
 from ..stages import stage

@@ -37,7 +37,7 @@ rates of one bin's occupations err together. ``ensemble_focus`` gives more repli
 the heights where a critical height is decided.
 
 Below the smallest measured n_side the flux continues as F ~ n_side^2, the dilute limit of
-every column theory (``reduced.models.TabulatedFlux``): a nearly empty compartment emits
+every column theory (``reduced.theory.models.TabulatedFlux``): a nearly empty compartment emits
 too rarely to measure in any budget (F(1) ~ 1e-3 here), and the chain never visits those
 states.
 """
@@ -48,8 +48,8 @@ import math
 import numpy as np
 import pandas as pd
 
-from reduced.estimators import jackknife_error
-from reduced.models import TabulatedFlux
+from reduced.core.estimators import jackknife_error
+from reduced.theory.models import TabulatedFlux
 
 from ..ensemble_tasks import ensemble_run
 from ..executors import replica_seeds

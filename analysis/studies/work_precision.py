@@ -28,16 +28,16 @@ is many standard errors, and the slope of log|bias| against log dt (nominal: 1 f
 Euler-Maruyama, 2 for the weak2 scheme).
 """
 
-import math
 import time
 
 import numpy as np
 import pandas as pd
 
-from reduced import gillespie, langevin
-from reduced.estimators import batch_means, exact_value, mfpt_estimate
-from reduced.models import SimplifiedFlux
-from reduced.switching import hysteresis_threshold
+from reduced.chain import gillespie, langevin
+from reduced.chain.exact.asymptotics import hysteresis_threshold
+from reduced.chain.exact.reference import exact_value
+from reduced.core.estimators import batch_means, mfpt_estimate
+from reduced.theory.models import SimplifiedFlux
 
 from ..scene import Field, positive_float, register_section, seed_field
 from ..stages import stage

@@ -18,7 +18,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from reduced import System
-from reduced.hydro import constant_temperature_profile, solve_profile
+from reduced.theory.profile import constant_temperature_profile, solve_profile
 
 s = System()  # r = 0.01, e = 0.95, v_b = 0.149, g = 1, W = 1.6, S = 0.1
 full = solve_profile(s, nbar=200)

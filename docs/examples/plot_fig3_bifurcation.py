@@ -19,7 +19,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from reduced import System
-from reduced.bifurcation import bifurcation_diagram, critical_height
+from reduced.theory.bifurcation import bifurcation_diagram, critical_height
 
 s = System()
 nbar = 225

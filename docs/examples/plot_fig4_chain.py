@@ -20,9 +20,11 @@ mean first-passage time from ``-eps*`` to ``+eps*``.
 
 import matplotlib.pyplot as plt
 
-from reduced import System, exact, gillespie
-from reduced.flux import HydroFlux
-from reduced.switching import residence_times, stable_asymmetry
+from reduced import System
+from reduced.chain import exact, gillespie
+from reduced.chain.exact.asymptotics import stable_asymmetry
+from reduced.core.switching import residence_times
+from reduced.theory.flux import HydroFlux
 
 fig, axes = plt.subplots(2, 1, figsize=(8, 5.2), layout="constrained")
 for ax, h, t_end, dt_sample in [(axes[0], 0.9, 2e3, 1.0), (axes[1], 0.78, 4e5, 20.0)]:

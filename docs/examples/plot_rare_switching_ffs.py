@@ -17,9 +17,9 @@ time is known, estimated by forward flux sampling with 10% relative error wanted
 import matplotlib.pyplot as plt
 import numpy as np
 
-from reduced import exact
-from reduced.models import SimplifiedFlux
-from reduced.splitting import splitting_mfpt
+from reduced.chain import exact
+from reduced.rare import splitting_mfpt
+from reduced.theory.models import SimplifiedFlux
 
 model = SimplifiedFlux(N=400, mu=5.0)
 res = splitting_mfpt(model, rel_error=0.1, rng=2024, progress=False)

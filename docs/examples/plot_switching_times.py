@@ -20,10 +20,11 @@ error.
 import matplotlib.pyplot as plt
 import numpy as np
 
-from reduced import exact, gillespie
-from reduced.models import SimplifiedFlux
-from reduced.switching import hysteresis_threshold, mean_first_passage_time, residence_times
-from reduced.system import count_at_least, count_at_most
+from reduced.chain import exact, gillespie
+from reduced.chain.exact.asymptotics import hysteresis_threshold
+from reduced.core.switching import mean_first_passage_time, residence_times
+from reduced.core.system import count_at_least, count_at_most
+from reduced.theory.models import SimplifiedFlux
 
 mu = 5.0
 Ns = np.arange(20, 401, 20)

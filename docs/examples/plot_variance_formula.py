@@ -17,8 +17,8 @@ divided by the formula, against ``mu - 4`` for N from 100 to 100 000.
 import matplotlib.pyplot as plt
 import numpy as np
 
-from reduced import exact
-from reduced.models import SimplifiedFlux
+from reduced.chain import exact
+from reduced.theory.models import SimplifiedFlux
 
 dmu = np.geomspace(1e-3, 3.0, 40)
 fig, ax = plt.subplots(figsize=(6.4, 3.8), layout="constrained")

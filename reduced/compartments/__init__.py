@@ -44,23 +44,30 @@ Modules
     :class:`LangevinRun`).
 ``splitting``
     Forward flux sampling of the cluster's hop from one end of a row to the other:
-    :class:`CompartmentDynamics` for ``reduced.splitting.splitting_mfpt``, its order
+    :class:`CompartmentDynamics` for ``reduced.rare.splitting_mfpt``, its order
     parameter :func:`order` (the centre of mass) and :func:`cluster_start`.
 
 (``simulate_chain`` and ``simulate_langevin`` are the modules' ``simulate``, renamed
 here so that the package's names do not hide its modules.)
 """
 
-from .geometry import CASES, Compartments, Geometry, compartments
-from .meanfield import eigenvalues, flow, jacobian, stationary_states
-from .bifurcation import Bifurcation, bifurcation_h, bifurcation_mu, saddle_node_mu, table_log_flux
-from .law import (ClusterLaw, StationaryLaw, cluster_fraction_distribution, cluster_law, stationary_law,
-                  time_stationary_law)
+from .branches import Bifurcation, bifurcation_h, bifurcation_mu, saddle_node_mu, stationary_states, table_log_flux
 from .collapse import Bottleneck, bottleneck, cluster_lifetime, reduced_lifetime
-from .lattice import CompositionLattice, FirstPassage, cluster_passage, generator, lattice_law, mfpt
-from .simulate import ChainRun, ChainState, Ramp, default_start, ramp, simulate as simulate_chain
+from .dynamics import CompartmentDynamics, cluster_start, order
+from .geometry import CASES, Compartments, Geometry, compartments
+from .gillespie import ChainRun, ChainState, Ramp, default_start, ramp, simulate as simulate_chain
 from .langevin import LangevinRun, simulate as simulate_langevin
-from .splitting import CompartmentDynamics, cluster_start, order
+from .lattice import CompositionLattice, FirstPassage, cluster_passage, generator, mfpt
+from .law import (
+                  ClusterLaw,
+                  StationaryLaw,
+                  cluster_fraction_distribution,
+                  cluster_law,
+                  lattice_law,
+                  stationary_law,
+                  time_stationary_law,
+)
+from .meanfield import eigenvalues, flow, jacobian
 
 __all__ = ["Geometry", "Compartments", "compartments", "CASES",
            "flow", "jacobian", "eigenvalues", "stationary_states",

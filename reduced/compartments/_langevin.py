@@ -25,11 +25,11 @@ at most ``budget`` steps per replica and call, carrying the state in ``x`` and
 
 import math
 
-import numpy as np
 from numba import njit, prange
+import numpy as np
 
-from .._recording import SAMPLES, column, keep
-from .._rng import ZIG_F, ZIG_X, normal
+from reduced.core._recording import SAMPLES, column, keep
+from reduced.core._rng import ZIG_F, ZIG_X, normal
 
 CARRY = np.dtype([("j", np.int64), ("k", np.int64), ("countdown", np.int64), ("reflections", np.int64),
                   ("escaped", np.int64), ("block", np.int64)], align=True)
@@ -97,7 +97,7 @@ def _reflect(x, src, dst):
 @njit(cache=True)
 def _sample(mode, r, k, xr, N, out, hist, edges, mom, bounds, b, shift):
     """Keep sample k of replica r: the composition (``out[r, k, :]``) or, reduced, the
-    cluster fraction max_k x_k / N in the histogram and block sums (``reduced.recording``).
+    cluster fraction max_k x_k / N in the histogram and block sums (``reduced.core.recording``).
     Called, not inlined, so the recording stays out of the step loop."""
     if mode == SAMPLES:
         for q in range(xr.shape[0]):

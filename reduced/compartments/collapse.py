@@ -34,8 +34,9 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ..validation import flag, instance, integer, real
-from .bifurcation import _levels, _mu_folds, saddle_node_mu
+from reduced.core.validation import flag, instance, integer, real
+
+from .branches import levels, mu_folds, saddle_node_mu
 from .geometry import Compartments, Geometry
 from .meanfield import flow, jacobian
 
@@ -87,11 +88,11 @@ def bottleneck(K, *, ring=False):
     """
     K = integer("K", K, lo=3, hi=10_000)
     geom = Geometry(K, flag("ring", ring))
-    folds = _mu_folds(K, 1)
+    folds = mu_folds(K, 1)
     if len(folds) != 1:
         raise ValueError(f"K = {K}: expected one saddle-node of the one-peaked branch, found {len(folds)}")
     mu = saddle_node_mu(K)
-    hi, lo = _levels(K, 1, folds[0])
+    hi, lo = levels(K, 1, folds[0])
     x = np.full(K, lo)
     x[0] = hi
     L = geom.laplacian()
@@ -169,7 +170,8 @@ def reduced_lifetime(K, mu, *, threshold=None, ring=False, N=10_000):
 
     ``threshold`` defaults to the midpoint of the saddle-node's cluster fraction and 1/K.
     """
-    from ..models import SimplifiedFlux
+    from reduced.theory.models import SimplifiedFlux
+
     from .geometry import compartments
 
     K = integer("K", K, lo=3, hi=10_000)

@@ -24,8 +24,8 @@ import math
 
 import numpy as np
 
-from ..system import System
-from ..validation import array, check_memory, flag, flux_model, instance, integer, integer_array, real
+from reduced.core.system import System
+from reduced.core.validation import array, check_memory, flag, flux_model, instance, integer, integer_array, real
 
 __all__ = ["Geometry", "Compartments", "compartments", "CASES"]
 

@@ -8,7 +8,7 @@ SDE with one independent Wiener process W_s per slit,
 
 summed over the slits of each compartment: a diffusion in the K - 1 dimensions of the
 simplex sum_k N_k = N, the K-compartment form of docs/physics.md, 'The Langevin
-equation'. For K = 2 in a row it is ``reduced.langevin``'s SDE in n_left = N_0 =
+equation'. For K = 2 in a row it is ``reduced.chain.langevin``'s SDE in n_left = N_0 =
 N (1/2 + eps), with that module's dW equal to -dW_0 here (its eps grows when a disc
 enters compartment 0; slit 0's dW_0 carries discs from 0 to 1). Its mean-field limit is
 ``reduced.compartments.meanfield.flow``; its stationary law approaches the chain's exact
@@ -16,26 +16,26 @@ law (``reduced.compartments.law``) as N grows, with differences of relative orde
 in the moments (the diffusion approximation drops the third and higher jump moments).
 
 Integration (``_langevin.em``): Euler-Maruyama (weak order 1) on a table of each slit's
-F at n_i = i N / M, i = 0..M (M = ``n_grid``, default 2**14 as ``reduced.langevin``),
+F at n_i = i N / M, i = 0..M (M = ``n_grid``, default 2**14 as ``reduced.chain.langevin``),
 read by linear interpolation. Every slit's transfer is subtracted from one compartment
 and added to the other, so sum N stays N up to rounding. A compartment pushed below 0
 is reflected (N_k -> -N_k, the 2 |N_k| discs this adds taken from its neighbours in
 proportion to their occupations, or from every compartment if the neighbours hold
 too few; for K = 2 the mirror at eps = +-1/2 of
-``reduced.langevin``). Reflection acts within O(sqrt(dt)) of a face of the simplex; its
+``reduced.chain.langevin``). Reflection acts within O(sqrt(dt)) of a face of the simplex; its
 details change the law only there, at the order of the step's bias. The step is
 refused where it would be unstable: ``dt * G > 1``, G = max_k sum over the slits of k
 of 2 max_n |F_s'(n)| (a Gershgorin bound on the drift's Jacobian over the whole simplex,
 so a step is below every relaxation time the flow has).
 
 Receiver-dependent fluxes (``log_rate_pair``) are not integrated here (their F is a
-function of two counts): use the SSA (``reduced.compartments.simulate``).
+function of two counts): use the SSA (``reduced.compartments.gillespie``).
 
-Long runs as ``reduced.langevin``: chunks of ~2**24 steps over all replicas return to
+Long runs as ``reduced.chain.langevin``: chunks of ~2**24 steps over all replicas return to
 Python (Ctrl-C, ``progress=``); replicas get SeedSequence streams (``rng=``, recorded in
 ``seed``); ``dW=`` injects the increments (tests compare paths); ``record="histogram"``
 keeps, per replica, the histogram of the cluster fraction max_k N_k / N and its block
-sums (``reduced.recording``; the Summary's "eps" there is the cluster fraction) instead
+sums (``reduced.core.recording``; the Summary's "eps" there is the cluster fraction) instead
 of every composition, so memory does not grow with t_end.
 """
 
@@ -45,13 +45,15 @@ import time
 
 import numpy as np
 
-from .. import _recording, _replicas, recording
-from .._seeding import replica_states
-from ..langevin import N_GRID, _steps
-from ..validation import array, check_memory, instance, integer
+from reduced.chain import replicas
+from reduced.chain.langevin import N_GRID, step_grid
+from reduced.core import _recording, recording
+from reduced.core.seeding import replica_states
+from reduced.core.validation import array, check_memory, instance, integer
+
 from . import _langevin
 from .geometry import Compartments
-from .simulate import default_start
+from .gillespie import default_start
 
 __all__ = ["LangevinRun", "simulate", "step_limit"]
 
@@ -125,7 +127,7 @@ def _tables(comp, n_grid):
     """(tab (n_models, M + 1, 2), row per slit, max |F_s'| per slit)."""
     if comp.pair:
         raise ValueError("compartments: a receiver-dependent flux (log_rate_pair) has no one-count F to "
-                         "tabulate for the Langevin equation; use reduced.compartments.simulate (the SSA)")
+                         "tabulate for the Langevin equation; use reduced.compartments.gillespie (the SSA)")
     M, N = n_grid, comp.N
     check_memory(8.0 * 4 * comp.n_slits * (M + 1.0), f"the flux tables (n_grid = {M}, {comp.n_slits} slits)")
     n = np.linspace(0.0, N, M + 1)
@@ -225,18 +227,18 @@ def simulate(compartments, t_end, dt, dt_sample, *, n_replicas=1, n0=None, rng=N
     comp = instance("compartments", compartments, Compartments)
     if method != "em":
         raise ValueError(f"method must be 'em', got {method!r}")
-    t_end, dt_sample = _replicas.run_length(t_end, dt_sample)
-    n_replicas = _replicas.replicas(n_replicas)
-    dt, stride, n_steps = _steps(t_end, dt, dt_sample, n_replicas)
+    t_end, dt_sample = replicas.run_length(t_end, dt_sample)
+    n_replicas = replicas.replicas(n_replicas)
+    dt, stride, n_steps = step_grid(t_end, dt, dt_sample, n_replicas)
     n_grid = integer("n_grid", n_grid, lo=2)
-    progress = _replicas.progress_flag(progress)
+    progress = replicas.progress_flag(progress)
     K, n_sl = comp.K, comp.n_slits
-    _replicas.check_run_work(n_replicas * n_steps * n_sl, f"t_end / dt = {n_steps:.3g} steps of {n_sl} slits with "
+    replicas.check_run_work(n_replicas * n_steps * n_sl, f"t_end / dt = {n_steps:.3g} steps of {n_sl} slits with "
                              f"n_replicas = {n_replicas}")
     n_samples = n_steps // stride + 1
     hist = recording.spec(record)
     edges = np.zeros(2) if hist is None else _cluster_edges(hist, K)
-    plan = _replicas.Plan(n_replicas, n_samples, 1, hist, edges.size + 1, 8.0 * K,
+    plan = replicas.Plan(n_replicas, n_samples, 1, hist, edges.size + 1, 8.0 * K,
                           0.0 if dW is None else 8.0 * n_replicas * n_steps * n_sl,
                           "" if dW is None else f"dW of {n_steps} steps")
     tab, row, _ = _tables(comp, n_grid)
@@ -260,9 +262,9 @@ def simulate(compartments, t_end, dt, dt_sample, *, n_replicas=1, n0=None, rng=N
     src = np.ascontiguousarray(comp.slits[:, 0], dtype=np.int64)
     dst = np.ascontiguousarray(comp.slits[:, 1], dtype=np.int64)
     dw = np.zeros((1, 1, 1)) if dW is None else dW
-    budget = max(_replicas.chunk(n_replicas) // n_sl, 1)
+    budget = max(replicas.chunk(n_replicas) // n_sl, 1)
     c0, w0 = time.process_time(), time.perf_counter()
-    _replicas.run_chunks(
+    replicas.run_chunks(
         lambda: _langevin.em(carry, x, state, tab, row, src, dst, float(comp.N), dt, n_steps, stride,
                              dW is not None, dw, budget, mode, out, h, edges, mom, bounds, shift),
         lambda: float(carry["j"].sum() * dt), n_replicas * n_steps * dt, progress, "t")

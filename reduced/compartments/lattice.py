@@ -25,13 +25,14 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.special import comb, logsumexp
 
-from ..system import count_at_least
-from ..validation import check_memory, check_work, instance, integer, integer_array, real
+from reduced.core.system import count_at_least
+from reduced.core.validation import check_memory, check_work, instance, integer, integer_array, real
+
 from . import _gth
 from ._convolve import compensated_cumsum
 from .geometry import Compartments
 
-__all__ = ["CompositionLattice", "generator", "lattice_law", "lattice_log_pi", "FirstPassage", "mfpt",
+__all__ = ["CompositionLattice", "generator", "as_generator", "lattice_log_pi", "FirstPassage", "mfpt",
            "cluster_passage"]
 
 
@@ -222,25 +223,6 @@ def _balance_residual(S, src, dst, lr, lp):
     return float(np.max(np.abs(np.expm1(lin - lp - lout))))
 
 
-def lattice_law(compartments, lattice=None):
-    """The exact stationary law from the generator on the composition lattice, as a
-    :class:`reduced.compartments.law.StationaryLaw` with ``case="generator"``
-    (whatever the compartments' case: this is the route for rates that break the
-    product form, and a check of it where they do not)."""
-    from .law import StationaryLaw
-    t0 = time.perf_counter()
-    comp = instance("compartments", compartments, Compartments)
-    lp, lat, residual = lattice_log_pi(_as_generator(comp), lattice)
-    K, N = comp.K, comp.N
-    log_marg = np.empty((K, N + 1))
-    for k in range(K):
-        order = np.argsort(lat.states[:, k], kind="stable")
-        _, starts = np.unique(lat.states[order, k], return_index=True)
-        log_marg[k] = np.logaddexp.reduceat(lp[order], starts)
-    return StationaryLaw(K, N, comp.ring, "generator", log_marg, lattice=lat, log_pi=lp, residual=residual,
-                         seconds=time.perf_counter() - t0)
-
-
 class _Forced(Compartments):
     """The same compartments, classified as the generator case."""
 
@@ -248,7 +230,8 @@ class _Forced(Compartments):
         return "generator", np.ones(self.geometry.n_slits)
 
 
-def _as_generator(comp):
+def as_generator(comp):
+    """The same compartments, classified as the generator case."""
     return comp if comp.case == "generator" else _Forced(comp.geometry, comp.flux)
 
 
@@ -382,6 +365,6 @@ def cluster_passage(compartments, *, source=0, destination=None, fraction=None, 
     if fraction is None:
         need = int(start[source])
     else:
-        # the smallest count with count / N >= fraction (on-grid tolerance of reduced.system)
+        # the smallest count with count / N >= fraction (on-grid tolerance of reduced.core.system)
         need = count_at_least(N, real("fraction", fraction, lo=0.0, hi=1.0, lo_open=True) - 0.5)
     return mfpt(comp, start, lambda states: states[:, destination] >= need, lattice=lat)

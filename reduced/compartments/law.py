@@ -16,7 +16,7 @@ of slits); the one-disc walk is symmetric, its invariant measure uniform, so no
 compartment gets a fugacity of its own. Consequences: the law is exchangeable (the same
 for every arrangement, for row and ring; the geometry shapes only the dynamics, e.g. the
 first-passage times of ``reduced.compartments.lattice``), and for K = 2 it is the
-birth-death law ``pi(n) ~ w(n) w(N-n)`` of ``reduced.exact``.
+birth-death law ``pi(n) ~ w(n) w(N-n)`` of ``reduced.chain.exact``.
 
 When the slits' F differ in shape (e.g. slits at different heights) detailed balance
 fails: Kolmogorov's criterion on the square "a disc through slit a, another through slit
@@ -38,11 +38,13 @@ import time
 import numpy as np
 from scipy.special import gammaln, logsumexp
 
-from ..validation import check_memory, check_work, flag, flux_model, instance, integer, real
+from reduced.core.validation import check_memory, check_work, flag, flux_model, instance, integer, real
+
 from . import _convolve
 from .geometry import Compartments, compartments
+from .lattice import as_generator, lattice_log_pi
 
-__all__ = ["StationaryLaw", "stationary_law", "ClusterLaw", "cluster_law", "cluster_fraction_distribution",
+__all__ = ["StationaryLaw", "stationary_law", "lattice_law", "ClusterLaw", "cluster_law", "cluster_fraction_distribution",
            "time_stationary_law"]
 
 
@@ -152,6 +154,24 @@ def _product_parts(comp):
     return lw, lZm, lZK, theta
 
 
+def lattice_law(compartments, lattice=None):
+    """The exact stationary law from the generator on the composition lattice, as a
+    :class:`StationaryLaw` with ``case="generator"``
+    (whatever the compartments' case: this is the route for rates that break the
+    product form, and a check of it where they do not)."""
+    t0 = time.perf_counter()
+    comp = instance("compartments", compartments, Compartments)
+    lp, lat, residual = lattice_log_pi(as_generator(comp), lattice)
+    K, N = comp.K, comp.N
+    log_marg = np.empty((K, N + 1))
+    for k in range(K):
+        order = np.argsort(lat.states[:, k], kind="stable")
+        _, starts = np.unique(lat.states[order, k], return_index=True)
+        log_marg[k] = np.logaddexp.reduceat(lp[order], starts)
+    return StationaryLaw(K, N, comp.ring, "generator", log_marg, lattice=lat, log_pi=lp, residual=residual,
+                         seconds=time.perf_counter() - t0)
+
+
 def stationary_law(compartments):
     """The exact stationary law of the chain on the compositions (N_0, ..., N_{K-1}).
 
@@ -171,7 +191,6 @@ def stationary_law(compartments):
     """
     comp = instance("compartments", compartments, Compartments)
     if comp.case != "product":
-        from .lattice import lattice_law
         return lattice_law(comp)
     t0 = time.perf_counter()
     K, N = comp.K, comp.N
@@ -268,7 +287,6 @@ def cluster_law(compartments):
     if comp.case == "product":
         Ms, lp = _product_max_law(comp, stationary_law(comp))
     else:
-        from .lattice import lattice_law
         law = lattice_law(comp)
         mx = law.lattice.states.max(axis=1)
         Ms = np.arange(-(-comp.N // comp.K), comp.N + 1)
@@ -331,8 +349,9 @@ def time_stationary_law(K=5, N=10_000, mu=None, *, repeat=5):
         and uniform states coexist.
     repeat : int
     """
-    from ..models import SimplifiedFlux
-    from .bifurcation import saddle_node_mu
+    from reduced.theory.models import SimplifiedFlux
+
+    from .branches import saddle_node_mu
     K = integer("K", K, lo=2)
     N = integer("N", N, lo=1)
     repeat = integer("repeat", repeat, lo=1, hi=1000)

@@ -27,7 +27,7 @@ of D on sum dN = 0, whatever the arrangement and whether row or ring: with d_hi 
 F'(N_hi) < 0 < d_lo = F'(N_lo) there are ``j - 1 + [j/d_hi + (K-j)/d_lo > 0]`` unstable
 directions. So only the uniform and the one-peaked states can be stable, and a one-peaked
 state gains stability where ``1/d_hi + (K-1)/d_lo`` changes sign: at the saddle-node
-(``reduced.compartments.bifurcation``). The uniform state is stable while F'(N/K) > 0;
+(``reduced.compartments.branches``). The uniform state is stable while F'(N/K) > 0;
 for the simplified flux in reduced units, F(n) = N^2 g(n/N) with g(x) = x^2 exp(-mu x^2)
 (paper eqs. (const), (dte), (mu)), that is mu < K^2.
 """
@@ -38,10 +38,12 @@ import math
 
 import numpy as np
 
-from ..validation import check_work, instance, integer
+from reduced.core.validation import check_work, instance
+
 from .geometry import Compartments, Geometry
 
-__all__ = ["flow", "jacobian", "eigenvalues", "stationary_states", "arrangements", "STATE_COLUMNS"]
+__all__ = ["flow", "jacobian", "eigenvalues", "shared_eigenvalues", "arrangements", "state_rows", "state_columns",
+           "STATE_COLUMNS"]
 
 
 def _flux_pair(comp, s, n_from, n_to):
@@ -210,7 +212,7 @@ STATE_COLUMNS = ["peaks", "type", "arrangement", "multiplicity", "x_hi", "x_lo",
                  "unstable_directions", "max_eigenvalue", "eigenvalues"]
 
 
-def _state_rows(geom, weights, j, x_hi, x_lo, d_hi, d_lo, extra=None):
+def state_rows(geom, weights, j, x_hi, x_lo, d_hi, d_lo, extra=None):
     """DataFrame rows for the j-peaked state (x_hi, x_lo) in each arrangement, with the
     eigenvalues of J = -L diag(d) (d = F' at the two levels, in the caller's units)."""
     K = geom.K
@@ -231,44 +233,5 @@ def _state_rows(geom, weights, j, x_hi, x_lo, d_hi, d_lo, extra=None):
     return rows
 
 
-def _columns(K, lead=()):
+def state_columns(K, lead=()):
     return list(lead) + STATE_COLUMNS[:4] + [f"x{k}" for k in range(K)] + STATE_COLUMNS[4:]
-
-
-def stationary_states(compartments, *, n_grid=400):
-    """All stationary states of the mean-field flow for one flux F shared by every slit.
-
-    The uniform state, and for j = 1..K-1 the roots N_hi of
-    ``log F(N_hi) = log F(N_lo)``, ``N_lo = (N - j N_hi)/(K - j)``, each in every
-    arrangement. For ``SimplifiedFlux`` the roots come from the exact branch of
-    :func:`reduced.compartments.bifurcation.bifurcation_mu` (complete); for other models
-    from a scan of ``n_grid`` points refined by Brent's method (two roots closer than the
-    grid, i.e. a state within ~1/n_grid of a saddle-node, can be missed).
-
-    Parameters
-    ----------
-    compartments : Compartments
-        Of case ``"product"`` (one emitter-only F, up to constant factors per slit).
-    n_grid : int
-
-    Returns
-    -------
-    pandas.DataFrame
-        One row per state and arrangement: ``peaks`` (j), ``type`` ("uniform",
-        "one-peaked", "multi-peaked"), ``arrangement`` ("1" marks a high compartment),
-        ``multiplicity`` (arrangements equivalent to it by symmetry), ``x0..x{K-1}``
-        (N_k / N), ``x_hi``, ``x_lo``, ``stable``, ``unstable_directions``,
-        ``max_eigenvalue``, ``eigenvalues`` (tuple, K - 1 of them, decreasing; in the
-        flux model's inverse time units).
-    """
-    comp = instance("compartments", compartments, Compartments)
-    n_grid = integer("n_grid", n_grid, lo=10, hi=100_000)
-    if comp.case != "product":
-        raise ValueError("compartments must share one flux F between all slits (case 'product') for the "
-                         "stationary states to be enumerated; use flow/eigenvalues with a root solver otherwise")
-    from . import bifurcation
-    from ..models import SimplifiedFlux
-    model = comp.flux[0]
-    if type(model) is SimplifiedFlux:
-        return bifurcation._simplified_states(comp, model)
-    return bifurcation._model_states(comp, model, n_grid)
