@@ -102,9 +102,8 @@ def disc_run(args):
 
 def window_run(args):
     """One window: a two-compartment run held in [lo, hi], started at the centre of the
-    window, in chunks until its central occupations have ``target`` attempts from both
-    sides or the run reaches ``t_max``. Returns per chunk and occupation of the window the
-    attempts of each side and the time spent there."""
+    window and measured by ``particles.rates.window_chunks`` (per chunk and occupation of
+    the window, the attempts of each side and the time spent there)."""
     (params, N, h, lo, hi, c_lo, c_hi, target, t_warmup, chunk, t_max, tc, v_elastic, seed, cache) = args
     desc = {"system": params, "N": N, "h": h, "window": [lo, hi], "centre": [c_lo, c_hi], "attempts": target,
             "t_warmup": t_warmup, "chunk": chunk, "t_max": t_max, "tc": tc, "v_elastic": v_elastic,
@@ -114,6 +113,7 @@ def window_run(args):
     if hit is not None:
         return hit
     from particles import Simulation
+    from particles.rates import window_chunks
     from reduced import System
 
     system = System(**params)
@@ -123,23 +123,7 @@ def window_run(args):
                      T0=system.T_inf(N / system.W / 2), **kw)
     if t_warmup > 0:
         sim.run(t=t_warmup, progress=False)
-    states = np.arange(lo, hi + 1)
-    central = (states >= c_lo) & (states <= c_hi)
-    chunks = []
-    while True:
-        sim.reset_averages()
-        sim.run(t=chunk, progress=False)
-        x = sim.crossings()
-        left = x[x.side == "left"].set_index("N_side")
-        right = x[x.side == "right"].set_index("N_side")
-        # at occupation n_left the left emits with N_side = n_left, the right with N - n_left
-        chunks.append({"n_left": states,
-                       "left_attempts": left.attempts.reindex(states, fill_value=0).to_numpy(),
-                       "right_attempts": right.attempts.reindex(N - states, fill_value=0).to_numpy(),
-                       "time": left.time.reindex(states, fill_value=0.0).to_numpy()})
-        low = min(sum(c[k] for c in chunks)[central].min() for k in ("left_attempts", "right_attempts"))
-        if low >= target or len(chunks) * chunk >= t_max:
-            break
+    chunks = window_chunks(sim, (lo, hi), (c_lo, c_hi), target, chunk, t_max)
     result = {"window": (lo, hi), "centre": (c_lo, c_hi), "chunks": chunks, "t": sim.t,
               "pair_collisions": sim.counts["pair"], "cpu_time": time.process_time() - c0}
     store_result(done, result)

@@ -4,6 +4,8 @@ from the source with ``ast``, so a rule broken anywhere in the packages fails he
 the place that breaks it."""
 
 import ast
+import subprocess
+import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -98,3 +100,10 @@ def test_numba_kernels_take_bundles_not_long_argument_lists():
                 if n > limit:
                     bad.append(f"{_where(path, node)} {node.name}: {n} positional arguments (at most {limit})")
     assert not bad, "\n".join(bad)
+
+
+def test_the_import_contracts_hold():
+    """The layers and the absence of cycles (import-linter's contracts in pyproject.toml)."""
+    out = subprocess.run([str(Path(sys.executable).with_name("lint-imports")), "--no-cache", "--no-logo"],
+                         cwd=ROOT, capture_output=True, text=True)
+    assert out.returncode == 0, out.stdout + out.stderr

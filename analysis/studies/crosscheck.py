@@ -17,14 +17,14 @@ import math
 import numpy as np
 import pandas as pd
 
+from particles.rates import jackknife, resampled, same_run_rates, windowed_model
 from reduced.chain import exact
 from reduced.chain.exact.reference import exact_value
 from reduced.theory.models import TabulatedFlux
 
 from ..stages import stage
-from .disc_statistics import hydro_models, increment_ratio, measured_flux, window_chain_statistics
+from .disc_statistics import disc_increment_ratio, hydro_models, window_chain_statistics
 from .discs import by_height, disc_settings, run_system
-from .windowed import jackknife, resampled, windowed_model
 
 # model labels (crosscheck.csv's "model" column): "granular" names the granular rates and
 # "windowed" the windowed disc rates only
@@ -95,7 +95,7 @@ def _crosscheck(settings, deps, ctx):
     for i, (h, paper) in enumerate(zip(d["hs"], hydro_models(s, N, d["hs"]))):
         st = disc["table"].iloc[i]
         folded = bool(st.folded)
-        meas = window_chain_statistics(measured_flux(groups[i]), N)
+        meas = window_chain_statistics(same_run_rates([r["crossings"] for r in groups[i]]), N)
         fp_mean = exact_value(paper, "mean_abs", of="diffusion")
         fp_std = exact_value(paper, "well_std", of="diffusion") if folded else \
             math.sqrt(exact_value(paper, "second_moment", of="diffusion"))
@@ -132,7 +132,7 @@ def _crosscheck_flux(settings, deps, ctx):
         w = deps["windowed_rates"]["tables"][h]
         parts.append(pd.DataFrame({"h": h, "route": "windowed discs", "N_side": w.N_side, "F": w.F,
                                    "F_err": w.F_err, "edge_distance": w.edge_distance}))
-        m = measured_flux(groups[i])
+        m = same_run_rates([r["crossings"] for r in groups[i]])
         parts.append(pd.DataFrame({"h": h, "route": "free discs (same runs)", "N_side": m.N_side, "F": m.F,
                                    "F_err": m.F_err}))
     return pd.concat(parts, ignore_index=True)
@@ -153,7 +153,7 @@ def _crosscheck_memory(settings, deps, ctx):
     rows = []
     groups = by_height(disc["runs"], d["hs"], d["n_replicas"])
     for i, (h, paper) in enumerate(zip(d["hs"], hydro_models(s, N, d["hs"]))):
-        R, se = increment_ratio(groups[i], MEMORY_LAGS)
+        R, se = disc_increment_ratio(groups[i], MEMORY_LAGS)
         win = exact.increment_variance_ratio(windowed_model(deps["windowed_rates"]["tables"][h], N), dts)
         pap = exact.increment_variance_ratio(paper, dts)
         rows += [dict(h=h, dt=t, disc_R=a, disc_R_se=b, windowed_chain_R=c, paper_chain_R=e)

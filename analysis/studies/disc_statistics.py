@@ -16,11 +16,10 @@ that stay in one state give the same moments of eps^2 and eps^4.
 import math
 
 import numpy as np
-import pandas as pd
 
 from reduced.chain import exact
 from reduced.chain.exact.critical import BINDER_LIMIT
-from reduced.core.estimators import batch_means, integrated_time, jackknife_error
+from reduced.core.estimators import batch_means, increment_ratio, integrated_time, jackknife_error
 from reduced.theory.flux import flux_table
 from reduced.theory.models import TabulatedFlux
 
@@ -71,17 +70,6 @@ def _binder_jackknife(blocks):
     return float(jackknife_error(1.0 - ((m4.sum() - m4) / rest) / (3.0 * ((m2.sum() - m2) / rest) ** 2)))
 
 
-def measured_flux(runs, min_crossings=20):
-    """Pooled measured F(N_side) (both sides) with Poisson errors, states with at least
-    ``min_crossings`` crossings."""
-    df = pd.concat([r["crossings"] for r in runs])
-    df = df[df.side == "both"].groupby("N_side", as_index=False)[["crossings", "time"]].sum()
-    df = df[df.crossings >= min_crossings]
-    df["F"] = df.crossings / df.time
-    df["F_err"] = np.sqrt(df.crossings) / df.time
-    return df
-
-
 def window_chain_statistics(flux, N):
     """Stationary <|eps|> and within-state std of the hopping chain fed by a measured
     flux, restricted to the window of states whose rates were both measured (reflecting
@@ -113,26 +101,19 @@ def window_chain_statistics(flux, N):
                 rms=float(np.sqrt(p @ eps**2)), states=int(n.size), tau_abs=tau["abs"], tau_eps=tau["eps"])
 
 
-_PIECES = 5  # pieces per run for the error of the increment-variance ratio
-
-
-def increment_ratio(runs, lags):
-    """The discs' ``R(dt) = Var[n_left(t + dt) - n_left(t)] / (nu dt)`` at ``dt = lag *
-    sample_dt`` for each lag (nu: the run's slit crossings per unit time), the measured
-    twin of ``reduced.chain.exact.increment_variance_ratio``. Each run after its warm-up is cut
-    into pieces; returns (R, SE) over the pieces of all runs, arrays over ``lags``."""
-    vals = []
+def disc_increment_ratio(runs, lags):
+    """The discs' R(dt) (``reduced.core.estimators.increment_ratio``) of disc runs after
+    their warm-up, ``dt = lag * sample_dt`` for each lag, with nu the run's slit
+    crossings per unit time: (R, SE), arrays over ``lags``."""
+    paths, dts, nus = [], [], []
     for r in runs:
         keep = r["t"] >= r["t_warmup"]
-        n = r["N"] * np.asarray(r["eps"])[keep]
-        dt = float(np.median(np.diff(r["t"][keep])))
+        paths.append(r["N"] * np.asarray(r["eps"])[keep])
+        dts.append(float(np.median(np.diff(r["t"][keep]))))
         cr = r["crossings"]
         left = cr[cr.side == "left"]  # its times add up to the measured time
-        nu = float(cr[cr.side != "both"].crossings.sum() / left.time.sum())
-        for piece in np.array_split(n, _PIECES):
-            vals.append([np.var(piece[lag:] - piece[:-lag]) / (nu * lag * dt) for lag in lags])
-    vals = np.array(vals)
-    return vals.mean(axis=0), vals.std(axis=0, ddof=1) / math.sqrt(len(vals))
+        nus.append(float(cr[cr.side != "both"].crossings.sum() / left.time.sum()))
+    return increment_ratio(paths, dts, nus, lags)
 
 
 def hydro_models(s, N, hs):

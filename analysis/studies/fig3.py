@@ -9,13 +9,13 @@ import math
 import numpy as np
 import pandas as pd
 
+from particles.rates import jackknife, resampled, windowed_model
 from reduced.chain import exact
 
 from ..stages import stage
 from .crosscheck import granular_model
 from .disc_statistics import binder_crossing, hydro_models
 from .discs import disc_settings, run_system
-from .windowed import jackknife, resampled, windowed_model
 
 
 def chain_row(h, model):

@@ -16,6 +16,7 @@ import math
 import numpy as np
 import pandas as pd
 
+from particles.rates import measured_flux_model
 from reduced import rare as splitting
 from reduced.chain import exact, gillespie
 from reduced.chain.exact.asymptotics import stable_asymmetry
@@ -184,24 +185,6 @@ def _disc_system(settings, ps):
     return dataclasses.replace(system_of(settings), W=ps["W"])
 
 
-def measured_flux_model(crossings, N):
-    """``TabulatedFlux`` from ``Simulation.crossings()`` (the pooled "both" rows with at
-    least one crossing). Occupations the run never emitted from are filled by linear
-    extrapolation of ln F in N_side from the nearest three measured points: the chain
-    needs a rate in every state, and unvisited states carry no weight in the passage."""
-    from reduced.theory.models import TabulatedFlux
-
-    b = crossings[(crossings.side == "both") & (crossings.crossings > 0)]
-    n, lF = b.N_side.to_numpy(float), np.log(b.F.to_numpy(float))
-    if n.size < 3:
-        raise ValueError("too few measured occupations for a flux table")
-    if n.max() < N:
-        k = np.polyfit(n[-3:], lF[-3:], 1)
-        extra = np.arange(n.max() + 1, N + 1, dtype=float)
-        n, lF = np.concatenate([n, extra]), np.concatenate([lF, np.polyval(k, extra)])
-    return TabulatedFlux(N, n, np.exp(lF)), b
-
-
 def _direct_disc_task(args):
     from particles import Simulation
 
@@ -243,7 +226,9 @@ def windowed_predictions(settings, ctx, system, N, nA, nB):
     """The exact chain with windowed disc rates: its mean switching time between the FFS
     states (nA -> nB) at this N, and between its own stable states at the further N of
     ``predict_N`` (same Nbar and h), where direct runs and FFS on the discs do not reach."""
-    from .windowed import measure_rates, windowed_model
+    from particles.rates import windowed_model
+
+    from .windowed import measure_rates
 
     ps, w = settings["rare_particles"], settings["windowed"]
     nbar = N / system.W

@@ -2,9 +2,10 @@
 
 The package moved from a flat ``reduced/`` to one folder per layer (docs/architecture.md).
 A script written against an old path, ``from reduced.hydro import solve_profile``, still
-runs: :func:`alias_modules` installs an import hook that answers an old path with a
-module whose attributes are looked up, in order, in the modules that now hold its names,
-and warns once (``DeprecationWarning``) with the new path. The hook only answers the
+runs: :func:`alias_modules` installs an import hook that answers an old path with the
+module that now holds its names (or, where they went to several modules, with a module
+whose attributes are looked up in those, in order), and warns once
+(``DeprecationWarning``) with the new path. The hook only answers the
 paths of its table, so it cannot shadow a real module.
 """
 
@@ -53,6 +54,8 @@ class _Finder(importlib.abc.MetaPathFinder, importlib.abc.Loader):
         targets = self.table[spec.name]
         warnings.warn(f"{spec.name} moved to {' and '.join(targets)}; import it from there "
                       "(the old path will be removed)", DeprecationWarning, stacklevel=4)
+        if len(targets) == 1:  # the module itself, so that both paths name one object
+            return importlib.import_module(targets[0])
         return _Alias(spec.name, targets)
 
     def exec_module(self, module):

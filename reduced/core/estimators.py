@@ -211,4 +211,39 @@ def mfpt_estimate(switching):
     return mean_first_passage_time(times)
 
 
-__all__ = ["ESTIMATORS", "batch_means", "mfpt_estimate", "integrated_time", "IntegratedTime", "jackknife_error"]
+INCREMENT_PIECES = 5  # pieces per path for the error of the increment-variance ratio
+
+
+def increment_ratio(paths, dt, nu, lags, pieces=INCREMENT_PIECES):
+    """The normalised increment variance ``R(lag dt) = Var[n(t + lag dt) - n(t)] /
+    (nu lag dt)`` of sampled occupations, with its standard error: 1 at every lag for
+    uncorrelated jumps of a birth-death chain at short lags, below 1 where successive
+    jumps are anticorrelated (a disc that crossed crosses back). The measured twin of
+    ``reduced.chain.exact.increment_variance_ratio``.
+
+    Parameters
+    ----------
+    paths : sequence of 1-D arrays
+        Occupations n(t) (e.g. n_left), each sampled every ``dt[i]``.
+    dt, nu : sequence of float
+        Per path: the sampling interval and the jumps (slit passages) per unit time.
+    lags : sequence of int
+        Lags in samples (>= 1).
+    pieces : int
+        Each path is cut into this many pieces; the error is the spread over all pieces.
+
+    Returns
+    -------
+    (ndarray, ndarray)
+        R and its standard error, over ``lags``.
+    """
+    vals = []
+    for n, step, rate in zip(paths, dt, nu):
+        for piece in np.array_split(np.asarray(n), pieces):
+            vals.append([np.var(piece[lag:] - piece[:-lag]) / (rate * lag * step) for lag in lags])
+    vals = np.array(vals)
+    return vals.mean(axis=0), vals.std(axis=0, ddof=1) / math.sqrt(len(vals))
+
+
+__all__ = ["ESTIMATORS", "batch_means", "mfpt_estimate", "integrated_time", "IntegratedTime", "jackknife_error",
+           "increment_ratio"]
