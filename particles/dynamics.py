@@ -43,35 +43,24 @@ passage the two agree as well (tests).
 Contract
 --------
 The splitting estimator duck-types its dynamics (any object with ``run_until``), so
-this adapter does not derive from ``reduced.rare.Dynamics`` and imports nothing
-from ``reduced`` but ``system`` and ``validation``: ``resolution``, ``markov_in_order``,
-``snap_up``, ``initial``, ``order``, ``take``, ``streams``, ``run_until`` (returning
-:class:`Trials`, a named tuple ``(states, elapsed, code, max_order, work)``). It uses
+this adapter does not derive from ``reduced.rare.Dynamics``; it gives ``resolution``,
+``markov_in_order``, ``snap_up``, ``initial``, ``order``, ``take``, ``streams``,
+``run_until`` (returning ``reduced.rare.Trials``, the named tuple ``(states, elapsed,
+code, max_order, work)`` of every dynamics, here with pair collisions as the work). It uses
 the simulation's public interface (``copy``, ``perturb_velocities``, ``run``,
 ``n_left``, ``n_k``, ``K``, ``t``, ``counts``, ``window``) and, to refuse a ``check_dt`` that implies
 absurd work, its estimate of events per unit time.
 """
 
 import math
-from typing import NamedTuple
 
 import numpy as np
 
 from reduced.core.system import count_at_least, count_at_most, eps_of_count
 from reduced.core.validation import check_work, instance, nonnegative, positive
+from reduced.rare.dynamics import Trials
 
 from .simulation import Simulation
-
-
-class Trials(NamedTuple):
-    """A batch of trials, one entry per trial: end states, durations, codes (1 reached
-    ``hi``, 0 fell to ``lo``, -1 capped), the largest eps visited, pair collisions."""
-
-    states: list
-    elapsed: np.ndarray
-    code: np.ndarray
-    max_order: np.ndarray
-    work: int
 
 
 class ParticleDynamics:

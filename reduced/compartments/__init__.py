@@ -57,7 +57,7 @@ from .dynamics import CompartmentDynamics, cluster_start, order
 from .geometry import CASES, Compartments, Geometry, compartments
 from .gillespie import ChainRun, ChainState, Ramp, default_start, ramp, simulate as simulate_chain
 from .langevin import LangevinRun, simulate as simulate_langevin
-from .lattice import CompositionLattice, FirstPassage, cluster_passage, generator, mfpt
+from .lattice import FirstPassage, CompositionLattice, LatticePassage, cluster_passage, generator, mfpt  # noqa: F401 (FirstPassage: former name)
 from .law import (
                   ClusterLaw,
                   StationaryLaw,
@@ -75,7 +75,7 @@ __all__ = ["Geometry", "Compartments", "compartments", "CASES",
            "StationaryLaw", "stationary_law", "ClusterLaw", "cluster_law", "cluster_fraction_distribution",
            "time_stationary_law",
            "Bottleneck", "bottleneck", "cluster_lifetime", "reduced_lifetime",
-           "CompositionLattice", "generator", "lattice_law", "FirstPassage", "mfpt", "cluster_passage",
+           "CompositionLattice", "generator", "lattice_law", "LatticePassage", "mfpt", "cluster_passage",
            "ChainRun", "ChainState", "Ramp", "simulate_chain", "ramp", "default_start",
            "LangevinRun", "simulate_langevin",
            "CompartmentDynamics", "order", "cluster_start"]

@@ -32,7 +32,7 @@ from . import _gth
 from ._convolve import compensated_cumsum
 from .geometry import Compartments
 
-__all__ = ["CompositionLattice", "generator", "as_generator", "lattice_log_pi", "FirstPassage", "mfpt",
+__all__ = ["CompositionLattice", "generator", "as_generator", "lattice_log_pi", "LatticePassage", "mfpt",
            "cluster_passage"]
 
 
@@ -236,8 +236,9 @@ def as_generator(comp):
 
 
 @dataclass(frozen=True)
-class FirstPassage:
-    """Exact mean first-passage times on the composition lattice.
+class LatticePassage:
+    """Exact mean first-passage times on the composition lattice (not to be confused with
+    ``reduced.core.switching.FirstPassage``, an estimate from simulations).
 
     Attributes
     ----------
@@ -303,7 +304,7 @@ def mfpt(compartments, start, target, *, lattice=None):
 
     Returns
     -------
-    FirstPassage
+    LatticePassage
     """
     t0 = time.perf_counter()
     comp = instance("compartments", compartments, Compartments)
@@ -335,7 +336,7 @@ def mfpt(compartments, start, target, *, lattice=None):
         back = out * tau - np.bincount(a, weights=q * tau[b], minlength=T.size)
         residual = float(np.max(np.abs(back - 1.0) / (out * tau)))
         times[T] = tau
-    return FirstPassage(float(times[lat.index(s)]), times, s, int(mask.sum()), lat, residual,
+    return LatticePassage(float(times[lat.index(s)]), times, s, int(mask.sum()), lat, residual,
                         time.perf_counter() - t0)
 
 
@@ -350,7 +351,7 @@ def cluster_passage(compartments, *, source=0, destination=None, fraction=None, 
 
     Returns
     -------
-    FirstPassage
+    LatticePassage
     """
     comp = instance("compartments", compartments, Compartments)
     K, N = comp.K, comp.N
@@ -368,3 +369,6 @@ def cluster_passage(compartments, *, source=0, destination=None, fraction=None, 
         # the smallest count with count / N >= fraction (on-grid tolerance of reduced.core.system)
         need = count_at_least(N, real("fraction", fraction, lo=0.0, hi=1.0, lo_open=True) - 0.5)
     return mfpt(comp, start, lambda states: states[:, destination] >= need, lattice=lat)
+
+
+FirstPassage = LatticePassage  # its former name, which reduced.core.switching.FirstPassage also bore

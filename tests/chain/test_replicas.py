@@ -15,11 +15,9 @@ import numpy as np
 import pytest
 
 from reduced import rare as splitting
-from reduced.chain import exact, gillespie, langevin, replicas
+from reduced.chain import gillespie, langevin, replicas
 from reduced.core import recording
 from reduced.core.estimators import batch_means
-from reduced.core.system import count_at_least, count_at_most
-from reduced.rare import dynamics as sdyn
 from reduced.theory.models import SimplifiedFlux
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -53,23 +51,6 @@ def test_chunk_boundaries_change_no_number(monkeypatch):
             assert sum(len(x) for x in a.switching.t) > 3
     assert np.array_equal(ref[0].events, cut[0].events) and np.array_equal(ref[1].leaps, cut[1].leaps)
     assert np.array_equal(ref[2].reflections, cut[2].reflections)
-
-
-@pytest.mark.parametrize("make", [lambda: sdyn.ChainDynamics(SimplifiedFlux(30, 6.0)),
-                                  lambda: sdyn.LangevinDynamics(SimplifiedFlux(30, 6.0), 2e-3, method="weak2")])
-def test_splitting_lanes_in_chunks_give_the_same_trials(make, monkeypatch):
-    dyn = make()
-
-    def batch():
-        st = dyn.streams(np.random.SeedSequence(4))
-        return dyn.run_until(dyn.initial(0.0, 150), -0.3, 0.3, st)  # from the saddle: both ways
-
-    ref = batch()
-    monkeypatch.setattr(sdyn, "CHUNK", 3 * sdyn.N_LANES)  # 3 events or steps per lane and call
-    cut = batch()
-    for a, b in zip(ref, cut):
-        assert np.array_equal(a, b)
-    assert np.sum(ref.code == 1) > 20 and np.sum(ref.code == 0) > 20 and ref.work > 10 * 150
 
 
 _SCRIPT = """
@@ -214,70 +195,3 @@ def test_argument_errors_name_the_argument():
         splitting.splitting_mfpt("notamodel", -0.3, 0.3)
     with pytest.raises(ValueError, match="max_events"):
         splitting.ChainDynamics(m, max_events=0)
-
-
-def test_a_duck_typed_dynamics_returning_a_tuple_is_enough():
-    """The splitting contract needs no subclass: a wrapper object with the five methods,
-    returning plain tuples, gives the chain adapter's numbers."""
-    inner = sdyn.ChainDynamics(SimplifiedFlux(30, 6.0))
-
-    class Duck:
-        model = inner.model
-        resolution = inner.resolution
-
-        def initial(self, eps, size):
-            return inner.initial(eps, size)
-
-        def order(self, states):
-            return inner.order(states)
-
-        def take(self, states, idx):
-            return inner.take(states, idx)
-
-        def streams(self, seq):
-            return inner.streams(seq)
-
-        def snap_up(self, eps):
-            return inner.snap_up(eps)
-
-        def run_until(self, states, lo, hi, streams):
-            return tuple(inner.run_until(states, lo, hi, streams))
-
-    assert not isinstance(Duck(), sdyn.Dynamics)
-    a = splitting.splitting_mfpt(inner, n_trials=100, n_replicas=3, rng=5, progress=False)
-    b = splitting.splitting_mfpt(Duck(), n_trials=100, n_replicas=3, rng=5, progress=False)
-    assert a.log_mfpt == b.log_mfpt and np.array_equal(a.interfaces, b.interfaces)
-    assert a.dynamics == "ChainDynamics" and b.dynamics == "Duck"
-
-
-def test_a_duck_typed_dynamics_may_omit_the_optional_methods():
-    """Only the five required methods: the optional ones (snap_up, expected_work, ...)
-    take the defaults of Dynamics. direct_mfpt then gives the chain adapter's numbers bit
-    for bit (expected_work only guards the call), and splitting_mfpt on continuous
-    interfaces the exact chain's mean first-passage time within 4 standard errors."""
-    m = SimplifiedFlux(30, 6.0)
-    inner = sdyn.ChainDynamics(m)
-
-    class Minimal:
-        def initial(self, eps, size):
-            return inner.initial(eps, size)
-
-        def order(self, states):
-            return inner.order(states)
-
-        def take(self, states, idx):
-            return inner.take(states, idx)
-
-        def streams(self, seq):
-            return inner.streams(seq)
-
-        def run_until(self, states, lo, hi, streams):
-            return tuple(inner.run_until(states, lo, hi, streams))
-
-    A, B = -0.3, 0.3
-    a = splitting.direct_mfpt(inner, A, B, n_runs=50, rng=3)
-    b = splitting.direct_mfpt(Minimal(), A, B, n_runs=50, rng=3)
-    assert a.mfpt == b.mfpt and a.stderr == b.stderr
-    r = splitting.splitting_mfpt(Minimal(), A, B, n_trials=200, n_replicas=4, rng=6, progress=False)
-    exact_T = exact.mfpt(m, count_at_most(30, A), count_at_least(30, B))
-    assert abs(r.mfpt - exact_T) < 4 * r.stderr, (r.mfpt, r.stderr, exact_T)

@@ -8,17 +8,10 @@ import math
 import numpy as np
 import pytest
 
-particles = pytest.importorskip("particles")
-
-from particles.dynamics import ParticleDynamics  # noqa: E402
-from reduced import rare as splitting  # noqa: E402
+from particles.dynamics import ParticleDynamics
+from reduced import rare as splitting
 
 N, W, H = 20, 0.1, 0.5
-
-
-@pytest.fixture
-def template(warm_discs):
-    return warm_discs(N, W, H)
 
 
 def _state(sim):

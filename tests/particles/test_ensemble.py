@@ -6,16 +6,9 @@ a free run's."""
 import numpy as np
 import pytest
 
-particles = pytest.importorskip("particles")
-
-from particles.ensemble import DiscWalker, weighted_ensemble  # noqa: E402
+from particles.ensemble import DiscWalker, weighted_ensemble
 
 N, W, H = 20, 0.1, 0.5
-
-
-@pytest.fixture
-def template(warm_discs):
-    return warm_discs(N, W, H)
 
 
 def test_walker_books_the_engine_tables(template):

@@ -12,7 +12,7 @@ from reduced.chain import exact
 from reduced.theory.models import TabulatedFlux
 
 
-def _blocks(F, N, n_blocks, rng):
+def synthetic_blocks(F, N, n_blocks, rng):
     """(n_blocks, 3, N + 1): time at n_left, up-jumps (right emits F(N - n)), down-jumps
     (left emits F(n)); weighted counts like the ensemble's (a weight of 1/50)."""
     n = np.arange(N + 1)
@@ -29,7 +29,7 @@ def test_ensemble_rates_recover_known_rates_with_calibrated_errors():
     F = 0.5 + 0.02 * n  # rising with n_side: the mirror bookkeeping matters
     F[0] = 0.0
     rng = np.random.default_rng(4)
-    blocks = [_blocks(F, N, 10, rng) for _ in range(3)]
+    blocks = [synthetic_blocks(F, N, 10, rng) for _ in range(3)]
     tab = ensemble_rates(blocks, N).set_index("N_side")
     use = tab[tab.attempts >= 100]
     assert len(use) > 40

@@ -21,7 +21,7 @@ coupled flux F(N_l, N_r)), ``bifurcation_diagram`` and ``critical_height`` take
 Heights are disc-centre heights (the floor acts at z = r). The theory is Navier-Stokes
 hydrodynamics: it needs the floor Knudsen number ``1 / (2 sqrt(2) r nbar)`` small; at the
 paper's parameters (0.1-0.7) the discs' floor layer and rarefied top leave residuals of
-10-30%, which fall in proportion to the Knudsen number (``tests/test_granular_column.py``).
+10-30%, which fall in proportion to the Knudsen number (``tests/theory/granular/test_column.py``).
 On the discs' own profiles the Navier-Stokes heat law is 1.3-3.6 times off within 0.1 of
 the floor (Nbar 150..300), so no boundary condition brings a Navier-Stokes column within
 5% there (docs/physics.md, 'Granular hydrodynamics').

@@ -96,6 +96,16 @@ def _step(u, y, k0, h, prm, K, ytmp, src, lid):
     # ytmp holds the 5th-order solution (FSAL: K[6] is its derivative)
 
 
+@njit(inline="always")
+def _node(m, u, y, dy, U, Yout, DY):
+    """Store node m (u, y and its derivative) of the cubic Hermite interpolant; m + 1."""
+    U[m] = u
+    for i in range(3):
+        Yout[m, i] = y[i]
+        DY[m, i] = dy[i]
+    return m + 1
+
+
 @njit(cache=True, error_model="numpy")
 def integrate(u_breaks, y0, prm, rtol, scale, h_max, store, U, Yout, DY, max_nodes):
     """Integrate from u_breaks[0] to u_breaks[-1], restarting at every break (the slit's
@@ -112,11 +122,7 @@ def integrate(u_breaks, y0, prm, rtol, scale, h_max, store, U, Yout, DY, max_nod
     rhs(u, y, prm, k0, False, u < prm[U_E])
     nfev += 1
     if store:
-        U[0] = u
-        for i in range(3):
-            Yout[0, i] = y[i]
-            DY[0, i] = k0[i]
-        m = 1
+        m = _node(0, u, y, k0, U, Yout, DY)
     h = 1e-3
     steps = 0
     for seg in range(u_breaks.shape[0] - 1):
@@ -135,11 +141,7 @@ def integrate(u_breaks, y0, prm, rtol, scale, h_max, store, U, Yout, DY, max_nod
             # Hermite per segment, continuous in value, not in slope
             if m >= max_nodes:
                 return 3, m, nfev, y
-            U[m] = u
-            for i in range(3):
-                Yout[m, i] = y[i]
-                DY[m, i] = k0[i]
-            m += 1
+            m = _node(m, u, y, k0, U, Yout, DY)
         while u < u_end:
             steps += 1
             if steps > 200000:
@@ -175,11 +177,7 @@ def integrate(u_breaks, y0, prm, rtol, scale, h_max, store, U, Yout, DY, max_nod
                 if store:
                     if m >= max_nodes:
                         return 3, m, nfev, y
-                    U[m] = u
-                    for i in range(3):
-                        Yout[m, i] = y[i]
-                        DY[m, i] = k0[i]
-                    m += 1
+                    m = _node(m, u, y, k0, U, Yout, DY)
                 fac = 0.9 * err ** -0.2 if err > 1e-10 else 5.0
                 h *= min(5.0, max(0.2, fac))
             else:

@@ -22,7 +22,7 @@ second term over-counts, because a Maxwellian at the floor does not carry the we
 the one consistent with ``p(0) = g nbar``; the non-Maxwellian floor distribution the paper
 names as its weakest point then only matters through the Knudsen layer it leaves in n and
 T near the floor, which Navier-Stokes hydrodynamics does not describe (measured in
-``tests/test_granular_column.py`` and the report).
+``tests/theory/granular/test_column.py`` and the report).
 
 **Top.** q -> 0 as the mass above vanishes (J. J. Brey and M. J. Ruiz-Montero, EPL 66, 805
 (2004): the hydrodynamic heat flux vanishes at infinite height). With mu > 0 this no longer
@@ -40,7 +40,7 @@ exobase (dissipating what its collisions take), Navier-Stokes below.
 scale height. At the floor this Knudsen number is about ``1 / (2 sqrt(2) r nbar)``
 (0.18 for the paper's Nbar = 200, 0.7 at Nbar = 50), whatever T is; the discs' floor layer
 (depleted, with ``<v_z^2> > <v_x^2>``) and the rarefied top are finite-Knudsen effects that
-this theory does not contain. ``tests/test_granular_column.py`` measures them: the
+this theory does not contain. ``tests/theory/granular/test_column.py`` measures them: the
 residual against the discs shrinks in proportion to the Knudsen number.
 
 **Numerics.** In the mass coordinate ``u = ln s``, ``s = p / p(0)`` (the fraction of the

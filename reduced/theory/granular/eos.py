@@ -8,7 +8,7 @@ A gas of hard discs of radius r at number density n has area fraction
 (D. Henderson, Mol. Phys. 30, 971 (1975); the contact value used for discs by Jenkins and
 Richman, Phys. Fluids 28, 3485 (1985)). Its elastic compressibility factor
 ``Z = 1 + 2 phi chi = (1 + phi^2/8)/(1-phi)^2`` has the exact second and third virial
-coefficients of hard discs and the fourth to 0.2% (``tests/test_granular_eos.py`` checks it
+coefficients of hard discs and the fourth to 0.2% (``tests/theory/granular/test_eos.py`` checks it
 against the published virial series). The Enskog pressure of inelastic smooth discs with
 normal restitution alpha is
 

@@ -26,7 +26,7 @@ evaluated here at d = 2):
 * Enskog corrections (contact value chi, collisional transfer): V. Garzo and J. W. Dufty,
   PRE 59, 5895 (1999) (GD99), who write ``c = 2 a2``. Their d = 3 expressions are the
   ones coded in MFIX (kinetic theory "GD_99"); we checked our d-dimensional reading
-  against them at d = 3 term by term (``tests/test_granular_transport.py`` does it).
+  against them at d = 3 term by term (``tests/theory/granular/test_transport.py`` does it).
 
 What is derived rather than read: the general-d coefficient of the collisional term
 ``-2^(d-1)/(d+2) phi chi (1 + phi/2 dln chi/dphi)(1+alpha)[...]`` of mu_k* and the constant
@@ -100,7 +100,7 @@ def kappa_star(phi, alpha, d):
 @register_jitable
 def mu_star(phi, alpha, d):
     """Density-gradient coefficient ``mu n / (T kappa0)`` of the heat flux (GD99; BDKS
-    ``2 zeta* (kappa* + (d-1) a2/(d zeta*)) / (2 nu_2* - 3 zeta*)`` at phi = 0):
+    ``2 zeta* (kappa* + (d-1) a2/(d zeta*)) / (2 nu_2* - 3 zeta*)`` at phi = 0)::
 
         mu_k* = 2 / (2 nu_kappa* - 3 zeta*) {zeta* kappa_k* (1 + phi dln chi/dphi)
                 + (d-1)/(2d) c d(phi p*)/dphi

@@ -8,17 +8,7 @@ import pytest
 from analysis.scene import resolve, validate
 from analysis.studies.windowed import _measure_ensemble, ensemble_replicas  # registers [windowed]
 from reduced import System
-
-
-def _blocks(F, N, n_blocks, rng):
-    """(n_blocks, 3, N + 1): time at n_left, up-jumps (right emits F(N - n)), down-jumps
-    (left emits F(n)); weighted counts like the ensemble's (a weight of 1/50)."""
-    n = np.arange(N + 1)
-    t = rng.uniform(0.5, 1.5, (n_blocks, N + 1)) * np.exp(-0.5 * ((n - N / 2) / (N / 5)) ** 2) * 400.0
-    w = 1.0 / 50
-    up = rng.poisson(F[N - n] * t) * w
-    down = rng.poisson(F[n] * t) * w
-    return np.stack([t * w, up, down], axis=1)
+from tests.particles.test_rates import synthetic_blocks
 
 
 def test_burn_in_must_be_shorter_than_the_run():
@@ -41,7 +31,7 @@ class _Recorder:
 
     def map(self, func, args, desc=None):
         self.args = list(args)
-        return [{"blocks": _blocks(np.full(self.N + 1, a[2]), self.N, 5, np.random.default_rng(a[12])),
+        return [{"blocks": synthetic_blocks(np.full(self.N + 1, a[2]), self.N, 5, np.random.default_rng(a[12])),
                  "cpu_time": 1.0} for a in self.args]
 
 

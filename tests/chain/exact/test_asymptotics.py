@@ -1,7 +1,7 @@
-"""Tests of reduced.chain.exact.asymptotics, each against something independent of the code under test:
-linear-algebra oracles (float64 and 60-digit decimal, tests/naive.py), an ODE
-integration of the Fokker-Planck double integral, closed forms derived by hand for the
-simplified model, and asymptotic relations between the different references."""
+"""Tests of reduced.chain.exact.asymptotics: fixed points against the tanh equation solved
+by hand, the linear-noise variance against its closed form below mu = 4 and the exact
+well variance above, the WKB barrier against its closed form and the chain's own log pi
+drop, Kramers' time against the Fokker-Planck quadrature."""
 
 import math
 
@@ -10,12 +10,7 @@ import pytest
 from reduced.chain import exact as ex
 from reduced.theory.models import SimplifiedFlux
 
-
-
-def _mode_and_centre(m):
-    eps_m = ex.fixed_points(m)[-1].eps
-    return int(round(m.N * (0.5 + eps_m))), m.N // 2
-
+from .states import mode_and_centre
 
 # ---------------------------------------------------------------- fixed points, linear noise
 
@@ -84,7 +79,7 @@ def test_wkb_barrier_is_the_chains_log_pi_drop():
     for N in (50_000, 100_000):
         m = SimplifiedFlux(N, 6.0)
         lp = ex.log_stationary_distribution(m)
-        n, c = _mode_and_centre(m)
+        n, c = mode_and_centre(m)
         drops.append(lp[n] - lp[c] - N * ex.wkb_barrier(m))
     assert abs(drops[0]) < 5 and drops[1] == pytest.approx(drops[0], abs=1e-3)
 

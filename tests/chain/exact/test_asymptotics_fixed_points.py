@@ -8,7 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from reduced.chain import exact as ex, gillespie
+from reduced.chain import exact as ex
+from reduced.chain import gillespie
 from reduced.chain.exact.asymptotics import stable_asymmetry
 from reduced.theory.models import FluxModel, SimplifiedFlux
 

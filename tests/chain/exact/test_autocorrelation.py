@@ -1,7 +1,6 @@
-"""Tests of reduced.chain.exact.autocorrelation, each against something independent of the code under test:
-linear-algebra oracles (float64 and 60-digit decimal, tests/naive.py), an ODE
-integration of the Fokker-Planck double integral, closed forms derived by hand for the
-simplified model, and asymptotic relations between the different references."""
+"""Tests of reduced.chain.exact.autocorrelation: integrated autocorrelation times against
+the dense generator (and 80-digit decimal where the tails are far below rounding), the
+increment-variance ratio against expm and the Ehrenfest chain's closed form."""
 
 
 import numpy as np

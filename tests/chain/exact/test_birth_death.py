@@ -1,7 +1,7 @@
-"""Tests of reduced.chain.exact.birth_death, each against something independent of the code under test:
-linear-algebra oracles (float64 and 60-digit decimal, tests/naive.py), an ODE
-integration of the Fokker-Planck double integral, closed forms derived by hand for the
-simplified model, and asymptotic relations between the different references."""
+"""Tests of reduced.chain.exact.birth_death: the stationary law and mean first-passage
+times against linear-algebra oracles in float64 and 60-digit decimal (tests/naive.py),
+a first-step recursion, and the WKB growth at N = 1e6; underflowing rates and broken
+models are never silent."""
 
 import math
 
@@ -12,11 +12,7 @@ from reduced.chain import exact as ex
 from reduced.theory.models import FluxModel, SimplifiedFlux
 
 from ... import naive
-
-
-def _mode_and_centre(m):
-    eps_m = ex.fixed_points(m)[-1].eps
-    return int(round(m.N * (0.5 + eps_m))), m.N // 2
+from .states import mode_and_centre
 
 
 class _Broken(FluxModel):
@@ -127,7 +123,7 @@ def test_mfpt_at_a_million_grows_with_the_wkb_barrier(mu):
     lts = []
     for N in (500_000, 1_000_000):
         m = SimplifiedFlux(N, mu)
-        n, c = _mode_and_centre(m)
+        n, c = mode_and_centre(m)
         lts.append(ex.log_mfpt(m, N - n, c))
         assert math.isfinite(lts[-1])
         assert abs(lts[-1] - N * dS) < 3 * math.log(N)

@@ -1,7 +1,5 @@
-"""Tests of reduced.chain.exact.critical, each against something independent of the code under test:
-linear-algebra oracles (float64 and 60-digit decimal, tests/naive.py), an ODE
-integration of the Fokker-Planck double integral, closed forms derived by hand for the
-simplified model, and asymptotic relations between the different references."""
+"""Tests of reduced.chain.exact.critical: the constants of the critical law are moments of
+exp(-(8/3) x^4) by quadrature, and the exact chain at mu = 4 tends to them."""
 
 import math
 
@@ -9,7 +7,6 @@ import pytest
 
 from reduced.chain import exact as ex
 from reduced.theory.models import SimplifiedFlux
-
 
 
 def test_critical_constants_are_moments_of_the_quartic_law():

@@ -1,7 +1,7 @@
-"""Tests of reduced.chain.exact.fokker_planck, each against something independent of the code under test:
-linear-algebra oracles (float64 and 60-digit decimal, tests/naive.py), an ODE
-integration of the Fokker-Planck double integral, closed forms derived by hand for the
-simplified model, and asymptotic relations between the different references."""
+"""Tests of reduced.chain.exact.fokker_planck: drift and noise against the paper's eqs.
+(dte), (xi), the mean first-passage double integral against an ODE integration, the
+stationary density against the chain near mu = 4, and the quadrature's convergence at
+large N."""
 
 import math
 
@@ -12,12 +12,7 @@ from reduced.chain import exact as ex
 from reduced.theory.models import SimplifiedFlux
 
 from ... import naive
-
-
-def _mode_and_centre(m):
-    eps_m = ex.fixed_points(m)[-1].eps
-    return int(round(m.N * (0.5 + eps_m))), m.N // 2
-
+from .states import mode_and_centre
 
 # ---------------------------------------------------------------- Fokker-Planck
 
@@ -66,19 +61,19 @@ def test_fp_density_saddle_excess_is_the_barrier_difference():
     m = SimplifiedFlux(N, 8.0)
     eps = np.arange(N + 1) / N - 0.5
     d = ex.fp_log_stationary_density(m, eps) - (ex.log_stationary_distribution(m) + math.log(N))
-    n, c = _mode_and_centre(m)
+    n, c = mode_and_centre(m)
     expected = N * (ex.wkb_barrier(m) - ex.fp_barrier(m))  # ~122
     assert d[c] - d[n] == pytest.approx(expected, abs=1.0)
 
 
 def test_fp_and_chain_mfpt_agree_at_small_barrier_and_split_at_large_N():
     m = SimplifiedFlux(100, 4.5)
-    n, c = _mode_and_centre(m)
+    n, c = mode_and_centre(m)
     assert ex.log_mfpt(m, n, c) == pytest.approx(ex.log_fp_mfpt(m, n / 100 - 0.5, 0.0), abs=0.01)
     gaps = []
     for N in (100, 200, 400):
         m = SimplifiedFlux(N, 8.0)
-        n, c = _mode_and_centre(m)
+        n, c = mode_and_centre(m)
         gaps.append(ex.log_mfpt(m, n, c) - ex.log_fp_mfpt(m, n / N - 0.5, 0.0))
     assert gaps[0] > 5 and gaps[1] > gaps[0] and gaps[2] > gaps[1]
     slope = (gaps[2] - gaps[1]) / 200

@@ -121,7 +121,7 @@ def test_pair_against_discs_measured_residual():
 
 
 @pytest.mark.xfail(strict=True, reason="issue 13 goal out of reach of Navier-Stokes: the dense "
-                   "side inherits the column's floor-layer error (test_granular_column::"
+                   "side inherits the column's floor-layer error (tests/theory/granular/test_column.py::"
                    "test_navier_stokes_heat_law_fails_on_the_discs_own_profiles), the dilute "
                    "side (n_side <= 40) is at floor Knudsen number >= 0.7")
 def test_pair_within_five_percent_of_discs():
