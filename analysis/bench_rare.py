@@ -20,7 +20,7 @@ import time
 import numba
 import numpy as np
 
-from reduced import rare as splitting
+from reduced import rare
 from reduced.chain import exact, gillespie
 from reduced.chain.exact.asymptotics import stable_asymmetry
 from reduced.core.system import nearest_count
@@ -60,8 +60,8 @@ def ssa_rate(m):
 def run_case(log10_target, rel_error, seed):
     m, lt = case_for(log10_target)
     nA, nB = _states(m)
-    splitting.splitting_mfpt(SimplifiedFlux(20, MU), n_trials=10, n_replicas=2, rng=0, progress=False)  # warm
-    r = splitting.splitting_mfpt(m, rel_error=rel_error, rng=seed, progress=False)
+    rare.splitting_mfpt(SimplifiedFlux(20, MU), n_trials=10, n_replicas=2, rng=0, progress=False)  # warm
+    r = rare.splitting_mfpt(m, rel_error=rel_error, rng=seed, progress=False)
     z = (math.exp(r.log_mfpt - lt * math.log(10)) - 1.0) / r.rel_stderr
     ev_s, rate = ssa_rate(m)
     brute = (1.0 / rel_error ** 2) * 10.0 ** lt * rate / ev_s

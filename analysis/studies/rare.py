@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 
 from particles.rates import measured_flux_model
-from reduced import rare as splitting
+from reduced import rare
 from reduced.chain import exact, gillespie
 from reduced.chain.exact.asymptotics import stable_asymmetry
 from reduced.core.switching import mean_first_passage_time, residence_times
@@ -84,12 +84,12 @@ def _point_task(args):
     ref_fp = exact.log_fp_mfpt(model, -e, e)
     n_trials = rs["n_trials"] or "auto"
     if method == "chain":
-        dyn, ref = splitting.ChainDynamics(model), ref_chain
+        dyn, ref = rare.ChainDynamics(model), ref_chain
         dt = math.nan
     else:
         dt = rs["langevin_lambda_dt"] / _relaxation_rate(model, e)
-        dyn, ref = splitting.LangevinDynamics(model, dt, method="weak2"), ref_fp
-    r = splitting.splitting_mfpt(dyn, n_trials=n_trials, n_replicas=rs["n_replicas"], p_target=rs["p_target"],
+        dyn, ref = rare.LangevinDynamics(model, dt, method="weak2"), ref_fp
+    r = rare.splitting_mfpt(dyn, n_trials=n_trials, n_replicas=rs["n_replicas"], p_target=rs["p_target"],
                                  rng=seed, progress=False)
     return {"model": label, "N": N, "mu": mu, "eps_star": e, "dynamics": method, "dt": dt,
             "log10_T": r.log_mfpt / LN10, "log10_T_se": r.log_stderr / LN10, "rel_se": r.log_stderr,
@@ -120,7 +120,7 @@ def _rare_mfpt(settings, deps, ctx):
 def _wp_task(args):
     kind, model, nA, nB, x, seed, n_replicas = args
     if kind == "splitting":
-        r = splitting.splitting_mfpt(model, nA / model.N - 0.5, nB / model.N - 0.5, n_trials=int(x),
+        r = rare.splitting_mfpt(model, nA / model.N - 0.5, nB / model.N - 0.5, n_trials=int(x),
                                      n_replicas=n_replicas, rng=seed, progress=False)
         return r.mfpt, r.stderr, r.cpu_time, r.work
     # brute force with the package's SSA: hysteresis entries at n_A and n_B, so that each
@@ -215,7 +215,7 @@ def _ffs_disc_task(args):
     sim = Simulation(system, N, ps["h"], rng=s_sim, T0=system.T_inf(N / system.W / 2), sample_dt=0.0)
     sim.run(t=max(ps["t_warm"], 1.0), progress=False)
     dyn = ParticleDynamics(sim, ps["check_dt"], decorrelation=ps["decorrelation"], perturbation=ps["perturbation"])
-    r = splitting.splitting_mfpt(dyn, nA / N - 0.5, nB / N - 0.5, n_trials=ps["n_trials"], n_pilot=ps["n_pilot"],
+    r = rare.splitting_mfpt(dyn, nA / N - 0.5, nB / N - 0.5, n_trials=ps["n_trials"], n_pilot=ps["n_pilot"],
                                  n_replicas=ps["n_replicas"], p_target=ps["p_target"], rng=s_ffs, progress=False)
     return {"mfpt": r.mfpt, "stderr": r.stderr, "rel_se": r.rel_stderr, "interfaces": r.interfaces * N + N / 2,
             "p_cond": r.p_cond, "cpu_time": r.cpu_time, "pairs": r.work, "trajectories": r.trajectories,

@@ -217,22 +217,11 @@ class Compartments:
             logc.append(float(np.mean(d)))
         return "product", np.exp(np.array(logc))
 
-    # -- convenience -------------------------------------------------------------------
-    @property
-    def K(self):
-        return self.geometry.K
-
-    @property
-    def ring(self):
-        return self.geometry.ring
-
-    @property
-    def n_slits(self):
-        return self.geometry.n_slits
-
-    @property
-    def slits(self):
-        return self.geometry.slits
+    # -- convenience: the geometry's K, ring, n_slits and slits ------------------------
+    K = property(lambda self: self.geometry.K)
+    ring = property(lambda self: self.geometry.ring)
+    n_slits = property(lambda self: self.geometry.n_slits)
+    slits = property(lambda self: self.geometry.slits)
 
     @property
     def pair(self):

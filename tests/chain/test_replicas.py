@@ -14,7 +14,7 @@ import tracemalloc
 import numpy as np
 import pytest
 
-from reduced import rare as splitting
+from reduced import rare
 from reduced.chain import gillespie, langevin, replicas
 from reduced.core import recording
 from reduced.core.estimators import batch_means
@@ -56,7 +56,7 @@ def test_chunk_boundaries_change_no_number(monkeypatch):
 _SCRIPT = """
 import sys
 import numpy as np
-from reduced import gillespie, langevin, splitting
+from reduced import gillespie, langevin, rare
 from reduced.theory.models import SimplifiedFlux
 m = SimplifiedFlux(200, 6.0)
 kind = sys.argv[1]
@@ -69,7 +69,7 @@ elif kind == "em":
     print("ready", flush=True)
     langevin.simulate(m, 1e7, 1e-4, 10.0, rng=1, progress=False)  # 1e11 steps
 else:  # one splitting trial that cannot end soon: well to well at N = 200, mu = 6 (T ~ 1e20)
-    dyn = splitting.ChainDynamics(m)
+    dyn = rare.ChainDynamics(m)
     st = dyn.streams(np.random.SeedSequence(1))
     print("ready", flush=True)
     dyn.run_until(dyn.initial(-0.4, 1), -1.0, 0.4, st)
@@ -192,6 +192,6 @@ def test_argument_errors_name_the_argument():
     with pytest.raises(ValueError, match="progress"):
         gillespie.simulate(m, 1.0, 0.1, progress="yes")
     with pytest.raises(ValueError, match="dynamics"):
-        splitting.splitting_mfpt("notamodel", -0.3, 0.3)
+        rare.splitting_mfpt("notamodel", -0.3, 0.3)
     with pytest.raises(ValueError, match="max_events"):
-        splitting.ChainDynamics(m, max_events=0)
+        rare.ChainDynamics(m, max_events=0)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from particles.dynamics import ParticleDynamics
-from reduced import rare as splitting
+from reduced import rare
 
 N, W, H = 20, 0.1, 0.5
 
@@ -48,8 +48,8 @@ def test_ffs_on_the_engine_agrees_with_direct_first_passages(template):
     # branching, long basin trajectories for the flux) is checked against brute force
     A, B = -0.2, 0.2
     dyn = ParticleDynamics(template, 0.1, decorrelation=2.0)
-    direct = splitting.direct_mfpt(dyn, A, B, n_runs=300, rng=4)
-    r = splitting.splitting_mfpt(dyn, A, B, n_trials=40, n_pilot=40, n_replicas=10, rng=5, progress=False)
+    direct = rare.direct_mfpt(dyn, A, B, n_runs=300, rng=4)
+    r = rare.splitting_mfpt(dyn, A, B, n_trials=40, n_pilot=40, n_replicas=10, rng=5, progress=False)
     # the pilot places the inner interfaces at rare-ish steps; the last stage ends at
     # B, which is given, so its probability can be anything
     assert r.interfaces.size >= 2 and np.all(r.p_cond[:-1] < 0.5)
@@ -64,14 +64,14 @@ def test_adapter_validation(template):
     with pytest.raises(ValueError, match="perturbation"):
         ParticleDynamics(template, 0.1, perturbation=-1.0)
     with pytest.raises(ValueError, match="eps_start"):
-        splitting.splitting_mfpt(ParticleDynamics(template, 0.1), progress=False)
+        rare.splitting_mfpt(ParticleDynamics(template, 0.1), progress=False)
 
 
 def test_run_until_returns_the_plain_tuple_of_the_contract(template):
     """The splitting contract (duck-typed): run_until returns (states, elapsed, code,
     max_order, work); each state ends on the crossing that decides its code."""
     dyn = ParticleDynamics(template, 0.5)
-    assert not isinstance(dyn, splitting.Dynamics)
+    assert not isinstance(dyn, rare.Dynamics)
     n0 = template.n_left
     lo, hi = (n0 - 2) / N - 0.5, (n0 + 2) / N - 0.5
     states, elapsed, code, max_order, work = dyn.run_until(dyn.take([template], [0, 0, 0]), lo, hi,

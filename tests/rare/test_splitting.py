@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy.integrate import cumulative_trapezoid
 
-from reduced import rare as splitting
+from reduced import rare
 from reduced.chain import exact
 from reduced.chain.exact.asymptotics import stable_asymmetry
 from reduced.chain.langevin import SDETable
@@ -25,7 +25,7 @@ def _chain_states(res, N):
 @pytest.mark.parametrize("N", [20, 60, 100])
 def test_chain_agrees_with_exact_mfpt_over_seven_decades(N):
     m = SimplifiedFlux(N, 6.0)
-    r = splitting.splitting_mfpt(m, n_trials=1000, n_replicas=16, rng=2024 + N, progress=False)
+    r = rare.splitting_mfpt(m, n_trials=1000, n_replicas=16, rng=2024 + N, progress=False)
     nA, nB = _chain_states(r, N)
     assert nA == N - nB and nB == round(N * (0.5 + stable_asymmetry(m)))
     ref = exact.log_mfpt(m, nA, nB)
@@ -37,7 +37,7 @@ def test_chain_agrees_with_exact_mfpt_over_seven_decades(N):
 def test_chain_far_tail_in_log_space():
     # N = 200, mu = 8: T ~ 1e57, far beyond any simulation; n_trials="auto"
     m = SimplifiedFlux(200, 8.0)
-    r = splitting.splitting_mfpt(m, n_replicas=8, rng=5, progress=False)
+    r = rare.splitting_mfpt(m, n_replicas=8, rng=5, progress=False)
     nA, nB = _chain_states(r, 200)
     ref = exact.log_mfpt(m, nA, nB)
     assert ref / math.log(10) > 55
@@ -54,10 +54,10 @@ def test_chain_standard_error_is_honest():
     (sd 1.07); with R = 10 the tails are heavier (one z of -5 in 24 seeds), hence 16."""
     N = 40
     m = SimplifiedFlux(N, 6.0)
-    dyn = splitting.ChainDynamics(m)
+    dyn = rare.ChainDynamics(m)
     z = []
     for seed in range(40):
-        r = splitting.splitting_mfpt(dyn, n_trials=600, n_replicas=16, rng=100 + seed, progress=False)
+        r = rare.splitting_mfpt(dyn, n_trials=600, n_replicas=16, rng=100 + seed, progress=False)
         ref = exact.mfpt(m, *_chain_states(r, N))
         z.append((r.mfpt - ref) / r.stderr)
     z = np.array(z)
@@ -67,7 +67,7 @@ def test_chain_standard_error_is_honest():
 
 def test_direct_chain_first_passages_match_exact():
     m = SimplifiedFlux(20, 6.0)
-    d = splitting.direct_mfpt(m, n_runs=4000, rng=3)
+    d = rare.direct_mfpt(m, n_runs=4000, rng=3)
     ref = exact.mfpt(m, 1, 19)
     assert abs(d.mfpt - ref) < 3.0 * d.stderr and d.stderr < 0.03 * ref
 
@@ -76,8 +76,8 @@ def test_direct_chain_first_passages_match_exact():
 def test_langevin_agrees_with_fokker_planck(N):
     m = SimplifiedFlux(N, 5.0)
     e = stable_asymmetry(m)
-    dyn = splitting.LangevinDynamics(m, 1e-3, method="weak2")
-    r = splitting.splitting_mfpt(dyn, n_trials=1000, n_replicas=20, rng=7, progress=False)
+    dyn = rare.LangevinDynamics(m, 1e-3, method="weak2")
+    r = rare.splitting_mfpt(dyn, n_trials=1000, n_replicas=20, rng=7, progress=False)
     assert r.eps_start == -e and r.eps_target == e
     ref = exact.log_fp_mfpt(m, -e, e)
     assert abs(r.log_mfpt - ref) < 3.0 * r.log_stderr
@@ -102,8 +102,8 @@ def _double_well(D=0.01, V0=0.06, c=0.25):
 def test_double_well_against_quadrature():
     table, c, T = _double_well()
     assert 1e2 < T < 1e4
-    dyn = splitting.LangevinDynamics(table, 2e-3, method="weak2")
-    r = splitting.splitting_mfpt(dyn, -c, c, n_trials=1000, n_replicas=16, rng=11, progress=False)
+    dyn = rare.LangevinDynamics(table, 2e-3, method="weak2")
+    r = rare.splitting_mfpt(dyn, -c, c, n_trials=1000, n_replicas=16, rng=11, progress=False)
     assert abs(r.mfpt - T) < 3.0 * r.stderr and r.rel_stderr < 0.1
     # continuous order parameter: the quantile rule gives p_i near p_target
     assert np.all((r.p_cond[:-1] > 0.1) & (r.p_cond[:-1] < 0.4))
@@ -113,43 +113,43 @@ def test_double_well_standard_error_is_honest():
     """z against the quadrature over 12 seeds (measured over 20: mean -0.13, sd 0.99);
     the time-step bias at dt = 2e-3 is ~1 %, a fifth of one SE here."""
     table, c, T = _double_well()
-    dyn = splitting.LangevinDynamics(table, 2e-3, method="weak2")
+    dyn = rare.LangevinDynamics(table, 2e-3, method="weak2")
     z = np.array([(r.mfpt - T) / r.stderr for r in (
-        splitting.splitting_mfpt(dyn, -c, c, n_trials=300, n_replicas=16, rng=200 + s, progress=False)
+        rare.splitting_mfpt(dyn, -c, c, n_trials=300, n_replicas=16, rng=200 + s, progress=False)
         for s in range(12))])
     assert abs(z.mean()) < 0.7  # 2.4 sd of the mean of 12
     assert 0.6 < z.std(ddof=1) < 1.5
 
 
-@pytest.mark.parametrize("dyn", [splitting.ChainDynamics(SimplifiedFlux(30, 6.0)),
-                                 splitting.LangevinDynamics(SimplifiedFlux(30, 6.0), 2e-3)])
+@pytest.mark.parametrize("dyn", [rare.ChainDynamics(SimplifiedFlux(30, 6.0)),
+                                 rare.LangevinDynamics(SimplifiedFlux(30, 6.0), 2e-3)])
 def test_same_seed_same_answer_whatever_the_threads(dyn, monkeypatch):
     m = dyn
     old = numba.get_num_threads()
     try:
         numba.set_num_threads(1)
-        a = splitting.splitting_mfpt(m, n_trials=200, n_replicas=3, rng=9, progress=False)
+        a = rare.splitting_mfpt(m, n_trials=200, n_replicas=3, rng=9, progress=False)
         numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
         monkeypatch.setattr(splitting.dynamics, "PARALLEL_WORK", 0)  # every batch on the parallel driver
-        b = splitting.splitting_mfpt(m, n_trials=200, n_replicas=3, rng=9, progress=False)
+        b = rare.splitting_mfpt(m, n_trials=200, n_replicas=3, rng=9, progress=False)
     finally:
         numba.set_num_threads(old)
-    c = splitting.splitting_mfpt(m, n_trials=200, n_replicas=3, rng=10, progress=False)
+    c = rare.splitting_mfpt(m, n_trials=200, n_replicas=3, rng=10, progress=False)
     assert a.log_mfpt == b.log_mfpt and np.array_equal(a.interfaces, b.interfaces)
     assert c.log_mfpt != a.log_mfpt
 
 
 def test_fixed_interfaces_and_budgets():
     m = SimplifiedFlux(40, 6.0)
-    r = splitting.splitting_mfpt(m, n_trials=200, n_replicas=4, rng=1, progress=False)
-    f = splitting.splitting_mfpt(m, n_trials=200, n_replicas=4, interfaces=r.interfaces[:-1],
+    r = rare.splitting_mfpt(m, n_trials=200, n_replicas=4, rng=1, progress=False)
+    f = rare.splitting_mfpt(m, n_trials=200, n_replicas=4, interfaces=r.interfaces[:-1],
                                  rng=1, progress=False)
     assert np.array_equal(f.interfaces, r.interfaces) and f.n_pilot == 0
     # replica streams do not depend on whether the pilot ran: same answer
     assert f.log_mfpt == r.log_mfpt
-    b = splitting.splitting_mfpt(m, n_trials=200, max_trajectories=1, rng=1, progress=False)
+    b = rare.splitting_mfpt(m, n_trials=200, max_trajectories=1, rng=1, progress=False)
     assert b.count == 8  # the minimum before a budget may stop
-    e = splitting.splitting_mfpt(m, n_trials=200, rel_error=0.08, rng=1, progress=False)
+    e = rare.splitting_mfpt(m, n_trials=200, rel_error=0.08, rng=1, progress=False)
     assert e.rel_stderr <= 0.08 and e.count >= 16
 
 
@@ -160,11 +160,11 @@ def test_fixed_interfaces_and_budgets():
     (dict(interfaces=[0.1, -0.1]), "interfaces"), (dict(n_trials="many"), "n_trials")])
 def test_bad_input_names_the_parameter(kw, name):
     with pytest.raises(ValueError, match=name):
-        splitting.splitting_mfpt(SimplifiedFlux(20, 6.0), progress=False, **kw)
+        rare.splitting_mfpt(SimplifiedFlux(20, 6.0), progress=False, **kw)
 
 
 def test_monostable_model_needs_states():
     with pytest.raises(ValueError, match="eps_start"):
-        splitting.splitting_mfpt(SimplifiedFlux(20, 3.0), progress=False)
+        rare.splitting_mfpt(SimplifiedFlux(20, 3.0), progress=False)
     with pytest.raises(ValueError, match="method"):
-        splitting.LangevinDynamics(SimplifiedFlux(20, 6.0), 1e-3, method="rk4")
+        rare.LangevinDynamics(SimplifiedFlux(20, 6.0), 1e-3, method="rk4")
