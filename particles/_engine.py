@@ -750,12 +750,15 @@ def book_all(s):
 
 # ---------------------------------------------------------------------- the loop
 @njit(**_FAST)
-def run(s, eps_t, eps_n, t_end, pair_target, max_events, stop_k, n_lo, n_hi):
-    """Process events until time t_end, pair_target pair collisions in total,
-    max_events events, or a slit crossing that leaves compartment ``stop_k`` holding
-    <= n_lo or >= n_hi discs (n_lo >= N: stop at any crossing).
+def run(s, eps_t, eps_n, until):
+    """Process events until one of the :class:`particles._state.Stop` conditions
+    ``until``: time t_end, pair_target pair collisions in total, max_events events, or a
+    slit crossing that leaves compartment ``k`` holding <= n_lo or >= n_hi discs
+    (n_lo >= N: stop at any crossing).
     Returns 0 (t_end reached), 1 (pair target), 2 (event budget), 3 (sample buffer
     ``eps_t``/``eps_n`` full: drain it and call again) or 4 (occupation bound)."""
+    t_end, pair_target, max_events = until.t_end, until.pair_target, until.max_events
+    stop_k, n_lo, n_hi = until.k, until.n_lo, until.n_hi
     ist = s.ist
     clock = s.clock
     m = s.iprm[M]

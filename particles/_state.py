@@ -1,5 +1,6 @@
 """The engine's state: one named tuple of arrays, its allocation and the seeded initial
-state (plain numpy, no validation).
+state (plain numpy, no validation); and :class:`Stop`, the stop conditions of one call
+of the event loop.
 
 The kernels take the whole :class:`State` as one argument and read its arrays by name,
 so no two arrays can be swapped at a call. A ring's state is a :class:`RingState` (the
@@ -75,6 +76,19 @@ State = namedtuple("State", FIELDS)
 RingState = namedtuple("RingState", FIELDS)
 """The state of a ring: the fields of :class:`State`; its own type makes the kernels
 compile a separate, periodic variant."""
+
+Stop = namedtuple("Stop", ("t_end", "pair_target", "max_events", "k", "n_lo", "n_hi"))
+"""The stop conditions of one call of the event loop (``_engine.run``), not part of the
+state (a checkpoint holds none of them): the time ``t_end`` (float), ``pair_target`` pair
+collisions in total, ``max_events`` events in this call, or a slit crossing that leaves
+compartment ``k`` holding ``<= n_lo`` or ``>= n_hi`` discs (ints). Build it with
+:func:`stop_conditions`, which fixes the types (one compiled variant)."""
+
+
+def stop_conditions(t_end, pair_target, max_events, k, n_lo, n_hi):
+    """The :class:`Stop` of a kernel call, its fields cast to float and int."""
+    return Stop(float(t_end), int(pair_target), int(max_events), int(k), int(n_lo),
+                int(n_hi))
 
 FLOAT_FIELDS = frozenset(("x", "z", "vx", "vz", "t_disc", "t_collided", "event_time",
                           "next_time", "prm", "slits", "bounds", "clock", "t_changed",

@@ -81,7 +81,7 @@ from reduced.core.validation import check_work, flag, instance, integer, nonnega
 from . import _checkpoint, _engine, _layout as L, _tables
 from ._checkpoint import CheckpointError
 from ._settings import MODES, generator, heights_of, parameters_of, path_arg, settings, settings_of_file, window_of
-from ._state import allocate
+from ._state import allocate, stop_conditions
 
 _EPS_BUFFER = 1 << 12  # samples the kernel records before it returns to be drained
 _CHUNK_EVENTS = 1 << 20  # events per kernel call: Ctrl-C is seen between calls
@@ -210,8 +210,8 @@ class Simulation:
         if self._s.ist[L.FILL] >= self._eps_t.shape[0]:
             self._drain()
         k, lo, hi = n_bounds or (0, -1, self.N + 1)
-        return _engine.run(self._s, self._eps_t, self._eps_n, float(t_end), int(pair_target),
-                           int(max_events), k, lo, hi)
+        until = stop_conditions(t_end, pair_target, max_events, k, lo, hi)
+        return _engine.run(self._s, self._eps_t, self._eps_n, until)
 
     def _events_done(self):
         c = self._s.counts  # all kinds, stale and reflections included
