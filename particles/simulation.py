@@ -89,6 +89,15 @@ _NO_TARGET = np.iinfo(np.int64).max
 _SET_H_EVENTS = 10 ** 7  # events set_h waits at most for the slit channels to fit
 
 
+
+def _progress_bar(t, collisions):
+    """A tqdm bar over the run's simulated time ``t`` or, without one, its pair
+    collisions."""
+    from tqdm.auto import tqdm
+    return (tqdm(total=float(t), unit="t") if t is not None
+            else tqdm(total=int(collisions), unit="coll"))
+
+
 class Simulation:
     """Event-driven hard-disc simulation of Eggers' granular Maxwell's demon, in two or
     K compartments (or one column).
@@ -312,6 +321,38 @@ class Simulation:
             If simulated time stops advancing (an inelastic collapse: with a static
             floor and e < 1 the gas can freeze into infinitely many collisions).
         """
+        t, collisions, until = self._run_amounts(t, collisions, until)
+        progress = flag("progress", progress)
+        checkpoint_every = positive("checkpoint_every", checkpoint_every)
+        if checkpoint is not None:
+            path_arg("checkpoint", checkpoint, write=True)
+        bounds = self._stop_bounds(n_left_range, stop_when)
+        if until is not None:
+            if until <= self.t:
+                return self
+            t = until - self.t
+        t_end = self._t_end(t, until, collisions)
+        if bounds is False:
+            return self
+        target = _NO_TARGET if collisions is None else self.counts["pair"] + collisions
+        bar = _progress_bar(t, collisions) if progress else None
+        try:
+            self._run_chunks(t_end, target, bounds, stop_when, bar=bar, by_time=t is not None,
+                             checkpoint=checkpoint, every=checkpoint_every)
+        except KeyboardInterrupt:
+            if checkpoint is not None:
+                self.save(checkpoint)
+            raise
+        finally:
+            if bar is not None:
+                bar.close()
+        if checkpoint is not None:
+            self.save(checkpoint)
+        return self
+
+    def _run_amounts(self, t, collisions, until):
+        """:meth:`run`'s ``t``, ``collisions`` and ``until``, checked (collisions also
+        against the work limit)."""
         if until is not None:
             if t is not None:
                 raise ValueError("give t or until, not both")
@@ -325,10 +366,12 @@ class Simulation:
             if self.N < 2:
                 raise ValueError("collisions needs N >= 2: a single disc never collides")
             self._check_cost(collisions * self._events_per_pair(), "collisions")
-        progress = flag("progress", progress)
-        checkpoint_every = positive("checkpoint_every", checkpoint_every)
-        if checkpoint is not None:
-            path_arg("checkpoint", checkpoint, write=True)
+        return t, collisions, until
+
+    def _stop_bounds(self, n_left_range, stop_when):
+        """Engine bounds of :meth:`run`'s ``n_left_range`` or ``stop_when``: None (none),
+        False (stop now), else (k, lo, hi); with ``stop_when`` every crossing stops the
+        kernel, which then asks it."""
         bounds = self._bounds(n_left_range)
         if stop_when is not None:
             if not callable(stop_when):
@@ -339,55 +382,43 @@ class Simulation:
             if self.K < 2:
                 raise ValueError("stop_when needs compartments (the column has no slit)")
             bounds = False if stop_when(self.n_k) else (0, self.N, self.N + 1)
-        if until is not None:
-            if until <= self.t:
-                return self
-            t = until - self.t
+        return bounds
+
+    def _t_end(self, t, until, collisions):
+        """The absolute end time of a run for ``t`` more (inf: none); refuses a t beyond
+        the float range and, without a collision count, a t beyond the work limit."""
         t_end = np.inf if t is None else (until if until is not None else self.t + t)
         if not math.isfinite(t_end):
             if t is not None:
                 raise ValueError(f"t = {t} takes the simulated time beyond the float range")
         elif collisions is None:
             self._check_cost(t * self.events_per_time(), "t (or until)")
-        if bounds is False:
-            return self
-        target = _NO_TARGET if collisions is None else self.counts["pair"] + collisions
-        bar = None
-        if progress:
-            from tqdm.auto import tqdm
-            bar = (tqdm(total=float(t), unit="t") if t is not None
-                   else tqdm(total=int(collisions), unit="coll"))
+        return t_end
+
+    def _run_chunks(self, t_end, target, bounds, stop_when, *, bar, by_time, checkpoint,
+                    every):
+        """:meth:`run`'s kernel calls, until a stop it was asked for: the progress ``bar``
+        (or None) follows simulated time if ``by_time``, else pair collisions; a
+        ``checkpoint`` (or None) is saved every ``every`` wall-clock seconds."""
         t_start, c_start = self.t, self.counts["pair"]
         last_save = time.monotonic()
-        try:
-            while True:
-                t_before = self.t
-                status = self._kernel(t_end, target, _CHUNK_EVENTS, bounds)
-                if status == 2 and self.t == t_before:
-                    raise RuntimeError(f"simulated time stopped advancing at t = {self.t}: "
-                                       f"{_CHUNK_EVENTS} events without progress (an "
-                                       f"inelastic collapse)")
-                if bar is not None:
-                    bar.n = (self.t - t_start if t is not None
-                             else self.counts["pair"] - c_start)
-                    bar.refresh()
-                if checkpoint is not None and time.monotonic() - last_save > checkpoint_every:
-                    self.save(checkpoint)
-                    last_save = time.monotonic()
-                if status == 4 and stop_when is not None and not stop_when(self.n_k):
-                    continue
-                if status in (0, 1, 4):
-                    break
-        except KeyboardInterrupt:
-            if checkpoint is not None:
-                self.save(checkpoint)
-            raise
-        finally:
+        while True:
+            t_before = self.t
+            status = self._kernel(t_end, target, _CHUNK_EVENTS, bounds)
+            if status == 2 and self.t == t_before:
+                raise RuntimeError(f"simulated time stopped advancing at t = {self.t}: "
+                                   f"{_CHUNK_EVENTS} events without progress (an "
+                                   f"inelastic collapse)")
             if bar is not None:
-                bar.close()
-        if checkpoint is not None:
-            self.save(checkpoint)
-        return self
+                bar.n = (self.t - t_start if by_time else self.counts["pair"] - c_start)
+                bar.refresh()
+            if checkpoint is not None and time.monotonic() - last_save > every:
+                self.save(checkpoint)
+                last_save = time.monotonic()
+            if status == 4 and stop_when is not None and not stop_when(self.n_k):
+                continue
+            if status in (0, 1, 4):
+                break
 
     def _bounds(self, n_left_range):
         """Engine bounds of ``n_left_range``: None (none), False (already outside)."""
