@@ -166,6 +166,57 @@ def solve_pair(system, n_left, n_right, h, *, coefficients="granular", floor="im
     PairSolution
     """
     t0 = time.perf_counter()
+    nl, nr, h, coupled, tol, max_iter, options = _check_pair(
+        system, n_left, n_right, h, coefficients, floor, top, walls, coupled, tol, max_iter)
+    cols = _Columns(system, nl, nr, h, options)
+    warm = (start is not None and coupled and nl > 0 and nr > 0)
+    if warm:
+        instance("start", start, PairSolution)
+        if start.h != h or start.left is None or start.right is None:
+            raise ValueError("start must be a coupled PairSolution at the same h with both "
+                             "compartments occupied")
+        left, right = start.left, start.right
+    else:
+        left, right = cols.column(nl), cols.column(nr)
+    x = _Iterate(left, right, *cols.emission(left), *cols.emission(right))
+    x.converged = not coupled
+    if coupled and left is not None and right is not None:
+        _iterate_pair(cols, x, tol, max_iter, start if warm else None)
+    elif coupled:
+        _iterate_one(cols, x, tol, max_iter)
+    return _solution(cols, x, coupled, tol, max_iter, time.perf_counter() - t0)
+
+
+class _Columns:
+    """The column solves of one pair: its system, occupations, slit and the options
+    ``(coefficients, floor, top, walls, z_floor)`` of ``solve_column``; ``W_c`` is the
+    width the centres reach."""
+
+    def __init__(self, system, nl, nr, h, options):
+        self.system, self.nl, self.nr, self.h, self.S = system, nl, nr, h, system.S
+        self.args = options
+        self.W_c = system.W - 2.0 * system.r if options[3] else system.W  # [3]: walls
+
+    def column(self, n, strip=None, guess=None):
+        """The column of n discs (None if n <= 0), errors naming the compartment."""
+        if n <= 0:
+            return None
+        try:
+            return solve_column(self.system, n / self.system.W, *self.args, strip=strip,
+                                theta_guess=guess)
+        except GranularProfileError as err:
+            name = "n_left" if n is self.nl else "n_right"
+            raise GranularProfileError(f"{name} = {n!r} (h = {self.h!r}): {err}") from None
+
+    def emission(self, p):
+        """``(F, G)`` of column p through the slit ((0, 0) for an empty compartment)."""
+        return (0.0, 0.0) if p is None else slit_emission(p, self.h, self.S)
+
+
+def _check_pair(system, n_left, n_right, h, coefficients, floor, top, walls, coupled, tol,
+                max_iter):
+    """:func:`solve_pair`'s arguments, checked: ``(nl, nr, h, coupled, tol, max_iter,
+    options)``, the options those of :class:`_Columns`."""
     instance("system", system, System)
     coefficients = choice("coefficients", coefficients, tuple(COEFFICIENTS))
     floor = choice("floor", floor, FLOORS)
@@ -183,124 +234,137 @@ def solve_pair(system, n_left, n_right, h, *, coefficients="granular", floor="im
     for name, n in (("n_left", nl), ("n_right", nr)):
         if n > 0:
             check_nbar(system, name, n / system.W)
-    W_c = system.W - 2.0 * system.r if walls else system.W
-    S = system.S
-    args = (coefficients, floor, top, walls, system.r)
+    return nl, nr, h, coupled, tol, max_iter, (coefficients, floor, top, walls, system.r)
 
-    def column(n, strip=None, guess=None):
-        if n <= 0:
-            return None
-        try:
-            return solve_column(system, n / system.W, *args, strip=strip, theta_guess=guess)
-        except GranularProfileError as err:
-            name = "n_left" if n is nl else "n_right"
-            raise GranularProfileError(f"{name} = {n!r} (h = {h!r}): {err}") from None
 
-    def emission(p):
-        return (0.0, 0.0) if p is None else slit_emission(p, h, S)
+@dataclass
+class _Iterate:
+    """The fixed point's current iterate: both columns, what each emits (F, G), the net
+    slit energy each was solved with, and how the iteration went."""
 
-    warm = (start is not None and coupled and nl > 0 and nr > 0)
-    if warm:
-        instance("start", start, PairSolution)
-        if start.h != h or start.left is None or start.right is None:
-            raise ValueError("start must be a coupled PairSolution at the same h with both "
-                             "compartments occupied")
-        left, right = start.left, start.right
+    left: object
+    right: object
+    Fl: float
+    Gl: float
+    Fr: float
+    Gr: float
+    El: float = 0.0
+    Er: float = 0.0
+    it: int = 0
+    converged: bool = False
+    clamped: bool = False
+
+
+def _iterate_pair(cols, x, tol, max_iter, start):
+    """Both compartments occupied: iterate ``x`` to the fixed point (from ``start``, a
+    nearby PairSolution, or None: from the isolated columns).
+
+    One unknown, the energy E the left column receives; its residual
+    r(E) = E - (G_right - G_left)/W_c is smooth, so a safeguarded secant converges in a
+    few column solves (each new column is solved with its strip placed on the previous
+    profile, so the strips settle along with E). A column cannot lose more than its
+    floor power: E is kept inside the bounds."""
+    nl, nr, h, S, W_c = cols.nl, cols.nr, cols.h, cols.S, cols.W_c
+    left, right = x.left, x.right
+    Fl, Gl, Fr, Gr = x.Fl, x.Gl, x.Fr, x.Gr
+    E_lo, E_hi = -_MAX_SINK * left.Q, _MAX_SINK * right.Q
+    if start is not None:
+        E_prev, r_prev = None, None
+        E = min(E_hi, max(E_lo, start.E_left))
     else:
-        left, right = column(nl), column(nr)
-    (Fl, Gl), (Fr, Gr) = emission(left), emission(right)
-    El = Er = 0.0
-    it = 0
-    converged = not coupled
-    clamped = False
-    if coupled and left is not None and right is not None:
-        # one unknown, the energy E the left column receives; its residual
-        # r(E) = E - (G_right - G_left)/W_c is smooth, so a safeguarded secant converges in a
-        # few column solves (each new column is solved with its strip placed on the previous
-        # profile, so the strips settle along with E)
-        # a column cannot lose more than its floor power: keep E inside the bounds
-        E_lo, E_hi = -_MAX_SINK * left.Q, _MAX_SINK * right.Q
-        if warm:
-            E_prev, r_prev = None, None
-            E = min(E_hi, max(E_lo, start.E_left))
-        else:
-            E_prev, r_prev = 0.0, -(Gr - Gl) / W_c
-            E = min(E_hi, max(E_lo, _RELAX * (Gr - Gl) / W_c))
-        Fl_last = Fr_last = math.nan
-        while it < max_iter:
-            it += 1
-            try:
-                left_new = column(nl, _strip(left, h, S, E), math.log(left.A))
-                right_new = column(nr, _strip(right, h, S, -E), math.log(right.A))
-            except GranularProfileError:
-                if it >= max_iter or E_prev is None:
-                    raise
-                E = 0.5 * (E + E_prev)  # too far: back off towards the last good E
-                continue
-            (Fl2, Gl2), (Fr2, Gr2) = emission(left_new), emission(right_new)
-            E_lo, E_hi = -_MAX_SINK * left_new.Q, _MAX_SINK * right_new.Q  # this pair's floors
-            r = E - (Gr2 - Gl2) / W_c
-            change = max(abs(Fl2 - Fl) / Fl2, abs(Fr2 - Fr) / Fr2,
-                         abs(r) * W_c / (Gl2 + Gr2))
-            left, right = left_new, right_new
-            Fl, Gl, Fr, Gr = Fl2, Gl2, Fr2, Gr2
-            El, Er = E, -E
-            if change < tol:
-                converged = True
-                break
-            target = (Gr - Gl) / W_c
-            if r_prev is None:          # warm start: one full step, then the secant
-                E_next = E - r
-            else:
-                den = r - r_prev
-                E_next = E - r * (E - E_prev) / den if den != 0.0 else E - _RELAX * r
-            if not math.isfinite(E_next) or abs(E_next - E) > 2.0 * abs(target - E) + 1e-300:
-                E_next = E + _RELAX * (target - E)   # secant wandered: relax instead
-            E_next = min(E_hi, max(E_lo, E_next))
-            if E_next == E and E in (E_lo, E_hi) and abs(Fl2 - Fl_last) < tol * Fl2 \
-                    and abs(Fr2 - Fr_last) < tol * Fr2:
-                clamped = True  # the fixed point lies beyond the sink bound: stop at the bound
-                break
-            Fl_last, Fr_last = Fl2, Fr2
-            E_prev, r_prev, E = E, r, E_next
-    elif coupled:
-        # one compartment is empty: the other only loses what it emits
-        it = 1
-        p = left if left is not None else right
-        for _ in range(max_iter):
-            F0, G0 = emission(p)
-            p = column(nl if left is not None else nr, _strip(p, h, S, -G0 / W_c), math.log(p.A))
-            F1, G1 = emission(p)
-            it += 1
-            if abs(F1 - F0) < tol * F1 and abs(G1 - G0) < tol * G1:
-                converged = True
-                break
-        if left is not None:
-            left, (Fl, Gl), El = p, emission(p), -emission(p)[1] / W_c
-        else:
-            right, (Fr, Gr), Er = p, emission(p), -emission(p)[1] / W_c
+        E_prev, r_prev = 0.0, -(Gr - Gl) / W_c
+        E = min(E_hi, max(E_lo, _RELAX * (Gr - Gl) / W_c))
+    Fl_last = Fr_last = math.nan
+    while x.it < max_iter:
+        x.it += 1
+        try:
+            left_new = cols.column(nl, _strip(left, h, S, E), math.log(left.A))
+            right_new = cols.column(nr, _strip(right, h, S, -E), math.log(right.A))
+        except GranularProfileError:
+            if x.it >= max_iter or E_prev is None:
+                raise
+            E = 0.5 * (E + E_prev)  # too far: back off towards the last good E
+            continue
+        (Fl2, Gl2), (Fr2, Gr2) = cols.emission(left_new), cols.emission(right_new)
+        E_lo, E_hi = -_MAX_SINK * left_new.Q, _MAX_SINK * right_new.Q  # this pair's floors
+        r = E - (Gr2 - Gl2) / W_c
+        change = max(abs(Fl2 - Fl) / Fl2, abs(Fr2 - Fr) / Fr2,
+                     abs(r) * W_c / (Gl2 + Gr2))
+        left, right = left_new, right_new
+        Fl, Gl, Fr, Gr = Fl2, Gl2, Fr2, Gr2
+        x.left, x.right, x.Fl, x.Gl, x.Fr, x.Gr = left, right, Fl, Gl, Fr, Gr
+        x.El, x.Er = E, -E
+        if change < tol:
+            x.converged = True
+            return
+        E_next = _next_E(E, r, E_prev, r_prev, (Gr - Gl) / W_c)
+        E_next = min(E_hi, max(E_lo, E_next))
+        if E_next == E and E in (E_lo, E_hi) and abs(Fl2 - Fl_last) < tol * Fl2 \
+                and abs(Fr2 - Fr_last) < tol * Fr2:
+            x.clamped = True  # the fixed point lies beyond the sink bound: stop at the bound
+            return
+        Fl_last, Fr_last = Fl2, Fr2
+        E_prev, r_prev, E = E, r, E_next
+
+
+def _next_E(E, r, E_prev, r_prev, target):
+    """The secant step from (E_prev, r_prev) and (E, r), relaxed towards ``target`` (the
+    energy the current fluxes carry) if it wanders."""
+    if r_prev is None:          # warm start: one full step, then the secant
+        E_next = E - r
+    else:
+        den = r - r_prev
+        E_next = E - r * (E - E_prev) / den if den != 0.0 else E - _RELAX * r
+    if not math.isfinite(E_next) or abs(E_next - E) > 2.0 * abs(target - E) + 1e-300:
+        E_next = E + _RELAX * (target - E)   # secant wandered: relax instead
+    return E_next
+
+
+def _iterate_one(cols, x, tol, max_iter):
+    """One compartment is empty: the other only loses what it emits."""
+    W_c = cols.W_c
+    x.it = 1
+    p = x.left if x.left is not None else x.right
+    for _ in range(max_iter):
+        F0, G0 = cols.emission(p)
+        p = cols.column(cols.nl if x.left is not None else cols.nr,
+                        _strip(p, cols.h, cols.S, -G0 / W_c), math.log(p.A))
+        F1, G1 = cols.emission(p)
+        x.it += 1
+        if abs(F1 - F0) < tol * F1 and abs(G1 - G0) < tol * G1:
+            x.converged = True
+            break
+    if x.left is not None:
+        x.left, (x.Fl, x.Gl), x.El = p, cols.emission(p), -cols.emission(p)[1] / W_c
+    else:
+        x.right, (x.Fr, x.Gr), x.Er = p, cols.emission(p), -cols.emission(p)[1] / W_c
+
+
+def _solution(cols, x, coupled, tol, max_iter, solve_time):
+    """The :class:`PairSolution` of the final iterate ``x``, with its residuals."""
+    left, right, Gl, Gr, W_c = x.left, x.right, x.Gl, x.Gr, cols.W_c
     # the pair's energy balance by quadrature of both profiles: floor power in = dissipation
     power = sum(p.Q for p in (left, right) if p is not None)
     loss = sum(p.dissipated for p in (left, right) if p is not None)
     resid = abs(loss - power) / power
     # the energy each column was solved with against what the final fluxes carry
     exchange = 0.0
+    converged = x.converged
     if coupled:
         for p, carried in ((left, (Gr - Gl) / W_c), (right, (Gl - Gr) / W_c)):
             if p is not None:
                 exchange = max(exchange, abs(p.E_slit - carried) * W_c / max(Gl + Gr, 1e-300))
-    if coupled and exchange > 10 * tol and not clamped:
+    if coupled and exchange > 10 * tol and not x.clamped:
         converged = False
     msg = "converged" if converged else f"fixed point not reached in {max_iter} iterations"
-    if clamped:
+    if x.clamped:
         msg = (f"stopped at the sink bound: the slit would take more than {_MAX_SINK} of the "
                "dilute column's floor power (a nearly empty compartment, far outside "
                "hydrodynamics)")
-    return PairSolution(system=system, n_left=nl, n_right=nr, h=h, left=left, right=right,
-                        F_left=Fl, F_right=Fr, G_left=Gl, G_right=Gr, E_left=El, E_right=Er,
-                        energy_residual=resid, exchange_residual=exchange, iterations=it,
-                        converged=converged, clamped=clamped, message=msg,
-                        solve_time=time.perf_counter() - t0)
-
+    return PairSolution(system=cols.system, n_left=cols.nl, n_right=cols.nr, h=cols.h,
+                        left=left, right=right, F_left=x.Fl, F_right=x.Fr, G_left=Gl,
+                        G_right=Gr, E_left=x.El, E_right=x.Er, energy_residual=resid,
+                        exchange_residual=exchange, iterations=x.it, converged=converged,
+                        clamped=x.clamped, message=msg, solve_time=solve_time)
 
 __all__ = ["solve_pair", "PairSolution", "slit_emission"]
