@@ -184,7 +184,7 @@ def solve_pair(system, n_left, n_right, h, *, coefficients="granular", floor="im
         _iterate_pair(cols, x, tol, max_iter, start if warm else None)
     elif coupled:
         _iterate_one(cols, x, tol, max_iter)
-    return _solution(cols, x, coupled, tol, max_iter, time.perf_counter() - t0)
+    return _solution(cols, x, coupled, tol, max_iter, t0)
 
 
 class _Columns:
@@ -340,8 +340,9 @@ def _iterate_one(cols, x, tol, max_iter):
         x.right, (x.Fr, x.Gr), x.Er = p, cols.emission(p), -cols.emission(p)[1] / W_c
 
 
-def _solution(cols, x, coupled, tol, max_iter, solve_time):
-    """The :class:`PairSolution` of the final iterate ``x``, with its residuals."""
+def _solution(cols, x, coupled, tol, max_iter, t0):
+    """The :class:`PairSolution` of the final iterate ``x``, with its residuals (the
+    solve started at ``time.perf_counter() == t0``)."""
     left, right, Gl, Gr, W_c = x.left, x.right, x.Gl, x.Gr, cols.W_c
     # the pair's energy balance by quadrature of both profiles: floor power in = dissipation
     power = sum(p.Q for p in (left, right) if p is not None)
@@ -365,6 +366,8 @@ def _solution(cols, x, coupled, tol, max_iter, solve_time):
                         left=left, right=right, F_left=x.Fl, F_right=x.Fr, G_left=Gl,
                         G_right=Gr, E_left=x.El, E_right=x.Er, energy_residual=resid,
                         exchange_residual=exchange, iterations=x.it, converged=converged,
-                        clamped=x.clamped, message=msg, solve_time=solve_time)
+                        clamped=x.clamped, message=msg,
+                        solve_time=time.perf_counter() - t0)
+
 
 __all__ = ["solve_pair", "PairSolution", "slit_emission"]
