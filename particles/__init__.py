@@ -12,7 +12,9 @@
 
 ``Simulation`` (``simulation.py``) holds the state and the observables of two or K
 compartments in a row or a ring (or one column), also of runs held in a window of
-n_left; ``ParticleDynamics`` (``splitting.py``) drives it for forward flux sampling.
+n_left; ``ParticleDynamics`` (``dynamics.py``) drives it for forward flux sampling,
+``DiscWalker`` (``ensemble.py``) for a weighted ensemble, and ``rates.py`` measures the
+emission rates F(N_side) of the discs (same-run, windowed, ensemble).
 The numba kernels live in private modules: ``_events.py`` (exact event times),
 ``_engine.py`` (event loop, cells, queue, collision rules and event handlers),
 ``_state.py`` (the named state the kernels share, its allocation and initial state),
@@ -23,8 +25,9 @@ The numba kernels live in private modules: ``_events.py`` (exact event times),
 column. The slit convention (a centre changes compartment exactly when |z - h| < S/2,
 so ``S_eff = system.S``) is spelled out in ``simulation.py``.
 
-It imports ``reduced.core.system`` and ``reduced.core.validation`` and nothing else from
-``reduced``.
+It stands on ``reduced`` (the parameters and argument checks of ``reduced.core``, the
+flux models of ``reduced.theory``, the rare-event machinery of ``reduced.rare``), which
+imports nothing of it (docs/architecture.md).
 """
 
 from ._checkpoint import CheckpointError
