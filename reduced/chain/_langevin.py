@@ -5,6 +5,9 @@ docs/physics.md, 'The Langevin equation').
 a and b come as one table ``tab`` of shape (M+1, 4) on the grid eps_i = -1/2 + i/M:
 columns (a_i, a_{i+1} - a_i, b_i, b_{i+1} - b_i), read by linear interpolation (one
 cache line per lookup). Arguments outside [-1/2, 1/2] (intermediate stages) are clamped.
+The table, the step and the scheme travel as one :data:`Sde` (:func:`sde` builds it),
+which the splitting kernels (``reduced.rare._trials``) step with too; a run's steps,
+stride, chunk budget and injected increments as one :data:`Steps`.
 
 One replica per prange iteration, its own xoshiro256** stream, so results do not depend
 on the number of threads. With ``use_dw`` the Gaussian increments come from ``dW``.
@@ -13,6 +16,7 @@ replica's state (a row of :data:`CARRY` and its generator state) from call to ca
 chunk boundaries change no number.
 """
 
+from collections import namedtuple
 import math
 
 from numba import njit, prange
@@ -28,6 +32,20 @@ EM, WEAK2 = 0, 1
 CARRY = np.dtype([("x", np.float64), ("j", np.int64), ("k", np.int64), ("countdown", np.int64),
                   ("well", np.int64), ("switches", np.int64), ("reflections", np.int64),
                   ("block", np.int64), ("escaped", np.int64)], align=True)
+
+
+Sde = namedtuple("Sde", "tab dt scheme sq sq3")
+"""The equation and its scheme: the packed table, the step dt, EM or WEAK2, sqrt(dt) and
+sqrt(3 dt)."""
+Steps = namedtuple("Steps", "n_steps stride budget use_dw dW")
+"""A run: its steps, a sample every ``stride`` of them, at most ``budget`` per replica and
+call, and the injected increments ``dW`` (used if ``use_dw``)."""
+
+
+def sde(tab, dt, scheme):
+    """The :data:`Sde` of table ``tab`` stepped by ``scheme`` with step dt (Python's
+    sqrt is numba's, correctly rounded, so the numbers are those of the kernel's own)."""
+    return Sde(tab, float(dt), int(scheme), math.sqrt(dt), math.sqrt(3.0 * dt))
 
 
 def new_carry(x0, e_in, stride):
@@ -77,34 +95,36 @@ def weak2_step(tab, M, x, z, dt, sq):
 
 
 @njit(inline="always")
-def increment(scheme, sq, sq3, s0, s1, s2, s3):
-    """The scheme's own Wiener increment over one step (sq = sqrt(dt), sq3 = sqrt(3 dt)):
-    Gaussian for EM, three-point for WEAK2. Returns (z, new generator state)."""
-    if scheme == EM:
+def increment(sde, s0, s1, s2, s3):
+    """The scheme's own Wiener increment over one step: Gaussian for EM, three-point for
+    WEAK2. Returns (z, new generator state)."""
+    if sde.scheme == EM:
         g, s0, s1, s2, s3 = normal(s0, s1, s2, s3, ZIG_X, ZIG_F)
-        return g * sq, s0, s1, s2, s3
-    return three_point(s0, s1, s2, s3, sq3)
+        return g * sde.sq, s0, s1, s2, s3
+    return three_point(s0, s1, s2, s3, sde.sq3)
 
 
 @njit(inline="always")
-def step(tab, M, x, z, dt, sq, scheme):
-    """One step of ``scheme`` from x with increment z, reflected into [-1/2, 1/2].
+def step(sde, x, z):
+    """One step of the scheme from x with increment z, reflected into [-1/2, 1/2].
     Returns (new x, whether it was reflected)."""
-    if scheme == EM:
+    tab = sde.tab
+    M = tab.shape[0] - 1
+    if sde.scheme == EM:
         a, b = _lookup(tab, M, x)
-        y = x + a * dt + b * z
+        y = x + a * sde.dt + b * z
     else:
-        y = weak2_step(tab, M, x, z, dt, sq)
+        y = weak2_step(tab, M, x, z, sde.dt, sde.sq)
     if y > 0.5 or y < -0.5:
         return _reflect(y), True
     return y, False
 
 
 @njit(cache=True, parallel=True)
-def integrate(carry, state, tab, dt, n_steps, stride, scheme, use_dw, dW, e_in, budget,
-              mode, out, hist, edges, mom, bounds, shift, sw_t, sw_w):
-    """Up to ``budget`` of the n_steps steps of ``scheme`` (EM or WEAK2) per replica;
-    sample k is eps at step k * stride. Returns the number of replicas not finished.
+def integrate(carry, state, sde, steps, rec, sw):
+    """Up to ``steps.budget`` of the n_steps steps of ``sde.scheme`` (EM or WEAK2) per
+    replica; sample k is eps at step k * stride. Returns the number of replicas not
+    finished.
 
     EM: X' = X + a dt + b dW.
     WEAK2: Platen's explicit weak order 2.0 scheme (Kloeden & Platen, Numerical
@@ -117,12 +137,10 @@ def integrate(carry, state, tab, dt, n_steps, stride, scheme, use_dw, dW, e_in, 
     """
     left = 0
     for r in prange(carry.shape[0]):
-        if mode == SAMPLES:
-            left += _samples_chunk(r, carry, state, tab, dt, n_steps, stride, scheme, use_dw, dW, e_in, budget,
-                                   out, hist, edges, mom, bounds, shift, sw_t, sw_w)
+        if rec.mode == SAMPLES:
+            left += _samples_chunk(r, carry, state, sde, steps, rec, sw)
         else:
-            left += _histogram_chunk(r, carry, state, tab, dt, n_steps, stride, scheme, use_dw, dW, e_in, budget,
-                                     out, hist, edges, mom, bounds, shift, sw_t, sw_w)
+            left += _histogram_chunk(r, carry, state, sde, steps, rec, sw)
     return left
 
 
@@ -132,27 +150,20 @@ def integrate(carry, state, tab, dt, n_steps, stride, scheme, use_dw, dW, e_in, 
 # cachegrind: with the mode a variable and the sample kept inside the step loop, EM took
 # 174 instead of 158 instructions per step).
 @njit(cache=True, _nrt=False)
-def _samples_chunk(r, carry, state, tab, dt, n_steps, stride, scheme, use_dw, dW, e_in, budget,
-                   out, hist, edges, mom, bounds, shift, sw_t, sw_w):
-    return _chunk(r, SAMPLES, carry, state, tab, dt, n_steps, stride, scheme, use_dw, dW, e_in, budget,
-                  out, hist, edges, mom, bounds, shift, sw_t, sw_w)
+def _samples_chunk(r, carry, state, sde, steps, rec, sw):
+    return _chunk(r, SAMPLES, carry, state, sde, steps, rec, sw)
 
 
 @njit(cache=True, _nrt=False)
-def _histogram_chunk(r, carry, state, tab, dt, n_steps, stride, scheme, use_dw, dW, e_in, budget,
-                     out, hist, edges, mom, bounds, shift, sw_t, sw_w):
-    return _chunk(r, HISTOGRAM, carry, state, tab, dt, n_steps, stride, scheme, use_dw, dW, e_in, budget,
-                  out, hist, edges, mom, bounds, shift, sw_t, sw_w)
+def _histogram_chunk(r, carry, state, sde, steps, rec, sw):
+    return _chunk(r, HISTOGRAM, carry, state, sde, steps, rec, sw)
 
 
 @njit(inline="always")
-def _chunk(r, mode, carry, state, tab, dt, n_steps, stride, scheme, use_dw, dW, e_in, budget,
-           out, hist, edges, mom, bounds, shift, sw_t, sw_w):
+def _chunk(r, mode, carry, state, sde, steps, rec, sw):
     """One replica's chunk of :func:`integrate`; returns 1 if it is not finished. The
     steps between two samples run in a loop of their own, with no sampling code in it."""
-    M = tab.shape[0] - 1
-    sq = math.sqrt(dt)
-    sq3 = math.sqrt(3.0 * dt)
+    dt, n_steps, stride = sde.dt, steps.n_steps, steps.stride
     cr = carry[r]
     x, j0, k, c, w, nsw, nref, b = cr.x, cr.j, cr.k, cr.countdown, cr.well, cr.switches, cr.reflections, cr.block
     esc = cr.escaped
@@ -160,25 +171,24 @@ def _chunk(r, mode, carry, state, tab, dt, n_steps, stride, scheme, use_dw, dW, 
         return 0
     s0, s1, s2, s3 = state[r, 0], state[r, 1], state[r, 2], state[r, 3]
     if k == 0:
-        b = keep(mode, r, 0, x, column(edges, x) if mode == HISTOGRAM else 0, out, hist, mom, bounds, b, shift, 0.0)
+        b = keep(mode, r, 0, x, column(rec.edges, x) if mode == HISTOGRAM else 0, rec, b)
         k = 1
-    j1 = min(n_steps, j0 + budget)
+    j1 = min(n_steps, j0 + steps.budget)
     j = j0
     while j < j1:
         j2 = min(j + c, j1)  # the steps up to the next sample (c of them) or the chunk's end
         for i in range(j, j2):
-            if use_dw:
-                z = dW[r, i]
+            if steps.use_dw:
+                z = steps.dW[r, i]
             else:
-                z, s0, s1, s2, s3 = increment(scheme, sq, sq3, s0, s1, s2, s3)
-            x, hit = step(tab, M, x, z, dt, sq, scheme)
+                z, s0, s1, s2, s3 = increment(sde, s0, s1, s2, s3)
+            x, hit = step(sde, x, z)
             nref += hit
-            w, nsw = enter(x, -e_in, e_in, w, nsw, (i + 1) * dt, r, sw_t, sw_w)
+            w, nsw = enter(x, sw, w, nsw, (i + 1) * dt, r)
         c -= j2 - j  # countdown to the next sample
         j = j2
         if c == 0:
-            b = keep(mode, r, k, x, column(edges, x) if mode == HISTOGRAM else 0, out, hist, mom, bounds, b, shift,
-                     0.0)
+            b = keep(mode, r, k, x, column(rec.edges, x) if mode == HISTOGRAM else 0, rec, b)
             if not abs(x) <= 0.5:  # past the far wall: an unstable step (simulate raises)
                 esc += 1
             k += 1

@@ -140,15 +140,14 @@ class SSA:
         with np.errstate(divide="ignore"):
             self.inv_up = 1.0 / tabs.p_up
             self.inv_dn = 1.0 / (1.0 - tabs.p_up)
+        self.bundle = _gillespie.Tables(tabs.p_up, self.inv_up, self.inv_dn, tabs.hold)
 
     def rate(self):
         """Kernel iterations per unit of scaled time, per state."""
         return self.tabs.a_dn + self.tabs.a_up
 
-    def __call__(self, carry, state, dt_s, n_samples, n_lo, n_hi, budget, rec, sw):
-        t = self.tabs
-        return _gillespie.ssa(carry, state, t.p_up, self.inv_up, self.inv_dn, t.hold, dt_s, n_samples,
-                              n_lo, n_hi, budget, *rec, *sw)
+    def __call__(self, carry, state, clock, rec, sw):
+        return _gillespie.ssa(carry, state, self.bundle, clock, rec, sw)
 
 
 class TauLeap:
@@ -158,6 +157,8 @@ class TauLeap:
     def __init__(self, tabs, tau_error):
         self.tabs = tabs
         self.tau, self.exact = leap_lengths(tabs, tau_error)
+        self.bundle = _gillespie.LeapTables(tabs.a_dn, tabs.a_up, self.tau, self.exact, tabs.p_up, tabs.hold,
+                                            tabs.N)
 
     def rate(self):
         """Kernel iterations per unit of scaled time, per state: events where steps are
@@ -165,10 +166,8 @@ class TauLeap:
         with np.errstate(divide="ignore"):
             return np.where(self.exact, self.tabs.a_dn + self.tabs.a_up, 1.0 / np.where(self.exact, 1.0, self.tau))
 
-    def __call__(self, carry, state, dt_s, n_samples, n_lo, n_hi, budget, rec, sw):
-        t = self.tabs
-        return _gillespie.tau_leap(carry, state, t.a_dn, t.a_up, self.tau, self.exact, t.p_up, t.hold, t.N, dt_s,
-                                   n_samples, n_lo, n_hi, budget, *rec, *sw)
+    def __call__(self, carry, state, clock, rec, sw):
+        return _gillespie.tau_leap(carry, state, self.bundle, clock, rec, sw)
 
 
 METHODS = {"ssa": SSA, "tau-leap": TauLeap}
@@ -336,11 +335,11 @@ def simulate(model, t_end, dt_sample, *, n_replicas=1, n0=None, rng=None, method
     state, seed = replica_states(rng, n_replicas)
     n_lo, n_hi = (-1, N + 1) if eps_in is None else threshold_states(N, eps_in)
     carry = _gillespie.new_carry(n0, n_lo, n_hi)
-    rec = plan.arrays(np.int64) + (int(n0[0]), 0.5 * N)  # sums about the first start; |n - N/2| for |eps|
-    sw = plan.switch_buffers()
-    budget = replicas.chunk(n_replicas)
+    rec = plan.recording(np.int64, int(n0[0]), 0.5 * N)  # sums about the first start; |n - N/2| for |eps|
+    sw = plan.switching(n_lo, n_hi)
+    clock = _gillespie.run_clock(dt_s, n_samples, replicas.chunk(n_replicas))
     c0, w0 = time.process_time(), time.perf_counter()
-    replicas.run_chunks(lambda: kernel(carry, state, dt_s, n_samples, n_lo, n_hi, budget, rec, sw),
+    replicas.run_chunks(lambda: kernel(carry, state, clock, rec, sw),
                          lambda: float(carry["k"].sum() * dt_sample), n_replicas * n_samples * dt_sample,
                          progress, "t")
     cpu, wall = time.process_time() - c0, time.perf_counter() - w0
@@ -349,17 +348,17 @@ def simulate(model, t_end, dt_sample, *, n_replicas=1, n0=None, rng=None, method
 
 def _result(method, N, seed, carry, rec, hist, sw, eps_in, scale, dt_sample, n_samples, cpu, wall):
     """The ChainResult of a finished run: samples as eps or the summary, counters, entries."""
-    _, out, h, mom, bounds, shift, mid = rec
     summary = None
     if hist is not None:
         # half way between the counts (not counts, so not through eps_of_count)
         edges = (np.arange(N + 2) - 0.5) / N - 0.5
-        summary = recording.summary_from_kernel(h, mom, bounds, edges=edges, scale=N, shift=shift, mid=mid,
+        summary = recording.summary_from_kernel(rec.hist, rec.mom, rec.bounds, edges=edges, scale=N, shift=rec.shift,
+                                                mid=rec.mid,
                                                 dt_sample=dt_sample, n_samples=n_samples,
                                                 discard=hist.discard, outside=False)
     return ChainResult(
         t=None if hist is not None else np.arange(n_samples) * dt_sample,
-        eps=None if hist is not None else eps_of_count(out, N),
+        eps=None if hist is not None else eps_of_count(rec.out, N),
         N=N,
         method=method,
         seed=seed,
@@ -368,7 +367,7 @@ def _result(method, N, seed, carry, rec, hist, sw, eps_in, scale, dt_sample, n_s
         clipped=carry["clipped"].copy(),
         cpu_time=cpu,
         wall_time=wall,
-        switching=replicas.switching_events(eps_in, *sw, carry["switches"], float((n_samples - 1) * dt_sample),
+        switching=replicas.switching_events(eps_in, sw.t, sw.w, carry["switches"], float((n_samples - 1) * dt_sample),
                                              scale),
         summary=summary,
         dt_sample=dt_sample,

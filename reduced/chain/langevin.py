@@ -263,25 +263,20 @@ class Numba:
         R = run.x0.shape[0]
         e_in = math.inf if run.eps_in is None else run.eps_in
         carry = _langevin.new_carry(run.x0, e_in, run.stride)
-        mode, out, h, mom, bounds = run.plan.arrays(float)
-        edges = np.zeros(2) if run.hist is None else run.hist.edges()
-        shift = float(run.x0[0])
-        sw = run.plan.switch_buffers()
+        rec = run.plan.recording(float, float(run.x0[0]), 0.0, None if run.hist is None else run.hist.edges())
+        sw = run.plan.switching(-e_in, e_in)
         dW = np.zeros((1, 1)) if run.dW is None else run.dW
-        tab = run.table.packed()
-        budget = replicas.chunk(R)
-        replicas.run_chunks(
-            lambda: _langevin.integrate(carry, state, tab, run.dt, run.n_steps, run.stride, self.scheme,
-                                        run.dW is not None, dW, e_in, budget, mode, out, h, edges, mom, bounds,
-                                        shift, *sw),
-            lambda: float(carry["j"].sum() * run.dt), R * run.n_steps * run.dt, run.progress, "t")
+        sde = _langevin.sde(run.table.packed(), run.dt, self.scheme)
+        steps = _langevin.Steps(run.n_steps, run.stride, replicas.chunk(R), run.dW is not None, dW)
+        replicas.run_chunks(lambda: _langevin.integrate(carry, state, sde, steps, rec, sw),
+                            lambda: float(carry["j"].sum() * run.dt), R * run.n_steps * run.dt, run.progress, "t")
         summary = None
         if run.hist is not None:
-            summary = recording.summary_from_kernel(h, mom, bounds, edges=edges, scale=1.0, shift=shift, mid=0.0,
-                                                    dt_sample=run.dt_sample, n_samples=run.n_samples,
-                                                    discard=run.hist.discard, outside=True)
-        switching = replicas.switching_events(run.eps_in, *sw, carry["switches"], run.t_last)
-        return (out if run.hist is None else None), summary, switching, carry["reflections"].copy(), \
+            summary = recording.summary_from_kernel(rec.hist, rec.mom, rec.bounds, edges=rec.edges, scale=1.0,
+                                                    shift=rec.shift, mid=0.0, dt_sample=run.dt_sample,
+                                                    n_samples=run.n_samples, discard=run.hist.discard, outside=True)
+        switching = replicas.switching_events(run.eps_in, sw.t, sw.w, carry["switches"], run.t_last)
+        return (rec.out if run.hist is None else None), summary, switching, carry["reflections"].copy(), \
             int(carry["escaped"].sum())
 
 

@@ -8,7 +8,8 @@ switching entries it returns.
 import numpy as np
 
 from reduced.core import recording
-from reduced.core._recording import HISTOGRAM, SAMPLES
+from reduced.core._recording import HISTOGRAM, SAMPLES, Recording
+from reduced.core._switching import Switching
 from reduced.core.switching import SwitchingEvents
 from reduced.core.validation import check_memory, check_work, flag, integer, positive, real
 
@@ -110,9 +111,18 @@ class Plan:
         return (HISTOGRAM, np.empty((1, 1), dtype=dtype), np.zeros((R, self.n_columns), np.int64),
                 np.zeros((R, self.hist.n_blocks, 4)), self.bounds)
 
+    def recording(self, dtype, shift, mid, edges=None):
+        """The kernels' ``Recording``: :meth:`arrays`, the block sums' shift, the centre of
+        |x - mid| and the histogram's edges (a placeholder where the bins are counts)."""
+        return Recording(*self.arrays(dtype), shift, mid, np.zeros(2) if edges is None else edges)
+
     def switch_buffers(self):
         R = self.n_replicas
         return np.empty((R, self.cap)), np.empty((R, self.cap), dtype=np.int8)
+
+    def switching(self, lo, hi):
+        """The kernels' ``Switching``: thresholds lo, hi and fresh buffers."""
+        return Switching(lo, hi, *self.switch_buffers())
 
 
 def check_run_work(units, what):

@@ -47,7 +47,7 @@ import numpy as np
 
 from reduced.core._rng import seed_states
 from reduced.core.validation import check_memory, instance, integer
-from reduced.rare.dynamics import CHUNK, N_LANES, PARALLEL_WORK, Trials
+from reduced.rare.dynamics import N_LANES, PARALLEL_WORK, Trials, batch, ends
 
 from . import _gillespie as _kernels
 from .geometry import Compartments
@@ -146,16 +146,13 @@ class CompartmentDynamics:
         self._warm()
 
     def _warm(self):
-        e_i = np.empty(0, np.int64)
-        self._call(_kernels.trials, np.zeros((0, self.K + 1), np.int64), np.empty((0, 4), np.uint64),
-                   np.zeros(0, _kernels.TRIAL_CARRY), 0, 1, np.zeros((0, self.K + 1), np.int64), np.empty(0),
-                   np.empty(0, np.int8), e_i, e_i, np.zeros((0, self.K + 1), np.int64))
+        """Compile or load both kernels now (an empty batch), so that no timing includes it."""
+        e = np.zeros((0, self.K + 1), np.int64)
+        b = batch(e, np.empty((0, 4), np.uint64), np.zeros(0, _kernels.TRIAL_CARRY), 0, 1, 1)
+        trial = _kernels.Trial(*self._tabs.bundle, self._w, e, *self._tabs.scratch(0))
+        _kernels.trials(b, trial, ends(e))
+        _kernels.trials_parallel(b, trial, ends(e))
         self.per_trial = 0.0
-
-    def _call(self, kernel, start, lanes, carry, lo, hi, c_out, t_out, code, mx, ev, cur):
-        tb = self._tabs
-        return kernel(start, lanes, carry, cur, tb.tab, tb.rowk, tb.nbr, tb.near, tb.deg, tb.one, tb.m_from, tb.m_to,
-                      self._w, lo, hi, self.max_events, max(CHUNK // N_LANES, 1), c_out, t_out, code, mx, ev)
 
     # -- the contract ----------------------------------------------------------------
     def expected_work(self, eps_start, eps_target):
@@ -203,14 +200,17 @@ class CompartmentDynamics:
         cur = np.zeros((n_lanes, self.K + 1), np.int64)
         busy = carry["i"] < m
         cur[busy] = start[carry["i"][busy]]
-        carry["j"][busy] = cur[busy] @ self._w
-        carry["top"] = carry["j"]
-        c_out = np.zeros((m, self.K + 1), np.int64)
-        t_out, code, mx, ev = np.empty(m), np.empty(m, np.int8), np.empty(m, np.int64), np.empty(m, np.int64)
+        carry["y"][busy] = cur[busy] @ self._w
+        carry["top"] = carry["y"]
+        out = ends(np.zeros((m, self.K + 1), np.int64))
         big = numba.get_num_threads() > 1 and m * self.per_trial > PARALLEL_WORK
         kernel = _kernels.trials_parallel if big else _kernels.trials
-        while self._call(kernel, start, streams, carry, j_lo, j_hi, c_out, t_out, code, mx, ev, cur):
+        b = batch(start, streams, carry, j_lo, j_hi, self.max_events)
+        trial = _kernels.Trial(*self._tabs.bundle, self._w, cur, *self._tabs.scratch(n_lanes))
+        while kernel(b, trial, out):
             pass  # lanes left: Python gets its turn (Ctrl-C) between chunks
+        work = out.work.sum()
         if m:
-            self.per_trial = ev.sum() / m
-        return Trials(c_out[:, : self.K], t_out / self._tabs.time_scale, code, mx / scale - 0.5, int(ev.sum()))
+            self.per_trial = work / m
+        return Trials(out.state[:, : self.K], out.t / self._tabs.time_scale, out.code, out.top / scale - 0.5,
+                      int(work))

@@ -59,7 +59,7 @@ import time
 
 import numpy as np
 
-from reduced.chain import replicas
+from reduced.chain import _gillespie as _chain, replicas
 from reduced.chain._gillespie import HOLD_MAX
 from reduced.core import _recording, recording
 from reduced.core.seeding import SeedInfo, replica_states
@@ -127,6 +127,7 @@ class Tables:
                 self.inv_up = 1.0 / ct.p_up
                 self.inv_dn = 1.0 / (1.0 - ct.p_up)
             self.max_rate = 2.0
+            self.bundle = _chain.Tables(self.p_up, self.inv_up, self.inv_dn, self.hold)
             return
         models, row = [], np.zeros(n_ch + 1, np.int64)
         for c in range(n_ch):
@@ -164,10 +165,17 @@ class Tables:
         # one emitter-only model: every channel out of a holds F(N_a) (at most two: row, ring)
         self.one = len(models) == 1 and not comp.pair and self.nbr.shape[1] <= 2
         self.max_rate = float(n_ch)
+        self.bundle = _kernels.Rates(self.tab, self.row, self.src, self.dst, self.rowk, self.nbr, self.near, self.deg,
+                                     self.one, self.m_from, self.m_to)
 
     @property
     def time_scale(self):
         return math.ldexp(1.0, self.scale_exp)
+
+    def scratch(self, n):
+        """The SSA's ``Scratch`` for n replicas or lanes (its kernels allocate nothing)."""
+        K1, D = self.nbr.shape
+        return _kernels.Scratch(np.zeros((n, K1)), np.zeros((n, K1, D)))
 
 
 @dataclass(frozen=True)
@@ -285,14 +293,17 @@ class SSA:
 
     def __init__(self, tabs, tau_error):
         self.tabs = tabs
+        # the budget checks' span: at most K D channels of rate <= 1 (the chain: R <= 1)
+        self.rate_bound = 1 if tabs.two else (tabs.nbr.shape[0] - 1) * tabs.nbr.shape[1]
+        self.scratch = None
 
-    def __call__(self, carry, counts, state, t0, k0, dt_s, n_samples, budget, rec):
+    def __call__(self, carry, counts, state, clock, rec):
         tb = self.tabs
         if tb.two:
-            return _kernels.ssa_two(carry, counts, state, tb.p_up, tb.inv_up, tb.inv_dn, tb.hold, t0, k0, dt_s,
-                                    n_samples, budget, *rec)
-        return _kernels.ssa(carry, counts, state, tb.tab, tb.rowk, tb.nbr, tb.near, tb.deg, tb.one, tb.m_from,
-                            tb.m_to, t0, k0, dt_s, n_samples, budget, *rec)
+            return _kernels.ssa_two(carry, counts, state, tb.bundle, clock, rec)
+        if self.scratch is None:
+            self.scratch = tb.scratch(counts.shape[0])
+        return _kernels.ssa(carry, counts, state, tb.bundle, clock, rec, self.scratch)
 
 
 class TauLeap:
@@ -300,15 +311,14 @@ class TauLeap:
     ``_kernels._leap_length`` and error parameter ``tau_error``."""
 
     general = True
+    rate_bound = 1  # no budget checks in kernel time: the budget counts leaps and steps
 
     def __init__(self, tabs, tau_error):
         self.tabs = tabs
         self.tau_error = tau_error
 
-    def __call__(self, carry, counts, state, t0, k0, dt_s, n_samples, budget, rec):
-        tb = self.tabs
-        return _kernels.tau_leap(carry, counts, state, tb.tab, tb.row, tb.src, tb.dst, tb.m_from, tb.m_to,
-                                 self.tau_error, t0, k0, dt_s, n_samples, budget, *rec)
+    def __call__(self, carry, counts, state, clock, rec):
+        return _kernels.tau_leap(carry, counts, state, self.tabs.bundle, self.tau_error, clock, rec)
 
 
 METHODS = {"ssa": SSA, "tau-leap": TauLeap}
@@ -421,34 +431,44 @@ def simulate(compartments, t_end, dt_sample, *, n_replicas=1, n0=None, rng=None,
         t0, k0 = 0.0, 0
     else:
         counts, state, carry, t0, k0, seed = _resume(start, comp, dt_sample, tabs)
-    if hist is None:
-        mode, h, mom, bounds = _recording.SAMPLES, np.zeros((1, 1), np.int64), np.zeros((1, 1, 4)), np.zeros(2, np.int64)
-        out = np.empty((n_replicas, n_samples, K), dtype=np.int64)
-    else:
-        mode, _, h, mom, bounds = plan.arrays(np.int64)
-        out = np.empty((1, 1, 1), dtype=np.int64)
     if not tabs.two:  # the kernel's padding compartment, always empty
         counts = np.concatenate([counts, np.zeros((n_replicas, 1), np.int64)], axis=1)
-    first = counts[0].max()
-    rec = (mode, out, h, mom, bounds, float(first), 0.0)
+    rec = _recording_of(plan, hist, K, float(counts[0].max()))
     kernel = METHODS[method](tabs, tau_error)
-    budget = replicas.chunk(n_replicas)
+    clock = _chain.run_clock(dt_s, n_samples, replicas.chunk(n_replicas), t0, k0, kernel.rate_bound)
     c0, w0 = time.process_time(), time.perf_counter()
-    replicas.run_chunks(lambda: kernel(carry, counts, state, t0, k0, dt_s, n_samples, budget, rec),
+    replicas.run_chunks(lambda: kernel(carry, counts, state, clock, rec),
                          lambda: float(carry["k"].sum() * dt_sample), n_replicas * n_samples * dt_sample,
                          progress, "t")
     cpu, wall = time.process_time() - c0, time.perf_counter() - w0
     times = (t0 + (k0 + np.arange(n_samples)) * dt_s) / scale
     final = ChainState(counts[:, :K].copy(), float(times[-1]), comp, seed, method, state.copy(), carry.copy(),
                        tabs.scale_exp, t0, k0, dt_sample)
+    return _run(comp, method, seed, carry, rec, hist, times, cpu, wall, dt_sample, n_samples, final)
+
+
+def _recording_of(plan, hist, K, first):
+    """The kernels' Recording: every composition, or the histogram of max_k N_k with its
+    block sums about the first replica's start (|x - mid| with mid = 0)."""
+    if hist is None:
+        R, n = plan.n_replicas, plan.n_samples
+        return _recording.Recording(_recording.SAMPLES, np.empty((R, n, K), dtype=np.int64), np.zeros((1, 1), np.int64),
+                                    np.zeros((1, 1, 4)), np.zeros(2, np.int64), first, 0.0, np.zeros(2))
+    mode, _, h, mom, bounds = plan.arrays(np.int64)
+    return _recording.Recording(mode, np.empty((1, 1, 1), dtype=np.int64), h, mom, bounds, first, 0.0, np.zeros(2))
+
+
+def _run(comp, method, seed, carry, rec, hist, times, cpu, wall, dt_sample, n_samples, final):
+    """The ChainRun of a finished call."""
+    N = comp.N
     summary = None
     if hist is not None:
         edges = (np.arange(N + 2) - 0.5) / N
-        summary = recording.summary_from_kernel(h, mom, bounds, edges=edges, scale=N, shift=float(first), mid=0.0,
-                                                dt_sample=dt_sample, n_samples=n_samples, discard=hist.discard,
-                                                outside=False)
-    return ChainRun(t=None if hist is not None else times, counts=None if hist is not None else out, K=K, N=N,
-                    ring=comp.ring, method=method, seed=seed, events=carry["events"].copy(),
+        summary = recording.summary_from_kernel(rec.hist, rec.mom, rec.bounds, edges=edges, scale=N, shift=rec.shift,
+                                                mid=0.0, dt_sample=dt_sample, n_samples=n_samples,
+                                                discard=hist.discard, outside=False)
+    return ChainRun(t=None if hist is not None else times, counts=None if hist is not None else rec.out, K=comp.K,
+                    N=N, ring=comp.ring, method=method, seed=seed, events=carry["events"].copy(),
                     leaps=carry["leaps"].copy(), clipped=carry["clipped"].copy(), cpu_time=cpu, wall_time=wall,
                     summary=summary, dt_sample=dt_sample, n_samples=n_samples, final=final)
 

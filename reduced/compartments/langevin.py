@@ -46,6 +46,7 @@ import time
 import numpy as np
 
 from reduced.chain import replicas
+from reduced.chain._langevin import Steps
 from reduced.chain.langevin import N_GRID, step_grid
 from reduced.core import _recording, recording
 from reduced.core.seeding import replica_states
@@ -252,33 +253,32 @@ def simulate(compartments, t_end, dt, dt_sample, *, n_replicas=1, n0=None, rng=N
     state, seed = replica_states(rng, n_replicas)
     carry = np.zeros(n_replicas, dtype=_langevin.CARRY)
     carry["countdown"] = stride
+    shift = float(x[0].max() / comp.N)  # the first sample's cluster fraction: block sums near 0
     if hist is None:
-        mode, h, mom, bounds = _recording.SAMPLES, np.zeros((1, 1), np.int64), np.zeros((1, 1, 4)), np.zeros(2, np.int64)
-        out = np.empty((n_replicas, n_samples, K))
+        rec = _recording.Recording(_recording.SAMPLES, np.empty((n_replicas, n_samples, K)), np.zeros((1, 1), np.int64),
+                                   np.zeros((1, 1, 4)), np.zeros(2, np.int64), shift, 0.0, edges)
     else:
         mode, _, h, mom, bounds = plan.arrays(float)
-        out = np.empty((1, 1, 1))
-    shift = float(x[0].max() / comp.N)  # the first sample's cluster fraction: block sums near 0
+        rec = _recording.Recording(mode, np.empty((1, 1, 1)), h, mom, bounds, shift, 0.0, edges)
     src = np.ascontiguousarray(comp.slits[:, 0], dtype=np.int64)
     dst = np.ascontiguousarray(comp.slits[:, 1], dtype=np.int64)
-    dw = np.zeros((1, 1, 1)) if dW is None else dW
-    budget = max(replicas.chunk(n_replicas) // n_sl, 1)
+    slits = _langevin.Slits(tab, row, src, dst, float(comp.N), dt)
+    steps = Steps(n_steps, stride, max(replicas.chunk(n_replicas) // n_sl, 1), dW is not None,
+                  np.zeros((1, 1, 1)) if dW is None else dW)
     c0, w0 = time.process_time(), time.perf_counter()
-    replicas.run_chunks(
-        lambda: _langevin.em(carry, x, state, tab, row, src, dst, float(comp.N), dt, n_steps, stride,
-                             dW is not None, dw, budget, mode, out, h, edges, mom, bounds, shift),
-        lambda: float(carry["j"].sum() * dt), n_replicas * n_steps * dt, progress, "t")
+    replicas.run_chunks(lambda: _langevin.em(carry, x, state, slits, steps, rec),
+                        lambda: float(carry["j"].sum() * dt), n_replicas * n_steps * dt, progress, "t")
     cpu, wall = time.process_time() - c0, time.perf_counter() - w0
     if carry["escaped"].sum():
         raise FloatingPointError(f"a path left the simplex N_k >= 0 (dt = {dt:g}, step limit {limit:.3g}); the "
                                  "step is too long there, use a smaller dt")
     summary = None
     if hist is not None:
-        summary = recording.summary_from_kernel(h, mom, bounds, edges=edges, scale=1.0, shift=shift, mid=0.0,
-                                                dt_sample=dt_sample, n_samples=n_samples, discard=hist.discard,
-                                                outside=True)
+        summary = recording.summary_from_kernel(rec.hist, rec.mom, rec.bounds, edges=edges, scale=1.0, shift=shift,
+                                                mid=0.0, dt_sample=dt_sample, n_samples=n_samples,
+                                                discard=hist.discard, outside=True)
     samples = hist is None
-    return LangevinRun(np.arange(n_samples) * dt_sample if samples else None, out if samples else None, K, comp.N,
+    return LangevinRun(np.arange(n_samples) * dt_sample if samples else None, rec.out if samples else None, K, comp.N,
                        comp.ring, "em", dt, None if dW is not None else seed, n_steps, carry["reflections"].copy(),
                        cpu, wall, dt_sample, n_samples, summary, x.copy())
 

@@ -15,7 +15,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from reduced.chain import _langevin
+from reduced.chain import _gillespie, _langevin
 from reduced.chain.langevin import N_GRID, SDETable, check_step
 from reduced.core._rng import seed_states
 from reduced.core.system import count_at_least, count_at_most, eps_of_count, nearest_count
@@ -165,17 +165,19 @@ class _Driver:
         self.serial, self.parallel = serial, parallel
         self.per_trial = 0.0
 
-    def warm(self, *args):
-        """Compile or load both kernels now (empty batch), so that no timing includes it."""
-        self.serial(*args)
-        self.parallel(*args)
+    def warm(self, batch, dyn, out):
+        """Compile or load both kernels now (an empty batch of the real one's types), so
+        that no timing includes it."""
+        self.serial(batch, dyn, out)
+        self.parallel(batch, dyn, out)
 
-    def __call__(self, m, *args):
+    def __call__(self, batch, dyn, out):
         import numba
 
+        m = batch.start.shape[0]
         big = numba.get_num_threads() > 1 and m * self.per_trial > PARALLEL_WORK
         kernel = self.parallel if big else self.serial
-        while kernel(*args):  # lanes left: Python gets its turn (Ctrl-C) between chunks
+        while kernel(batch, dyn, out):  # lanes left: Python gets its turn (Ctrl-C) between chunks
             pass
 
     def learn(self, m, work):
@@ -189,6 +191,19 @@ def _budget():
 
 def _check_batch(m):
     check_memory(STATE_BYTES * float(m), f"a batch of {m} trials")
+
+
+def batch(start, streams, carry, lo, hi, cap):
+    """The kernels' ``Batch``, chunked at :data:`CHUNK` work over the lanes."""
+    return _kernels.Batch(start, streams, carry, lo, hi, cap, _budget())
+
+
+def ends(state):
+    """The kernels' ``Ends`` for the trials whose end states go to ``state`` (one row per
+    trial; the largest order parameter has the state's dtype)."""
+    m = state.shape[0]
+    return _kernels.Ends(state, np.empty(m), np.empty(m, dtype=np.int8), np.empty(m, dtype=state.dtype),
+                         np.empty(m, dtype=np.int64))
 
 
 class ChainDynamics(Dynamics):
@@ -213,16 +228,13 @@ class ChainDynamics(Dynamics):
         self.max_events = integer("max_events", max_events, lo=1)
         tabs = chain_tables(model)
         self._scale = tabs.time_scale
-        self._p_up = tabs.p_up
         with np.errstate(divide="ignore"):
-            self._inv_up = 1.0 / tabs.p_up
-            self._inv_dn = 1.0 / (1.0 - tabs.p_up)
-        self._hold = tabs.hold
+            self._tabs = _gillespie.Tables(tabs.p_up, 1.0 / tabs.p_up, 1.0 / (1.0 - tabs.p_up), tabs.hold)
         self._rate = tabs.a_dn + tabs.a_up  # events per unit of kernel time
         self._run = _Driver(_kernels.chain_trials, _kernels.chain_trials_parallel)
-        e_i, e_f = np.empty(0, np.int64), np.empty(0)
-        self._run.warm(e_i, np.empty((0, 4), np.uint64), np.zeros(0, _kernels.CHAIN_CARRY), self._p_up,
-                       self._inv_up, self._inv_dn, self._hold, 0, 1, 1, 1, e_i, e_f, np.empty(0, np.int8), e_i, e_i)
+        e_i = np.empty(0, np.int64)
+        self._run.warm(batch(e_i, np.empty((0, 4), np.uint64), np.zeros(0, _kernels.LANE_INT), 0, 1, 1), self._tabs,
+                       ends(e_i))
 
     def snap_up(self, eps):
         return eps_of_count(count_at_least(self.N, eps), self.N)
@@ -256,17 +268,12 @@ class ChainDynamics(Dynamics):
         m = len(states)
         _check_batch(m)
         n0 = np.ascontiguousarray(states, dtype=np.int64)
-        n_out = np.empty(m, dtype=np.int64)
-        t_out = np.empty(m)
-        code = np.empty(m, dtype=np.int8)
-        mx = np.empty(m, dtype=np.int64)
-        ev = np.empty(m, dtype=np.int64)
-        carry = _kernels.new_carry(_kernels.CHAIN_CARRY, n0, streams.shape[0])
-        self._run(m, n0, streams, carry, self._p_up, self._inv_up, self._inv_dn, self._hold,
-                  count_at_most(N, lo), count_at_least(N, hi), self.max_events, _budget(),
-                  n_out, t_out, code, mx, ev)
-        self._run.learn(m, ev.sum())
-        return Trials(n_out, t_out / self._scale, code, eps_of_count(mx, N), int(ev.sum()))
+        carry = _kernels.new_carry(_kernels.LANE_INT, n0, streams.shape[0])
+        out = ends(np.empty(m, dtype=np.int64))
+        self._run(batch(n0, streams, carry, count_at_most(N, lo), count_at_least(N, hi), self.max_events),
+                  self._tabs, out)
+        self._run.learn(m, out.work.sum())
+        return Trials(out.state, out.t / self._scale, out.code, eps_of_count(out.top, N), int(out.work.sum()))
 
 
 class LangevinDynamics(Dynamics):
@@ -301,11 +308,10 @@ class LangevinDynamics(Dynamics):
             self.table = SDETable.from_model(model, n_grid)
             self.model = model
             check_step(model, self.dt, self.table.n_grid)
-        self._tab = self.table.packed()
+        self._sde = _langevin.sde(self.table.packed(), self.dt, self._scheme)
         self._run = _Driver(_kernels.sde_trials, _kernels.sde_trials_parallel)
-        e_f = np.empty(0)
-        self._run.warm(e_f, np.empty((0, 4), np.uint64), np.zeros(0, _kernels.SDE_CARRY), self._tab, self.dt,
-                       self._scheme, 0.0, 0.0, 1, 1, e_f, e_f, np.empty(0, np.int8), e_f, np.empty(0, np.int64))
+        self._run.warm(batch(np.empty(0), np.empty((0, 4), np.uint64), np.zeros(0, _kernels.LANE_REAL), 0.0, 0.0, 1),
+                       self._sde, ends(np.empty(0)))
 
     def initial(self, eps, size):
         return np.full(size, float(eps))
@@ -335,16 +341,11 @@ class LangevinDynamics(Dynamics):
         m = len(states)
         _check_batch(m)
         x0 = np.ascontiguousarray(states, dtype=float)
-        x = np.empty(m)
-        t = np.empty(m)
-        code = np.empty(m, dtype=np.int8)
-        mx = np.empty(m)
-        steps = np.empty(m, dtype=np.int64)
-        carry = _kernels.new_carry(_kernels.SDE_CARRY, x0, streams.shape[0])
-        self._run(m, x0, streams, carry, self._tab, self.dt, self._scheme, float(lo), float(hi), self.max_steps,
-                  _budget(), x, t, code, mx, steps)
-        self._run.learn(m, steps.sum())
-        return Trials(x, t, code, mx, int(steps.sum()))
+        carry = _kernels.new_carry(_kernels.LANE_REAL, x0, streams.shape[0])
+        out = ends(np.empty(m))
+        self._run(batch(x0, streams, carry, float(lo), float(hi), self.max_steps), self._sde, out)
+        self._run.learn(m, out.work.sum())
+        return Trials(out.state, out.t, out.code, out.top, int(out.work.sum()))
 
 
 __all__ = ["Dynamics", "ChainDynamics", "LangevinDynamics", "Trials", "N_LANES", "PARALLEL_WORK"]
