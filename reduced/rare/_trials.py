@@ -23,9 +23,9 @@ functions of one line each: its lane, compiled without reference counting (numba
 ``_nrt=False``: a lane allocates nothing, its scratch comes in its bundle; with it on, a
 lane's arrays were counted at every step), and the serial and parallel drivers over it.
 (Numba caches module-level functions, not the closures a factory would make: their
-cache key changes from one process to the next.) The steps are the
-simulations' own: ``_gillespie.ssa_jump`` and ``_langevin.step`` here, the K-compartment
-chain's in ``reduced.compartments._gillespie``.
+cache key changes from one process to the next.) The steps are the simulations' own:
+``_gillespie.ssa_jump`` and ``_langevin.step`` here, the K-compartment chain's in
+``reduced.compartments._gillespie``.
 """
 
 from collections import namedtuple
@@ -79,8 +79,8 @@ def lane(L, batch, dyn, out, context, begin, advance, put):
     ``begin(dyn, start, i, x) -> y`` trial i set up, ``advance(dyn, y, x, t, work, cap,
     rng) -> (y, t, work, rng)`` one event or step (work = cap: stuck for ever), ``put(dyn,
     out, i, y, x, t, work)`` the end state and duration written. x is not reassigned in
-    the loop: a tuple of arrays carried through it costs reference counting at every
-    step."""
+    the loop (its arrays change in place; with reference counting on, a tuple of arrays
+    carried through the loop was counted at every step)."""
     n_lanes = batch.streams.shape[0]
     m = batch.start.shape[0]
     c = batch.carry[L]
