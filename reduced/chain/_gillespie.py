@@ -83,7 +83,7 @@ def sample_time(clock, k):
 
 
 @njit(inline="always")
-def ssa_jump(u, t, p_up, inv_up, inv_dn, hold):
+def ssa_jump(u, t, p_up, inv_up, inv_dn, hold, product):
     """The direct method's jump at time t with one uniform u on (0, 1), given the tables'
     entries at the current state: u < p_up picks the direction (up) and the same u,
     rescaled to (0, 1) within the chosen branch (conditional on the branch it is again
@@ -93,10 +93,13 @@ def ssa_jump(u, t, p_up, inv_up, inv_dn, hold):
     Written to compile without branches: the direction is a coin flip that the branch
     predictor loses half the time, so the branch's two arms are chosen by selects
     (``u - 0.0 == u`` exactly, so the numbers are those of the plain two-arm formula).
-    Scalars rather than the tables are passed, so that no reference counting on arrays
-    enters the event loop."""
+    The offset is a select, or with ``product`` (a constant of the caller) the product
+    p_up * (not up), the same number (p_up is finite and >= 0): in the splitting lanes'
+    loop LLVM turned the select into a branch (-30 % events/s), in the SSA's loop it
+    makes a mask of it, the faster of the two there. Scalars rather than the tables are
+    passed, so that no reference counting on arrays enters the event loop."""
     up = u < p_up
-    off = 0.0 if up else p_up
+    off = p_up * (not up) if product else (0.0 if up else p_up)
     inv = inv_up if up else inv_dn
     return t - math.log((u - off) * inv) * hold, up
 
@@ -175,7 +178,7 @@ def draw(dyn, x, t, rng):
     tabs = dyn.tabs
     n = uint64(x[0])  # n >= 0: an unsigned index spares numba's negative-index wraparound
     u, s0, s1, s2, s3 = uniform(rng[0], rng[1], rng[2], rng[3])
-    t_new, up = ssa_jump(u, t, tabs.p_up[n], tabs.inv_up[n], tabs.inv_dn[n], tabs.hold[n])
+    t_new, up = ssa_jump(u, t, tabs.p_up[n], tabs.inv_up[n], tabs.inv_dn[n], tabs.hold[n], False)
     return t_new, up, (s0, s1, s2, s3)
 
 

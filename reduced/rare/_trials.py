@@ -164,7 +164,7 @@ def _chain_advance(tabs, n, x, t, ev, cap, rng):
     """One exact SSA jump of the birth-death chain (times in kernel units, 1/R_max)."""
     i = uint64(n)  # n >= 0: an unsigned index spares numba's negative-index wraparound
     u, s0, s1, s2, s3 = uniform(rng[0], rng[1], rng[2], rng[3])
-    t, up = ssa_jump(u, t, tabs.p_up[i], tabs.inv_up[i], tabs.inv_dn[i], tabs.hold[i])
+    t, up = ssa_jump(u, t, tabs.p_up[i], tabs.inv_up[i], tabs.inv_dn[i], tabs.hold[i], True)
     return n + 2 * up - 1, t, ev + 1, (s0, s1, s2, s3)
 
 
