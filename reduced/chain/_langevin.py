@@ -57,10 +57,10 @@ def new_carry(x0, e_in, stride):
     return c
 
 
-@njit(cache=True)
-def _lookup(tab, M, x):
-    """Linear interpolation of (a, b) at x, clamped into [-1/2, 1/2]."""
-    s = (x + 0.5) * M
+@njit(inline="always")
+def grid_cell(s, M):
+    """(i, f): the cell i in 0..M-1 of a grid of M cells holding the scaled coordinate s
+    (clamped into [0, M]), and s's offset f = s - i in it (1 at the top end)."""
     if s < 0.0:
         s = 0.0
     elif s > M:
@@ -68,7 +68,13 @@ def _lookup(tab, M, x):
     i = int(s)
     if i >= M:
         i = M - 1
-    f = s - i
+    return i, s - i
+
+
+@njit(cache=True)
+def _lookup(tab, M, x):
+    """Linear interpolation of (a, b) at x, clamped into [-1/2, 1/2]."""
+    i, f = grid_cell((x + 0.5) * M, M)
     return tab[i, 0] + f * tab[i, 1], tab[i, 2] + f * tab[i, 3]
 
 

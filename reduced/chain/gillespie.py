@@ -44,7 +44,7 @@ import numpy as np
 
 from reduced.chain.exact.asymptotics import stable_asymmetry
 from reduced.core import recording
-from reduced.core.seeding import SeedInfo, replica_states
+from reduced.core.seeding import replica_states
 from reduced.core.switching import threshold_states
 from reduced.core.system import eps_of_count, nearest_count
 from reduced.core.validation import check_work, choice, flux_model, instance, integer_array, real
@@ -173,56 +173,33 @@ class TauLeap:
 METHODS = {"ssa": SSA, "tau-leap": TauLeap}
 
 
-@dataclass(frozen=True)
-class ChainResult:
-    """Result of :func:`simulate`.
+@dataclass(frozen=True, kw_only=True)
+class ChainResult(replicas.RunResult):
+    """What :func:`simulate` returns: a ``reduced.chain.replicas.RunResult`` (method,
+    seed, times, summary, sampling) with
 
     Attributes
     ----------
-    t : ndarray, shape (n_samples,), or None
-        Sampling times ``k * dt_sample`` (None with ``record="histogram"``).
     eps : ndarray, shape (n_replicas, n_samples), or None
         eps = n/N - 1/2 at the sampling times (None with ``record="histogram"``).
     N : int
-    method : str
-    seed : SeedInfo
-        The SeedSequence each replica's stream came from.
     events : ndarray, shape (n_replicas,)
         Jumps simulated per replica (for tau-leaping: the sum of the Poisson increments).
     leaps : ndarray, shape (n_replicas,)
         Tau-leaps per replica (zeros for SSA).
     clipped : ndarray
         Leaps whose increment was clipped to [0, N] (tau-leaping only).
-    cpu_time : float
-        Process CPU time of the kernel calls (all threads), seconds.
-    wall_time : float
-        Wall-clock time of the kernel calls, seconds (compilation excluded when the
-        kernel was already compiled or cached).
     switching : SwitchingEvents or None
         Entries into the states, recorded at every event (exact times for SSA); None
         when no threshold was given and the model has no asymmetric state.
-    summary : recording.Summary or None
-        The reduced record (``record="histogram"``), else None.
-    dt_sample : float
-        Sampling interval.
-    n_samples : int
-        Samples per replica.
     """
 
-    t: object
     eps: object
     N: int
-    method: str
-    seed: SeedInfo
     events: np.ndarray
     leaps: np.ndarray
     clipped: np.ndarray
-    cpu_time: float
-    wall_time: float
     switching: object
-    summary: object = None
-    dt_sample: float = math.nan
-    n_samples: int = 0
 
     @property
     def n(self):

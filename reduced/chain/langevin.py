@@ -178,51 +178,33 @@ class SDETable:
                 np.abs(b1 - b0).max() / (scale_b if scale_b > 0 else 1.0))
 
 
-@dataclass(frozen=True)
-class PathResult:
-    """Result of :func:`simulate`.
+@dataclass(frozen=True, kw_only=True)
+class LangevinResult(replicas.RunResult):
+    """What :func:`simulate` returns: a ``reduced.chain.replicas.RunResult`` (method,
+    seed, times, summary, sampling) with
 
     Attributes
     ----------
-    t : ndarray, shape (n_samples,), or None
-        Sampling times (None with ``record="histogram"``).
-    eps : ndarray, shape (n_replicas, n_samples), or None
-        eps at the sampling times (None with ``record="histogram"``).
-    method : str
     dt : float
         Time step.
-    seed : SeedInfo or None
-        Where the replicas' streams came from (None when em/weak2 ran on injected
-        ``dW`` and used no random numbers).
     steps : int
         Steps per replica; path-steps = steps * n_replicas.
+    eps : ndarray, shape (n_replicas, n_samples), or None
+        eps at the sampling times (None with ``record="histogram"``).
     reflections : ndarray, shape (n_replicas,)
         Steps that left [-1/2, 1/2] and were reflected.
-    cpu_time, wall_time : float
-        Process CPU time (all threads) and wall time of the integration, seconds.
     switching : SwitchingEvents or None
         Entries into the states, checked at every step (sdeint: at every sample).
-    summary : recording.Summary or None
-        The reduced record (``record="histogram"``), else None.
-    dt_sample : float
-        Sampling interval.
-    n_samples : int
-        Samples per replica.
     """
 
-    t: object
-    eps: object
-    method: str
     dt: float
-    seed: object
     steps: int
+    eps: object
     reflections: np.ndarray
-    cpu_time: float
-    wall_time: float
     switching: object
-    summary: object = None
-    dt_sample: float = math.nan
-    n_samples: int = 0
+
+
+PathResult = LangevinResult  # its former name
 
 
 @dataclass
@@ -433,7 +415,7 @@ def simulate(model, t_end, dt, dt_sample, *, method="em", n_replicas=1, eps0=Non
 
     Returns
     -------
-    PathResult
+    LangevinResult
     """
     method = choice("method", method, tuple(METHODS))
     impl = METHODS[method]
@@ -479,5 +461,6 @@ def simulate(model, t_end, dt, dt_sample, *, method="em", n_replicas=1, eps0=Non
                                  f"slope max|a'| = {slope:.3g}: dt * max|a'| = {dt * slope:.3g}); the scheme "
                                  "is unstable there, use dt well below 1/max|a'|")
     used_seed = None if (dW is not None and isinstance(impl, Numba)) else seed
-    return PathResult(None if out is None else np.arange(n_samples) * dt_sample, out, method, dt, used_seed,
-                      n_steps, refl, cpu, wall, switching, summary, dt_sample, n_samples)
+    return LangevinResult(t=None if out is None else np.arange(n_samples) * dt_sample, eps=out, method=method, dt=dt,
+                          seed=used_seed, steps=n_steps, reflections=refl, cpu_time=cpu, wall_time=wall,
+                          switching=switching, summary=summary, dt_sample=dt_sample, n_samples=n_samples)

@@ -5,6 +5,9 @@ runs a kernel in chunks (so that Ctrl-C and a progress bar get their turn) and t
 switching entries it returns.
 """
 
+from dataclasses import dataclass
+import math
+
 import numpy as np
 
 from reduced.core import recording
@@ -75,6 +78,43 @@ def bar(progress, total, unit):
 def check_memory_bytes(nbytes, what):
     """``validation.check_memory`` for a table or grid sized by ``what``."""
     check_memory(nbytes, what)
+
+
+@dataclass(frozen=True, kw_only=True)
+class RunResult:
+    """What every simulation of the chain or the Langevin equation returns (two or K
+    compartments): the fields below, and those of its own kind (``ChainResult``,
+    ``LangevinResult``).
+
+    Attributes
+    ----------
+    t : ndarray, shape (n_samples,), or None
+        Sampling times (None with ``record="histogram"``); a continued run of K
+        compartments goes on from its start's time.
+    method : str
+        The method that ran.
+    seed : SeedInfo or None
+        Where the replicas' streams came from (``seed.replica(i)`` for replica i; None
+        when a Langevin integrator ran on injected ``dW`` and used no random numbers).
+    cpu_time, wall_time : float
+        Process CPU time (all threads) and wall time of the kernel calls, seconds
+        (compilation excluded when the kernel was already compiled or cached).
+    summary : recording.Summary or None
+        The reduced record (``record="histogram"``), else None.
+    dt_sample : float
+        Sampling interval.
+    n_samples : int
+        Samples per replica.
+    """
+
+    t: object
+    method: str
+    seed: object
+    cpu_time: float
+    wall_time: float
+    summary: object = None
+    dt_sample: float = math.nan
+    n_samples: int = 0
 
 
 class Plan:

@@ -17,14 +17,16 @@ Modules
     geometry and the flux model of each slit; ``case`` "product" or "generator").
 ``meanfield``
     The flow ``dN_k/dt = sum_s [F(N_j) - F(N_k)]``, its Jacobian and eigenvalues on
-    sum dN = 0, and the stationary states (uniform, one-peaked, multi-peaked, every
-    arrangement) of one shared flux.
-``bifurcation``
-    Diagrams against mu (simplified flux in reduced units) and against h (any flux
-    route), every saddle-node located by a root solve; :func:`saddle_node_mu`.
+    sum dN = 0.
+``branches``
+    The stationary states (uniform, one-peaked, multi-peaked, every arrangement) of one
+    shared flux, and the diagrams against mu (simplified flux in reduced units) and
+    against h (any flux route), every saddle-node located by a root solve;
+    :func:`saddle_node_mu`.
 ``law``
     The exact stationary law of the hopping chain: product form (a zero-range process)
-    by log-space convolution; :func:`cluster_fraction_distribution`, the law of
+    by log-space convolution, or the generator's null vector on the lattice
+    (:func:`lattice_law`); :func:`cluster_fraction_distribution`, the law of
     max_k N_k / N.
 ``collapse``
     The life time of a cluster past its saddle-node: the bottleneck law's normal form
@@ -33,16 +35,16 @@ Modules
 ``lattice``
     The chain on the composition lattice: sparse generator, the law when the product
     form fails (receiver-dependent or differently shaped slit fluxes), exact mean
-    first-passage times (GTH elimination).
-``simulate``
+    first-passage times (GTH elimination; :class:`LatticePassage`).
+``gillespie``
     The hopping chain on the compositions: exact SSA and tau-leaping
-    (:func:`simulate_chain`, ``simulate.simulate``; :class:`ChainRun`), continued runs
+    (:func:`simulate_chain`, ``gillespie.simulate``; :class:`ChainResult`), continued runs
     (:class:`ChainState`) and schedules of slit heights (:func:`ramp`).
 ``langevin``
     The Langevin equation in K - 1 dimensions, one Ito noise per slit, Euler-Maruyama
     with reflection at N_k = 0 (:func:`simulate_langevin`, ``langevin.simulate``;
-    :class:`LangevinRun`).
-``splitting``
+    :class:`LangevinResult`).
+``dynamics``
     Forward flux sampling of the cluster's hop from one end of a row to the other:
     :class:`CompartmentDynamics` for ``reduced.rare.splitting_mfpt``, its order
     parameter :func:`order` (the centre of mass) and :func:`cluster_start`.
@@ -55,8 +57,8 @@ from .branches import Bifurcation, bifurcation_h, bifurcation_mu, saddle_node_mu
 from .collapse import Bottleneck, bottleneck, cluster_lifetime, reduced_lifetime
 from .dynamics import CompartmentDynamics, cluster_start, order
 from .geometry import CASES, Compartments, Geometry, compartments
-from .gillespie import ChainRun, ChainState, Ramp, default_start, ramp, simulate as simulate_chain
-from .langevin import LangevinRun, simulate as simulate_langevin
+from .gillespie import ChainResult, ChainRun, ChainState, Ramp, default_start, ramp, simulate as simulate_chain  # noqa: F401
+from .langevin import LangevinResult, LangevinRun, simulate as simulate_langevin  # noqa: F401
 from .lattice import FirstPassage, CompositionLattice, LatticePassage, cluster_passage, generator, mfpt  # noqa: F401 (FirstPassage: former name)
 from .law import (
                   ClusterLaw,
@@ -76,6 +78,6 @@ __all__ = ["Geometry", "Compartments", "compartments", "CASES",
            "time_stationary_law",
            "Bottleneck", "bottleneck", "cluster_lifetime", "reduced_lifetime",
            "CompositionLattice", "generator", "lattice_law", "LatticePassage", "mfpt", "cluster_passage",
-           "ChainRun", "ChainState", "Ramp", "simulate_chain", "ramp", "default_start",
-           "LangevinRun", "simulate_langevin",
+           "ChainResult", "ChainState", "Ramp", "simulate_chain", "ramp", "default_start",
+           "LangevinResult", "simulate_langevin",
            "CompartmentDynamics", "order", "cluster_start"]

@@ -32,6 +32,7 @@ from numba import njit, prange
 import numpy as np
 
 from reduced.core._recording import SAMPLES, column, tally
+from reduced.chain._langevin import grid_cell
 from reduced.core._rng import ZIG_F, ZIG_X, normal
 
 CARRY = np.dtype([("j", np.int64), ("k", np.int64), ("countdown", np.int64), ("reflections", np.int64),
@@ -46,15 +47,8 @@ the step dt."""
 @njit(inline="always")
 def _flux(tab, m, M, scale, n):
     """F of model row m at the real count n (clamped into [0, N]; scale = M / N)."""
-    s = n * scale
-    if s < 0.0:
-        s = 0.0
-    elif s > M:
-        s = float(M)
-    i = int(s)
-    if i >= M:
-        i = M - 1
-    return tab[m, i, 0] + (s - i) * tab[m, i, 1]
+    i, f = grid_cell(n * scale, M)
+    return tab[m, i, 0] + f * tab[m, i, 1]
 
 
 @njit(cache=True)

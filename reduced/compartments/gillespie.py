@@ -23,7 +23,7 @@ the largest channel rate, as in ``reduced.chain.gillespie``.
 
 Continuation and schedules
 --------------------------
-A run ends in a :class:`ChainState` (``ChainRun.final``): the compositions, the replica
+A run ends in a :class:`ChainState` (``ChainResult.final``): the compositions, the replica
 streams, the jump each replica had drawn and not made, the time. ``simulate(...,
 start=state)`` continues from it, with the same flux models or others: a schedule of
 piecewise constant flux models (a slow ramp of the slit height) is a sequence of calls
@@ -50,7 +50,7 @@ relaxation, so the scheme is a stable Euler-like step; the relative bias of the
 stationary variance is about tau_error / 2). Leaps end on the sampling times. Where a
 leap would hold fewer than 10 events the kernel takes exact SSA steps. A compartment
 left below 0 by a leap is clipped by undoing jumps out of it (sum N is kept; such leaps
-count in ``ChainRun.clipped``). A split tau-leap run is the long run too.
+count in ``ChainResult.clipped``). A split tau-leap run is the long run too.
 """
 
 from dataclasses import dataclass
@@ -68,7 +68,7 @@ from reduced.core.validation import check_memory, choice, instance, integer_arra
 from . import _gillespie as _kernels
 from .geometry import Compartments
 
-__all__ = ["ChainState", "ChainRun", "Ramp", "simulate", "ramp", "default_start", "METHODS"]
+__all__ = ["ChainState", "ChainResult", "ChainRun", "Ramp", "simulate", "ramp", "default_start", "METHODS"]
 
 _LN2 = math.log(2.0)
 ON_GRID = 1e-12  # t_end / dt_sample may miss an integer by this much (relative) and still count
@@ -216,52 +216,34 @@ class ChainState:
         return self.counts.shape[0]
 
 
-@dataclass(frozen=True)
-class ChainRun:
-    """Result of :func:`simulate`.
+@dataclass(frozen=True, kw_only=True)
+class ChainResult(replicas.RunResult):
+    """What :func:`simulate` returns: a ``reduced.chain.replicas.RunResult`` (method,
+    seed, times, summary, sampling; here the summary
+    is the histogram of max_k N_k, one bin per count, edges in the cluster fraction
+    max_k N_k / N, with its block sums) and
 
     Attributes
     ----------
-    t : ndarray, shape (n_samples,), or None
-        Sampling times (absolute: a continued run goes on from its start's time); None
-        with ``record="histogram"``.
     counts : ndarray of int, shape (n_replicas, n_samples, K), or None
         The compositions at the sampling times (None with ``record="histogram"``).
     K, N : int
     ring : bool
-    method : str
-    seed : SeedInfo
-        The SeedSequence each replica's stream came from (replica i: ``seed.replica(i)``).
     events : ndarray, shape (n_replicas,)
         Jumps made in this call.
     leaps, clipped : ndarray, shape (n_replicas,)
         Tau-leaps and clipped leaps (zeros for SSA).
-    cpu_time, wall_time : float
-        Process CPU and wall time of the kernel calls, seconds.
-    summary : recording.Summary or None
-        ``record="histogram"``: the histogram of max_k N_k (one bin per count, edges in
-        the cluster fraction max_k N_k / N) and its block sums.
-    dt_sample : float
-    n_samples : int
     final : ChainState
         Where the run ended, to continue it.
     """
 
-    t: object
     counts: object
     K: int
     N: int
     ring: bool
-    method: str
-    seed: SeedInfo
     events: np.ndarray
     leaps: np.ndarray
     clipped: np.ndarray
-    cpu_time: float
-    wall_time: float
-    summary: object
-    dt_sample: float
-    n_samples: int
     final: ChainState
 
     @property
@@ -269,6 +251,9 @@ class ChainRun:
         """max_k N_k / N at the sampling times, shape (n_replicas, n_samples) (None
         without samples)."""
         return None if self.counts is None else self.counts.max(axis=2) / self.N
+
+
+ChainRun = ChainResult  # its former name
 
 
 def _start_counts(comp, n0, n_replicas):
@@ -373,7 +358,7 @@ def simulate(compartments, t_end, dt_sample, *, n_replicas=1, n0=None, rng=None,
         Source of the replica streams, one child SeedSequence per replica (recorded in
         ``seed``). Not with ``start`` (its streams go on).
     start : ChainState, optional
-        Continue a run (``ChainRun.final``) of the same K and N, with these flux models
+        Continue a run (``ChainResult.final``) of the same K and N, with these flux models
         (see the module docstring).
     method : {"ssa", "tau-leap"}
         The keys of :data:`METHODS`: the exact SSA, or tau-leaping (for N >~ 1e4).
@@ -390,7 +375,7 @@ def simulate(compartments, t_end, dt_sample, *, n_replicas=1, n0=None, rng=None,
 
     Returns
     -------
-    ChainRun
+    ChainResult
     """
     comp = instance("compartments", compartments, Compartments)
     method = choice("method", method, tuple(METHODS))
@@ -459,7 +444,7 @@ def _recording_of(plan, hist, K, first):
 
 
 def _run(comp, method, seed, carry, rec, hist, times, cpu, wall, dt_sample, n_samples, final):
-    """The ChainRun of a finished call."""
+    """The ChainResult of a finished call."""
     N = comp.N
     summary = None
     if hist is not None:
@@ -467,10 +452,10 @@ def _run(comp, method, seed, carry, rec, hist, times, cpu, wall, dt_sample, n_sa
         summary = recording.summary_from_kernel(rec.hist, rec.mom, rec.bounds, edges=edges, scale=N, shift=rec.shift,
                                                 mid=0.0, dt_sample=dt_sample, n_samples=n_samples,
                                                 discard=hist.discard, outside=False)
-    return ChainRun(t=None if hist is not None else times, counts=None if hist is not None else rec.out, K=comp.K,
-                    N=N, ring=comp.ring, method=method, seed=seed, events=carry["events"].copy(),
-                    leaps=carry["leaps"].copy(), clipped=carry["clipped"].copy(), cpu_time=cpu, wall_time=wall,
-                    summary=summary, dt_sample=dt_sample, n_samples=n_samples, final=final)
+    return ChainResult(t=None if hist is not None else times, counts=None if hist is not None else rec.out, K=comp.K,
+                       N=N, ring=comp.ring, method=method, seed=seed, events=carry["events"].copy(),
+                       leaps=carry["leaps"].copy(), clipped=carry["clipped"].copy(), cpu_time=cpu, wall_time=wall,
+                       summary=summary, dt_sample=dt_sample, n_samples=n_samples, final=final)
 
 
 @dataclass(frozen=True)
@@ -484,7 +469,7 @@ class Ramp:
     piece : ndarray of int, shape (n_samples,)
         Which piece of the schedule each sample belongs to (the first sample, at t = 0,
         to piece 0).
-    runs : tuple of ChainRun
+    runs : tuple of ChainResult
     final : ChainState
     """
 

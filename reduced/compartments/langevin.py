@@ -56,59 +56,42 @@ from . import _langevin
 from .geometry import Compartments
 from .gillespie import default_start
 
-__all__ = ["LangevinRun", "simulate", "step_limit"]
+__all__ = ["LangevinResult", "LangevinRun", "simulate", "step_limit"]
 
 SUM_TOL = 1e-9  # n0 must sum to N to this relative precision
 
 
-@dataclass(frozen=True)
-class LangevinRun:
-    """Result of :func:`simulate`.
+@dataclass(frozen=True, kw_only=True)
+class LangevinResult(replicas.RunResult):
+    """What :func:`simulate` returns: a ``reduced.chain.replicas.RunResult`` (method,
+    seed, times, summary, sampling; here the summary
+    is the histogram of the cluster fraction max_k N_k / N with its block sums, and the
+    seed None with injected ``dW``) and
 
     Attributes
     ----------
-    t : ndarray, shape (n_samples,), or None
-        Sampling times, in the flux models' unit (None with ``record="histogram"``).
     counts : ndarray of float, shape (n_replicas, n_samples, K), or None
         The compositions (real; each sums to N up to rounding); None with
         ``record="histogram"``.
     K, N : int
     ring : bool
-    method : str
     dt : float
         Time step.
-    seed : SeedInfo or None
-        Where the replica streams came from (None with injected ``dW``).
     steps : int
         Steps per replica.
     reflections : ndarray, shape (n_replicas,)
         Reflections at N_k = 0 made.
-    cpu_time, wall_time : float
-        Process CPU and wall time of the integration, seconds.
-    dt_sample : float
-    n_samples : int
-    summary : recording.Summary or None
-        ``record="histogram"``: the histogram of the cluster fraction max_k N_k / N and
-        its block sums.
     last : ndarray, shape (n_replicas, K)
         The compositions at the last sample.
     """
 
-    t: np.ndarray
     counts: np.ndarray
     K: int
     N: int
     ring: bool
-    method: str
     dt: float
-    seed: object
     steps: int
     reflections: np.ndarray
-    cpu_time: float
-    wall_time: float
-    dt_sample: float
-    n_samples: int
-    summary: object = None
     last: np.ndarray = None
 
     @property
@@ -122,6 +105,9 @@ class LangevinRun:
         """The compositions at the last sample, shape (n_replicas, K) (a start ``n0``
         for a next call)."""
         return self.last.copy()
+
+
+LangevinRun = LangevinResult  # its former name
 
 
 def _tables(comp, n_grid):
@@ -223,7 +209,7 @@ def simulate(compartments, t_end, dt, dt_sample, *, n_replicas=1, n0=None, rng=N
 
     Returns
     -------
-    LangevinRun
+    LangevinResult
     """
     comp = instance("compartments", compartments, Compartments)
     if method != "em":
@@ -278,9 +264,10 @@ def simulate(compartments, t_end, dt, dt_sample, *, n_replicas=1, n0=None, rng=N
                                                 mid=0.0, dt_sample=dt_sample, n_samples=n_samples,
                                                 discard=hist.discard, outside=True)
     samples = hist is None
-    return LangevinRun(np.arange(n_samples) * dt_sample if samples else None, rec.out if samples else None, K, comp.N,
-                       comp.ring, "em", dt, None if dW is not None else seed, n_steps, carry["reflections"].copy(),
-                       cpu, wall, dt_sample, n_samples, summary, x.copy())
+    return LangevinResult(t=np.arange(n_samples) * dt_sample if samples else None, counts=rec.out if samples else None,
+                          K=K, N=comp.N, ring=comp.ring, method="em", dt=dt, seed=None if dW is not None else seed,
+                          steps=n_steps, reflections=carry["reflections"].copy(), cpu_time=cpu, wall_time=wall,
+                          dt_sample=dt_sample, n_samples=n_samples, summary=summary, last=x.copy())
 
 
 def _cluster_edges(hist, K):

@@ -19,18 +19,9 @@ import numpy as np
 from scipy.optimize import brentq
 from scipy.special import erfc
 
-_U17 = uint64(17)
-_U45 = uint64(45)
-_U19 = uint64(19)
-_U7 = uint64(7)
-_U57 = uint64(57)
-_U11 = uint64(11)
-_U12 = uint64(12)
-_U5 = uint64(5)
-_U9 = uint64(9)
-_M8 = uint64(255)
-_U8 = uint64(8)
-_U1 = uint64(1)
+# the generator's shifts, multipliers and masks as uint64, so that no arithmetic mixes types
+_U17, _U45, _U19, _U7, _U57, _U11, _U12, _U5, _U9, _M8, _U8, _U1 = (
+    uint64(k) for k in (17, 45, 19, 7, 57, 11, 12, 5, 9, 255, 8, 1))
 _TWO_M53 = 1.0 / 9007199254740992.0
 _TWO_M52 = 1.0 / 4503599627370496.0
 

@@ -130,7 +130,7 @@ def test_same_seed_same_answer_whatever_the_threads(dyn, monkeypatch):
         numba.set_num_threads(1)
         a = rare.splitting_mfpt(m, n_trials=200, n_replicas=3, rng=9, progress=False)
         numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-        monkeypatch.setattr(splitting.dynamics, "PARALLEL_WORK", 0)  # every batch on the parallel driver
+        monkeypatch.setattr(rare.dynamics, "PARALLEL_WORK", 0)  # every batch on the parallel driver
         b = rare.splitting_mfpt(m, n_trials=200, n_replicas=3, rng=9, progress=False)
     finally:
         numba.set_num_threads(old)

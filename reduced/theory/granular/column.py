@@ -443,11 +443,23 @@ def _gauss(spline, z_lo, z_hi, f):
 
 
 def check_system(system, coefficients):
+    """Refuse what is not a System, e = 1, and e below E_MIN for the granular coefficients."""
     instance("system", system, System)
     system.require_dissipation()
     if coefficients != "paper" and system.e < E_MIN:
         raise ValueError(f"system.e must be >= {E_MIN} for the granular theory, got {system.e}: "
                          "the first Sonine heat-flux coefficients fail at strong dissipation")
+
+
+def check_options(system, coefficients, floor, top, walls):
+    """The column's options, checked against their choices and against ``system``:
+    ``(coefficients, floor, top, walls)``."""
+    coefficients = choice("coefficients", coefficients, tuple(COEFFICIENTS))
+    floor = choice("floor", floor, FLOORS)
+    top = choice("top", top, TOPS)
+    walls = flag("walls", walls)
+    check_system(system, coefficients)
+    return coefficients, floor, top, walls
 
 
 def check_nbar(system, name, nbar):
@@ -607,12 +619,8 @@ def solve_granular_profile(system, nbar, *, coefficients="granular", floor="impu
     With ``coefficients="paper", floor="maxwellian", walls=False, z_floor=0`` this is the
     paper's theory and agrees with :func:`reduced.theory.profile.solve_profile` to 1e-9.
     """
-    coefficients = choice("coefficients", coefficients, tuple(COEFFICIENTS))
-    floor = choice("floor", floor, FLOORS)
-    top = choice("top", top, TOPS)
-    walls = flag("walls", walls)
+    coefficients, floor, top, walls = check_options(system, coefficients, floor, top, walls)
     check = flag("check", check)
-    check_system(system, coefficients)
     nbar = positive("nbar", nbar)
     z_floor = system.r if z_floor is None else real("z_floor", z_floor, lo=0.0, hi=system.r)
     check_nbar(system, "nbar", nbar)

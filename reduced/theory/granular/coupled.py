@@ -31,18 +31,9 @@ import time
 import numpy as np
 
 from reduced.core.system import System
-from reduced.core.validation import choice, flag, instance, integer, nonnegative, positive, real
+from reduced.core.validation import flag, instance, integer, nonnegative, positive, real
 
-from .column import (
-    COEFFICIENTS,
-    FLOORS,
-    TOPS,
-    GranularProfile,
-    GranularProfileError,
-    check_nbar,
-    check_system,
-    solve_column,
-)
+from .column import GranularProfile, GranularProfileError, check_nbar, check_options, solve_column
 
 _GAUSS = np.polynomial.legendre.leggauss(8)
 _RELAX = 0.5
@@ -218,12 +209,8 @@ def _check_pair(system, n_left, n_right, h, coefficients, floor, top, walls, cou
     """:func:`solve_pair`'s arguments, checked: ``(nl, nr, h, coupled, tol, max_iter,
     options)``, the options those of :class:`_Columns`."""
     instance("system", system, System)
-    coefficients = choice("coefficients", coefficients, tuple(COEFFICIENTS))
-    floor = choice("floor", floor, FLOORS)
-    top = choice("top", top, TOPS)
-    walls = flag("walls", walls)
+    coefficients, floor, top, walls = check_options(system, coefficients, floor, top, walls)
     coupled = flag("coupled", coupled)
-    check_system(system, coefficients)
     nl = nonnegative("n_left", n_left)
     nr = nonnegative("n_right", n_right)
     h = check_h(system, h, system.r)
