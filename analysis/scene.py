@@ -193,9 +193,12 @@ def validate(data, *, outputs_known):
     for variant, given in (("", scene["settings"]), ("quick variant: ", _merge(scene["settings"], scene["quick"]))):
         try:
             resolved = resolve(given)
-            System(**resolved["system"])
         except ValueError as err:
             raise ValueError(f"{variant}{err}") from None
+        try:  # a System refuses a combination of keys (D overflows, ...): name the section
+            System(**resolved["system"])
+        except ValueError as err:
+            raise ValueError(f"{variant}[system]: {err}") from None
     return scene
 
 
