@@ -1,4 +1,5 @@
-"""Old module paths that keep working after a module moved.
+"""Old module paths and old names that keep working after a module moved or a name
+changed.
 
 The package moved from a flat ``reduced/`` to one folder per layer (docs/architecture.md).
 A script written against an old path, ``from reduced.hydro import solve_profile``, still
@@ -7,8 +8,13 @@ module that now holds its names (or, where they went to several modules, with a 
 whose attributes are looked up in those, in order), and warns once
 (``DeprecationWarning``) with the new path. The hook only answers the
 paths of its table, so it cannot shadow a real module.
+
+A function that was renamed keeps its old name as :func:`renamed` (a wrapper that warns
+and calls the new one); a parameter that was renamed keeps its old keyword through
+:func:`renamed_keywords`. Both warn with the new name, every time they are used.
 """
 
+import functools
 import importlib
 import importlib.abc
 import importlib.util
@@ -68,4 +74,42 @@ def alias_modules(table):
     sys.meta_path.append(_Finder(table))
 
 
-__all__ = ["alias_modules"]
+def renamed(new, old):
+    """The function ``new`` under its former name ``old``: calling it warns
+    (``DeprecationWarning`` naming ``new``) and returns what ``new`` returns."""
+    where = f"{new.__module__}.{new.__qualname__}"
+
+    @functools.wraps(new)
+    def alias(*args, **kwargs):
+        warnings.warn(f"{old} was renamed {new.__name__} ({where}); the old name will be removed",
+                      DeprecationWarning, stacklevel=2)
+        return new(*args, **kwargs)
+
+    alias.__name__ = alias.__qualname__ = old
+    alias.__doc__ = f"Deprecated: the former name of :func:`{where}`, which see."
+    del alias.__wrapped__  # the documentation shows the alias, not the new function's text
+    return alias
+
+
+def renamed_keywords(mapping):
+    """A decorator: the keywords ``mapping`` ({old: new}) of a function still work, with a
+    ``DeprecationWarning`` naming the new keyword; giving both is a ``TypeError``."""
+
+    def decorate(f):
+        @functools.wraps(f)
+        def call(*args, **kwargs):
+            for old, new in mapping.items():
+                if old in kwargs:
+                    if new in kwargs:
+                        raise TypeError(f"{f.__qualname__}() got both {old!r} (its former name) and {new!r}")
+                    warnings.warn(f"{f.__qualname__}(): the keyword {old!r} was renamed {new!r}; the old keyword "
+                                  "will be removed", DeprecationWarning, stacklevel=2)
+                    kwargs[new] = kwargs.pop(old)
+            return f(*args, **kwargs)
+
+        return call
+
+    return decorate
+
+
+__all__ = ["alias_modules", "renamed", "renamed_keywords"]

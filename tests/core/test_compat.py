@@ -49,3 +49,21 @@ def test_the_exported_names_are_the_defining_modules_objects():
         assert getattr(reduced, name) is importlib.import_module(module)
     with pytest.raises(AttributeError, match="no_such_name"):
         reduced.no_such_name
+
+
+def test_a_renamed_function_and_keyword_warn_with_the_new_name():
+    from reduced.core.compat import renamed, renamed_keywords
+
+    @renamed_keywords({"old": "new"})
+    def twice(new=1):
+        """Twice new."""
+        return 2 * new
+
+    former = renamed(twice, "thrice")
+    with pytest.warns(DeprecationWarning, match="thrice was renamed twice"):
+        assert former(new=4) == 8
+    with pytest.warns(DeprecationWarning, match="'old' was renamed 'new'"):
+        assert twice(old=3) == 6
+    with pytest.raises(TypeError, match="both 'old'"):
+        twice(old=3, new=3)
+    assert former.__name__ == "thrice" and "Deprecated" in former.__doc__ and twice.__doc__ == "Twice new."
