@@ -35,8 +35,9 @@ IMPORTED_AT = time.time()  # when this process began to run our code: analysis.s
 # name -> module that holds it (loaded on first use)
 _EXPORTS = {
     **dict.fromkeys(["eps_of_count", "nearest_count", "count_at_least", "count_at_most"], "reduced.core.system"),
-    **dict.fromkeys(["SwitchingEvents", "switching_times", "residence_times", "threshold_states", "FirstPassage",
-                     "mean_first_passage_time", "survival_function"], "reduced.core.switching"),
+    **dict.fromkeys(["SwitchingEvents", "switching_entries", "residence_times", "threshold_counts", "FirstPassage",
+                     "Residences", "residences", "residences_of", "ResidenceMFPT", "mean_first_passage_time",
+                     "survival_function", "switching_times", "threshold_states"], "reduced.core.switching"),
     **dict.fromkeys(["batch_means", "integrated_time", "IntegratedTime", "jackknife_error", "mfpt_estimate"],
                     "reduced.core.estimators"),
     **dict.fromkeys(["Profile", "ProfileError", "solve_profile", "ConstantTemperatureProfile",

@@ -200,3 +200,22 @@ def ssa_python(model, n0, uniforms, dt_sample, n_samples):
         n += step
         times.append(t)
         states.append(n)
+
+
+def residences_loop(x, t, lower, upper):
+    """Residences of a sampled trajectory, one sample at a time: the state is +1 once
+    x >= upper, -1 once x <= lower, kept in between; the state of the first sample is
+    held without an entry; each entry starts a residence that the next entry ends, and
+    the last one ends, censored, at the last sample. Returns a list of
+    (start, end, state, censored)."""
+    state = 1 if x[0] >= upper else (-1 if x[0] <= lower else 0)
+    out = []
+    for k in range(1, len(x)):
+        now = 1 if x[k] >= upper else (-1 if x[k] <= lower else state)
+        if now != state:
+            if out:
+                s, _, w, _ = out[-1]
+                out[-1] = (s, t[k], w, False)
+            out.append((t[k], t[-1], now, True))
+            state = now
+    return out

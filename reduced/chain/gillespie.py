@@ -45,7 +45,7 @@ import numpy as np
 from reduced.chain.exact.asymptotics import stable_asymmetry
 from reduced.core import recording
 from reduced.core.seeding import replica_states
-from reduced.core.switching import threshold_states
+from reduced.core.switching import threshold_counts
 from reduced.core.system import eps_of_count, nearest_count
 from reduced.core.validation import check_work, choice, flux_model, instance, integer_array, real
 
@@ -310,7 +310,7 @@ def simulate(model, t_end, dt_sample, *, n_replicas=1, n0=None, rng=None, method
                f"{n_replicas}", "shorten t_end or use fewer replicas")
 
     state, seed = replica_states(rng, n_replicas)
-    n_lo, n_hi = (-1, N + 1) if eps_in is None else threshold_states(N, eps_in)
+    n_lo, n_hi = (-1, N + 1) if eps_in is None else threshold_counts(N, eps_in)
     carry = _gillespie.new_carry(n0, n_lo, n_hi)
     rec = plan.recording(np.int64, int(n0[0]), 0.5 * N)  # sums about the first start; |n - N/2| for |eps|
     sw = plan.switching(n_lo, n_hi)

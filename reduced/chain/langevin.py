@@ -55,7 +55,7 @@ import numpy as np
 from reduced.chain.exact.asymptotics import stable_asymmetry
 from reduced.core import recording
 from reduced.core.seeding import replica_states
-from reduced.core.switching import switching_times
+from reduced.core.switching import switching_entries
 from reduced.core.validation import array, check_work, choice, flux_model, integer, positive
 
 from . import _langevin, replicas
@@ -304,7 +304,7 @@ class Sdeint:
             if bar is not None:
                 bar.close()
         t = np.arange(run.n_samples) * run.dt_sample
-        switching = None if run.eps_in is None else switching_times(out, t, run.eps_in)
+        switching = None if run.eps_in is None else switching_entries(out, t, run.eps_in)
         return out, None, switching, np.zeros(R, dtype=np.int64), int(np.sum(np.abs(out) > 0.5))
 
 

@@ -10,7 +10,8 @@
 ``recording``, ``_recording``
     What a long run keeps: every sample, or a histogram with block sums.
 ``switching``, ``_switching``
-    Entries into the two states (hysteresis), residence times, first passages.
+    Switching entries (hysteresis), residences and the mean first-passage times read off
+    them.
 ``estimators``
     Batch means, integrated autocorrelation times, the delete-one jackknife.
 ``cache``

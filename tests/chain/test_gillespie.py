@@ -7,7 +7,7 @@ from scipy import stats
 
 from reduced.chain import gillespie
 from reduced.core import _rng
-from reduced.core.switching import threshold_states
+from reduced.core.switching import threshold_counts
 from reduced.theory.models import FluxModel, SimplifiedFlux
 
 from .. import naive
@@ -68,7 +68,7 @@ def test_ssa_event_by_event_against_python_ssa():
     assert np.array_equal(res.n[0], samples)
     assert len(times) == res.events[0]
     # switching entries at exactly the event times the Python loop reaches the thresholds
-    n_lo, n_hi = threshold_states(20, res.switching.eps_in)
+    n_lo, n_hi = threshold_counts(20, res.switching.eps_in)
     w, ref_t = 0, []
     for t, n in zip(times, states):
         w2 = 1 if n >= n_hi else (-1 if n <= n_lo else w)
@@ -81,7 +81,7 @@ def test_ssa_event_by_event_against_python_ssa():
 
 def test_ssa_stationary_histogram_chi_square():
     # 4000 independent replicas from n0 = N/2, each sampled once after ~20 mean
-    # switching times (MFPT ~ 4.2 at N=30, mu=4.5), so samples are independent draws
+    # residence times (MFPT ~ 4.2 at N=30, mu=4.5), so samples are independent draws
     # from the stationary law; compared with pi from the dense generator.
     m = SimplifiedFlux(30, 4.5)
     res = gillespie.simulate(m, 80.0, 80.0, n_replicas=4000, n0=15, rng=2024)
@@ -105,7 +105,7 @@ def test_ssa_mfpt_against_exact_chain():
     res = gillespie.simulate(m, 8000.0, 1.0, n_replicas=8, rng=5)
     from reduced.core.switching import mean_first_passage_time, residence_times
     est = mean_first_passage_time(residence_times(res.switching))
-    n_lo, n_hi = threshold_states(30, res.switching.eps_in)
+    n_lo, n_hi = threshold_counts(30, res.switching.eps_in)
     exact = naive.mfpt(m, n_hi, n_lo)  # from the entry state to the other threshold
     assert est.count > 1500
     assert abs(est.mfpt - exact) < 3 * est.stderr

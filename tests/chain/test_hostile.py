@@ -20,7 +20,7 @@ from ..hostile import HOSTILE, hostile_values, meets_contract, small_limits
 M = SimplifiedFlux(12, 6.0)
 TABLE = SDETable.from_model(M, 64)
 TABS = gillespie.chain_tables(M)
-EVENTS = switching.switching_times([0.0, 0.3, -0.3, 0.3, 0.0], [0.0, 1.0, 2.0, 3.5, 4.0], 0.2)
+EVENTS = switching.switching_entries([0.0, 0.3, -0.3, 0.3, 0.0], [0.0, 1.0, 2.0, 3.5, 4.0], 0.2)
 EPS = np.random.default_rng(0).uniform(-0.5, 0.5, (2, 100))
 
 
@@ -47,13 +47,18 @@ CASES = {
     "SDETable.__call__": (_call(TABLE), dict(eps=0.1)),
     "SDETable.interpolation_error": (TABLE.interpolation_error, dict(n_test=101)),
     "recording.Histogram": (recording.Histogram, dict(n_blocks=4, discard=0, bins=16)),
-    "switching.switching_times": (switching.switching_times, dict(eps=[0.0, 0.3, -0.3], t=[0.0, 1.0, 2.0],
-                                                                 eps_in=0.2)),
+    "switching.switching_entries": (switching.switching_entries, dict(eps=[0.0, 0.3, -0.3], t=[0.0, 1.0, 2.0],
+                                                                     eps_in=0.2)),
+    "switching.residences": (switching.residences, dict(x=[0.0, 0.3, -0.3, 0.4], t=[0.0, 1.0, 2.0, 2.5], lower=-0.2,
+                                                        upper=0.2, bounds=(-0.5, 0.5))),
+    "switching.residences_of": (switching.residences_of, dict(events=EVENTS)),
+    "switching.mfpt": (switching.mfpt, dict(residences=EVENTS, state=None, probabilities=[0.5])),
+    "switching.Residences.times": (switching.residences_of(EVENTS).times, dict(state=1)),
     "switching.residence_times": (switching.residence_times, dict(events=EVENTS, state=None)),
     "switching.mean_first_passage_time": (switching.mean_first_passage_time, dict(times=[1.0, 2.0, 3.0])),
     "switching.survival_function": (switching.survival_function, dict(times=[1.0, 2.0])),
     "asymptotics.hysteresis_threshold": (hysteresis_threshold, dict(model=M, fraction=0.5)),
-    "switching.threshold_states": (switching.threshold_states, dict(N=12, eps_in=0.2)),
+    "switching.threshold_counts": (switching.threshold_counts, dict(N=12, eps_in=0.2)),
     "estimators.batch_means": (estimators.batch_means, dict(eps=EPS, name="second_moment", n_batches=5,
                                                             discard=0)),
     "estimators.mfpt_estimate": (estimators.mfpt_estimate, dict(switching=EVENTS)),

@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from reduced.core.estimators import ESTIMATORS
-from reduced.core.switching import threshold_states
+from reduced.core.switching import threshold_counts
 from reduced.core.validation import choice, flux_model, real
 
 from .asymptotics import fixed_points, linear_noise_variance
@@ -81,7 +81,7 @@ def exact_value(model, name, *, of="chain", eps_in=None):
             raise ValueError("eps_in is required for the mfpt estimator")
         eps_in = real("eps_in", eps_in, lo=0.0, hi=0.5, lo_open=True, hi_open=True)
         if of == "chain":
-            lo, hi = threshold_states(model.N, eps_in)
+            lo, hi = threshold_counts(model.N, eps_in)
             return mfpt(model, hi, lo)
         return fp_mfpt(model, eps_in, -eps_in)
     if of == "chain":
