@@ -6,7 +6,7 @@ W+(n) = F(N-n), with ``eps = n/N - 1/2``. Only the flux-model interface is used
 (``model.N``, ``model.log_rate``, ``model.log_rates``), so any model works.
 
 Everything is computed in log space: at large mu the rates span hundreds of orders of
-magnitude and switching times exceed 1e300. Functions returning a plain value raise
+magnitude and mean first-passage times exceed 1e300. Functions returning a plain value raise
 ``FloatingPointError`` rather than return ``inf``; use the ``log_`` twin then.
 
 The diffusion functions evaluate ``log_rate`` at real n all the way down to n -> 0 (the
@@ -20,7 +20,8 @@ Contents, by module
 -------------------
 ``chain`` (exact): ``log_stationary_distribution``, ``stationary_distribution``,
 ``StationaryMoments``, ``stationary_moments``, ``WellMoments``, ``well_moments``,
-``log_mfpt``, ``mfpt``.
+``log_mfpt``, ``mfpt``, ``passage_counts`` (the chain's states are counts n_left; its
+mean first-passage times take counts or, like the diffusion's, eps).
 ``fokker_planck`` (the diffusion, by quadrature): ``drift``, ``noise_squared``,
 ``fp_log_stationary_density``, ``fp_stationary_density``, ``log_fp_mfpt``, ``fp_mfpt``
 (the quadrature engine is the private ``_quadrature``).
@@ -53,6 +54,7 @@ from .birth_death import (
     log_mfpt,
     log_stationary_distribution,
     mfpt,
+    passage_counts,
     stationary_distribution,
     stationary_moments,
     well_moments,
@@ -62,7 +64,7 @@ from .fokker_planck import drift, fp_log_stationary_density, fp_mfpt, fp_station
 
 __all__ = [
     "log_stationary_distribution", "stationary_distribution", "StationaryMoments",
-    "stationary_moments", "WellMoments", "well_moments", "log_mfpt", "mfpt",
+    "stationary_moments", "WellMoments", "well_moments", "log_mfpt", "mfpt", "passage_counts",
     "drift", "noise_squared", "fp_log_stationary_density", "fp_stationary_density",
     "log_fp_mfpt", "fp_mfpt", "FixedPoint", "NotStableError", "fixed_points", "linear_noise_variance",
     "leading_order_variance", "paper_std", "wkb_barrier", "fp_barrier",

@@ -317,8 +317,8 @@ def wkb_barrier(model):
     """Master-equation (WKB) barrier per particle, dS = int ln(W+/W-) deps from the saddle
     to the well (= int ln(W-/W+) d(n/N) from the well to the saddle).
 
-    log pi(well) - log pi(saddle) = N dS + O(1), and the chain's switching time grows
-    like exp(N dS) (docs/physics.md, 'Switching').
+    log pi(well) - log pi(saddle) = N dS + O(1), and the chain's MFPT from one well to the
+    other grows like exp(N dS) (docs/physics.md, 'Switching').
     """
     check_model(model)
     return _barrier(model, lambda e: float(log_ratio(model, np.array([e]))[0]))
@@ -329,7 +329,7 @@ def fp_barrier(model):
     the saddle to the well, u = ln(W+/W-): [Phi(well) - Phi(saddle)] / N.
 
     Since 2 tanh(u/2) < u for u > 0 it is below ``wkb_barrier``; they agree to O(u^3)
-    near mu = 4 and the Langevin equation underestimates switching times by
+    near mu = 4 and the Langevin equation underestimates the MFPT between the wells by
     ~exp(N (dS - dS_FP)) away from it.
     """
     check_model(model)

@@ -4,7 +4,10 @@ The chain: n = n_left in {0..N}, n -> n-1 at rate W-(n) = F(n), n -> n+1 at rate
 W+(n) = F(N-n) (docs/physics.md, 'The chain'). It is a birth-death chain, so detailed
 balance gives its stationary law and the standard birth-death sums its mean
 first-passage times, both in O(N) and in log space: at large mu the rates span hundreds
-of orders of magnitude and switching times exceed 1e300.
+of orders of magnitude and mean first-passage times between the states exceed 1e300.
+
+States are counts n_left = 0..N; the mean first-passage times also take eps, as the
+Fokker-Planck ones do (``passage_counts``).
 """
 
 from dataclasses import dataclass
@@ -13,9 +16,12 @@ import math
 import numpy as np
 from scipy.special import logsumexp
 
+from reduced.core.compat import renamed_keywords
+from reduced.core.system import count_at_least, count_at_most
 from reduced.core.validation import choice, integer
 
-from ._common import blocked_cumsum, check_model, check_state, checked_log_rates, eps_grid, exp_or_raise, require_finite
+from ._common import (blocked_cumsum, check_model, check_state, checked_log_rates, eps_grid, eps_value, exp_or_raise,
+                      require_finite)
 
 
 def _log_pi_unnormalized(model):
@@ -149,30 +155,73 @@ def well_moments(model, side=+1, *, split="auto"):
     return WellMoments(mean, var, math.sqrt(var), weight, n_wells)
 
 
-def log_mfpt(model, start, target):
-    """Logarithm of the exact mean first-passage time of the chain from ``start`` to
-    ``target`` (particle numbers on the left, either direction).
+def passage_counts(N, n_start=None, n_target=None, *, eps_start=None, eps_target=None):
+    """The counts a first passage of the chain runs between, given as counts or as eps.
+
+    Parameters
+    ----------
+    N : int
+        Discs, >= 1.
+    n_start, n_target : int, optional
+        n_left in 0..N: returned as given.
+    eps_start, eps_target : float, optional
+        Instead of the counts: the regions {eps <= eps_start} and {eps >= eps_target}
+        (upward, ``eps_target >= eps_start``) or {eps >= eps_start} and
+        {eps <= eps_target} (downward), each in [-1/2, 1/2]. The skip-free chain leaves
+        the start region from its edge and ends on the target region's edge, so the
+        counts are those edges: ``count_at_most(N, eps_start)`` and
+        ``count_at_least(N, eps_target)`` upward, ``count_at_least`` and
+        ``count_at_most`` downward. With ``eps_start = +-eps_in`` these are the counts of
+        ``reduced.core.switching.threshold_counts``.
+
+    Returns
+    -------
+    n_start, n_target : int
+    """
+    N = integer("N", N, lo=1)
+    counts, eps = (n_start, n_target), (eps_start, eps_target)
+    if any(v is not None for v in counts) == any(v is not None for v in eps):
+        raise TypeError("give n_start and n_target (counts n_left) or eps_start and eps_target (eps), one pair: "
+                        f"got n_start={n_start!r}, n_target={n_target!r}, eps_start={eps_start!r}, "
+                        f"eps_target={eps_target!r}")
+    if any(v is not None for v in counts):
+        return check_state("n_start", n_start, N), check_state("n_target", n_target, N)
+    e0, e1 = eps_value("eps_start", eps_start), eps_value("eps_target", eps_target)
+    if e1 >= e0:
+        return count_at_most(N, e0), count_at_least(N, e1)
+    return count_at_least(N, e0), count_at_most(N, e1)
+
+
+@renamed_keywords({"start": "n_start", "target": "n_target"})
+def log_mfpt(model, n_start=None, n_target=None, *, eps_start=None, eps_target=None):
+    """Logarithm of the exact mean first-passage time of the chain from n_left =
+    ``n_start`` to n_left = ``n_target`` (either direction), or between the regions
+    ``eps_start`` and ``eps_target``.
 
     Standard birth-death sums (docs/physics.md, 'The chain'): upward, the mean time to first go from k to
-    k+1 is ``(sum_{l<=k} pi(l)) / (pi(k) W+(k))`` and these add from k = start to
-    target-1; downward, ``(sum_{l>=k} pi(l)) / (pi(k) W-(k))`` from k = start down to
-    target+1. Evaluated with cumulative log-sum-exp in O(N), so values far beyond 1e300
+    k+1 is ``(sum_{l<=k} pi(l)) / (pi(k) W+(k))`` and these add from k = n_start to
+    n_target-1; downward, ``(sum_{l>=k} pi(l)) / (pi(k) W-(k))`` from k = n_start down to
+    n_target+1. Evaluated with cumulative log-sum-exp in O(N), so values far beyond 1e300
     are exact to ~N ulp.
 
     Parameters
     ----------
     model : FluxModel
-    start, target : int
-        In 0..N.
+    n_start, n_target : int, optional
+        Counts n_left in 0..N (positional, as before; the keywords ``start`` and
+        ``target`` are their deprecated names).
+    eps_start, eps_target : float, optional
+        Instead of the counts, in eps as in ``fp_mfpt``: the passage from the region
+        {eps <= eps_start} to {eps >= eps_target} (or downward), between the counts of
+        :func:`passage_counts`.
 
     Returns
     -------
     float
-        ``log T`` (time in the model's units); ``-inf`` if ``start == target`` (T = 0).
+        ``log T`` (time in the model's units); ``-inf`` if the two counts coincide (T = 0).
     """
     N = check_model(model)
-    i = check_state("start", start, N)
-    j = check_state("target", target, N)
+    i, j = passage_counts(N, n_start, n_target, eps_start=eps_start, eps_target=eps_target)
     if i == j:
         return -math.inf
     _, ld, lu, lp = _log_pi_unnormalized(model)
@@ -185,9 +234,12 @@ def log_mfpt(model, start, target):
     return float(require_finite("log mfpt", logsumexp(terms)))
 
 
-def mfpt(model, start, target):
-    """Exact mean first-passage time from ``start`` to ``target``; see ``log_mfpt``.
+@renamed_keywords({"start": "n_start", "target": "n_target"})
+def mfpt(model, n_start=None, n_target=None, *, eps_start=None, eps_target=None):
+    """Exact mean first-passage time of the chain from n_left = ``n_start`` to
+    ``n_target``, or between the regions ``eps_start`` and ``eps_target``; see
+    :func:`log_mfpt`.
 
     Raises ``FloatingPointError`` if it exceeds double precision (use ``log_mfpt``).
     """
-    return exp_or_raise("mfpt", log_mfpt(model, start, target))
+    return exp_or_raise("mfpt", log_mfpt(model, n_start, n_target, eps_start=eps_start, eps_target=eps_target))

@@ -138,6 +138,45 @@ def test_mfpt_symmetry_and_trivial_cases():
     assert ex.mfpt(m, 3, 30) == pytest.approx(ex.mfpt(m, 3, 17) + ex.mfpt(m, 17, 30), rel=1e-12)
 
 
+@pytest.mark.parametrize("e0,e1,i,j", [(0.3, -0.3, 16, 4), (-0.27, 0.22, 4, 15), (0.5, -0.5, 20, 0),
+                                        (0.1, 0.1, 12, 12)])
+def test_mfpt_in_eps_is_the_passage_between_the_regions_edges(e0, e1, i, j):
+    # N = 20: the region eps <= -0.27 ends at n = 4 (4/20 - 1/2 = -0.3), eps >= 0.22 begins
+    # at n = 15; the counts are written out here, the times come from the linear solve
+    m = SimplifiedFlux(20, 5.0)
+    assert ex.passage_counts(20, eps_start=e0, eps_target=e1) == (i, j)
+    ref = naive.mfpt(m, i, j) if i != j else 0.0
+    assert ex.mfpt(m, eps_start=e0, eps_target=e1) == pytest.approx(ref, rel=1e-9)
+    assert ex.log_mfpt(m, eps_start=e0, eps_target=e1) == ex.log_mfpt(m, i, j)
+
+
+def test_mfpt_between_the_hysteresis_thresholds_in_eps_and_in_counts():
+    from reduced.core.switching import threshold_counts
+
+    for N, eps_in in ((30, 0.13), (101, 0.2), (40, 0.125)):
+        lo, hi = threshold_counts(N, eps_in)
+        assert ex.passage_counts(N, eps_start=eps_in, eps_target=-eps_in) == (hi, lo)
+        assert ex.passage_counts(N, eps_start=-eps_in, eps_target=eps_in) == (lo, hi)
+
+
+def test_the_former_keywords_warn_and_one_pair_is_required():
+    m = SimplifiedFlux(10, 5.0)
+    with pytest.warns(DeprecationWarning, match="'start' was renamed 'n_start'"):
+        assert ex.mfpt(m, start=2, n_target=8) == ex.mfpt(m, 2, 8)
+    with pytest.warns(DeprecationWarning, match="'target' was renamed 'n_target'"):
+        assert ex.log_mfpt(m, 2, target=8) == ex.log_mfpt(m, n_start=2, n_target=8)
+    with pytest.raises(TypeError, match="one pair"):
+        ex.mfpt(m, 2, 8, eps_start=0.1, eps_target=0.2)
+    with pytest.raises(TypeError, match="one pair"):
+        ex.mfpt(m)
+    with pytest.raises(TypeError, match="both 'start'"):
+        ex.mfpt(m, start=2, n_start=2, n_target=8)
+    with pytest.raises(ValueError, match="n_target"):
+        ex.mfpt(m, 2)
+    with pytest.raises(ValueError, match="eps_target"):
+        ex.mfpt(m, eps_start=0.1, eps_target=0.6)
+
+
 # ---------------------------------------------------------------- input checks
 
 def test_bad_inputs_raise_naming_the_parameter():

@@ -23,7 +23,7 @@ def test_simulated_estimates_agree_with_their_exact_values():
     for est, dt_s in (("second_moment", 0.5), ("mfpt", 0.1)):
         df = error_vs_time(m, est, [("ssa", None, 4e4), ("em", 1e-3, 2e4)], dt_sample=dt_s, seed=5)
         assert np.all(np.abs(df.z) < 3), df[["method", "estimate", "se", "exact_own", "z"]]
-    # the diffusion's own switching time is shorter than the chain's (its barrier
+    # the diffusion's own MFPT between the thresholds is shorter than the chain's (its barrier
     # dS_FP < dS: docs/physics.md, 'Switching')
     assert df.exact_own.iloc[1] < df.exact_chain.iloc[1]
 
