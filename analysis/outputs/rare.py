@@ -15,7 +15,7 @@ def _figure(tab, wp):
     fig = Figure(figsize=(12.0, 3.6), layout="constrained")
     a, b, c = fig.subplots(1, 3)
     for (model, dyn), g in tab.groupby(["model", "dynamics"]):
-        ref = g.log10_exact_chain if dyn == "chain" else g.log10_exact_fp
+        ref = g.log10_mfpt_exact_chain if dyn == "chain" else g.log10_mfpt_exact_fp
         a.plot(ref, g.z, "o" if dyn == "chain" else "s", ms=4, label=f"{model}, {dyn}")
     for y in (-3, 3):
         a.axhline(y, color="0.6", lw=0.8, ls=":")
@@ -23,12 +23,12 @@ def _figure(tab, wp):
     a.set_xlabel("log10 exact MFPT (chain; Fokker-Planck for Langevin)")
     a.set_ylabel("z = (T / T_exact - 1) / SE")
     a.legend(fontsize=7)
-    ch = tab[tab.dynamics == "chain"].sort_values("log10_exact_chain")
-    b.plot(ch.log10_exact_chain, ch.log10_T - ch.log10_exact_chain, "o", ms=4, label="FFS, chain")
-    b.plot(ch.log10_exact_chain, ch.log10_exact_fp - ch.log10_exact_chain, "k+", ms=7,
+    ch = tab[tab.dynamics == "chain"].sort_values("log10_mfpt_exact_chain")
+    b.plot(ch.log10_mfpt_exact_chain, ch.log10_mfpt - ch.log10_mfpt_exact_chain, "o", ms=4, label="FFS, chain")
+    b.plot(ch.log10_mfpt_exact_chain, ch.log10_mfpt_exact_fp - ch.log10_mfpt_exact_chain, "k+", ms=7,
            label="Fokker-Planck (exact)")
     lv = tab[tab.dynamics == "langevin"]
-    b.plot(lv.log10_exact_chain, lv.log10_T - lv.log10_exact_chain, "s", mfc="none", ms=6, label="FFS, Langevin")
+    b.plot(lv.log10_mfpt_exact_chain, lv.log10_mfpt - lv.log10_mfpt_exact_chain, "s", mfc="none", ms=6, label="FFS, Langevin")
     b.axhline(0.0, color="0.5", lw=0.8)
     b.set_xlabel("log10 exact chain MFPT")
     b.set_ylabel("log10 (T / T_chain)")
@@ -42,7 +42,7 @@ def _figure(tab, wp):
     c.yaxis.set_minor_formatter(NullFormatter())
     c.set_xlabel("CPU time  [s]")
     c.set_ylabel("relative error of the MFPT")
-    c.set_title(f"simplified N = {wp['N']}, mu = {wp['mu']:g}: T = {wp['exact']:.3g}", fontsize=9)
+    c.set_title(f"simplified N = {wp['N']}, mu = {wp['mu']:g}: T = {wp['mfpt_exact']:.3g}", fontsize=9)
     c.legend(fontsize=7)
     return fig
 
@@ -59,18 +59,18 @@ def _write_rare(values, out, settings):
     ch = tab[tab.dynamics == "chain"]
     lv = tab[tab.dynamics == "langevin"]
     text = (f"Forward flux sampling of the chain at {len(ch)} state points, exact MFPT from "
-            f"1e{ch.log10_exact_chain.min():.1f} to 1e{ch.log10_exact_chain.max():.1f}: largest |z| = "
+            f"1e{ch.log10_mfpt_exact_chain.min():.1f} to 1e{ch.log10_mfpt_exact_chain.max():.1f}: largest |z| = "
             f"{np.nanmax(np.abs(ch.z)):.2f} (z = (T/T_exact - 1)/SE), relative SE "
             f"{ch.rel_se.min():.3f}-{ch.rel_se.max():.3f}, CPU {ch.cpu_time.sum():.1f} s in all "
             f"(largest {ch.cpu_time.max():.1f} s).")
-    gap = ch.log10_exact_fp - ch.log10_exact_chain
+    gap = ch.log10_mfpt_exact_fp - ch.log10_mfpt_exact_chain
     if len(lv):
         text += (f" Langevin equation (weak order 2) at {len(lv)} points against its Fokker-Planck value: largest "
                  f"|z| = {np.nanmax(np.abs(lv.z)):.2f}.")
     text += (f" The exact Fokker-Planck MFPT differs from the chain's by {gap.max():+.1f} to {gap.min():+.1f} "
              f"decades over the grid (the Langevin equation's wrong barrier; docs/physics.md, 'Switching').")
     t = wp["table"]
-    text += (f" Error against run time at N = {wp['N']}, mu = {wp['mu']:g} (T = {wp['exact']:.3g}): "
+    text += (f" Error against run time at N = {wp['N']}, mu = {wp['mu']:g} (T = {wp['mfpt_exact']:.3g}): "
              + "; ".join(f"{k} best {g.rel_error.min():.3f} in {g.loc[g.rel_error.idxmin(), 'cpu_time']:.2f} s"
                          for k, g in t[np.isfinite(t.mfpt)].groupby("method")) + ".")
     return text
@@ -87,12 +87,12 @@ def _write_rare_particles(values, out, settings):
     rows = [{"estimate": "FFS on the disc simulation", "mfpt": f["mfpt"], "stderr": f["stderr"], "cpu_time": f["cpu_time"]},
             {"estimate": "direct disc simulation", "mfpt": v["direct_mfpt"], "stderr": v["direct_stderr"],
              "cpu_time": v["direct_cpu"]},
-            {"estimate": "exact chain, measured flux", "mfpt": v["T_chain_measured"], "stderr": math.nan, "cpu_time": math.nan},
-            {"estimate": "exact chain, hydrodynamic flux", "mfpt": v["T_chain_hydro"], "stderr": math.nan, "cpu_time": math.nan}]
+            {"estimate": "exact chain, measured flux", "mfpt": v["mfpt_chain_measured"], "stderr": math.nan, "cpu_time": math.nan},
+            {"estimate": "exact chain, hydrodynamic flux", "mfpt": v["mfpt_chain_hydro"], "stderr": math.nan, "cpu_time": math.nan}]
     wnd = v.get("windowed")
     if wnd is not None and len(wnd):
         here = wnd.iloc[0]
-        rows.append({"estimate": "exact chain, windowed disc rates", "mfpt": 10.0 ** here.log10_T, "stderr": math.nan,
+        rows.append({"estimate": "exact chain, windowed disc rates", "mfpt": 10.0 ** here.log10_mfpt, "stderr": math.nan,
                      "cpu_time": here.cpu_time})
         out.table(wnd, "rare_particles_windowed.csv")
     out.table(pd.DataFrame(rows), "rare_particles.csv")
@@ -126,7 +126,7 @@ def _write_rare_particles(values, out, settings):
             f"{f['pairs']:.3g} pair collisions, {f['cpu_time']:.0f} s CPU; interfaces at n = "
             f"{', '.join(str(int(x)) for x in f['interfaces'])}). Direct disc simulation: {d} "
             f"({v['direct_cpu']:.0f} s CPU). Exact chain with the flux measured in the direct run: "
-            f"{v['T_chain_measured']:.4g}; with the hydrodynamic flux: {v['T_chain_hydro']:.4g}. "
+            f"{v['mfpt_chain_measured']:.4g}; with the hydrodynamic flux: {v['mfpt_chain_hydro']:.4g}. "
             f"The two simulation estimates measure the same engine; the chains are Markov in n, which the "
             f"disc system is not (its occupation histogram here has a central hump besides the two states, "
             f"and quick back-and-forth recrossings of the slit inflate the measured F), so their distance "
@@ -135,8 +135,8 @@ def _write_rare_particles(values, out, settings):
     if wnd is not None and len(wnd):
         here = wnd.iloc[0]
         text += (f" Exact chain with windowed disc rates (rates measured in other runs, held in windows of n_left): "
-                 f"{10.0 ** here.log10_T:.4g} ({here.cpu_time:.0f} s CPU of windowed runs). Where neither direct "
+                 f"{10.0 ** here.log10_mfpt:.4g} ({here.cpu_time:.0f} s CPU of windowed runs). Where neither direct "
                  "runs nor FFS on the discs reach, at the same Nbar and h: " + "; ".join(
-                     f"N = {int(r.N)}: 1e{r.log10_T:.2f} from n = {int(r.nA)} to {int(r.nB)}" if np.isfinite(r.log10_T)
+                     f"N = {int(r.N)}: 1e{r.log10_mfpt:.2f} from n = {int(r.nA)} to {int(r.nB)}" if np.isfinite(r.log10_mfpt)
                      else f"N = {int(r.N)}: {r.note}" for r in wnd.iloc[1:].itertuples()) + " (rare_particles_windowed.csv).")
     return text

@@ -1,5 +1,8 @@
 """Output of the switching scene: mean first-passage times against N from the exact chain,
-Fokker-Planck, Kramers, WKB and simulations, and how much the Langevin equation misses."""
+Fokker-Planck, Kramers, WKB and simulations, and how much the Langevin equation misses.
+The columns of its tables, with the thresholds of every MFPT, are described in
+``analysis.studies.switching``; ``switching_survival.csv``: ``t`` (sorted residence times of
+the largest Gillespie sample), ``survival`` P(T > t), ``exponential`` exp(-t / mfpt_exact)."""
 
 import math
 
@@ -24,19 +27,19 @@ def _write_switching(values, out, settings):
     fig = Figure(figsize=(11.0, 3.8), layout="constrained")
     a, b, c = fig.subplots(1, 3)
     for mu, g in ex.groupby("mu"):
-        (line,) = a.semilogy(g.N, np.exp(g.log_T_chain), lw=1.4, label=f"mu = {mu:g} chain")
+        (line,) = a.semilogy(g.N, np.exp(g.log_mfpt_chain), lw=1.4, label=f"mu = {mu:g} chain")
         col = line.get_color()
-        a.semilogy(g.N, np.exp(g.log_T_fp), "--", color=col, lw=1.0)
-        a.semilogy(g.N, np.exp(g.log_T_kramers), ":", color=col, lw=1.0)
-        a.semilogy(g.N, np.exp(g.log_T_wkb), "-.", color=col, lw=1.0)
+        a.semilogy(g.N, np.exp(g.log_mfpt_fp), "--", color=col, lw=1.0)
+        a.semilogy(g.N, np.exp(g.log_mfpt_kramers), ":", color=col, lw=1.0)
+        a.semilogy(g.N, np.exp(g.log_mfpt_wkb), "-.", color=col, lw=1.0)
         s = sim[sim.mu == mu]
         for meth, mk in (("gillespie", "o"), ("langevin-weak2", "s")):
             q = s[s.method == meth]
-            a.errorbar(q.N, q.estimate, yerr=q.se, fmt=mk, mfc="none", color=col, ms=4, lw=0.8)
+            a.errorbar(q.N, q.mfpt, yerr=q.mfpt_se, fmt=mk, mfc="none", color=col, ms=4, lw=0.8)
         b.semilogy(g.N, np.exp(g.log_miss), "o-", color=col, ms=3, label=f"mu = {mu:g}")
     a.set_xlabel("N (discs)")
-    a.set_ylabel("mean switching time  [1/F0]")
-    a.set_title("exact switching times and simulations")
+    a.set_ylabel("MFPT between +-eps_in  [1/F0]")
+    a.set_title("exact MFPTs and simulations")
     from matplotlib.lines import Line2D
     proxies = [Line2D([], [], color="0.3", ls=ls, marker=mk, mfc="none", label=lab) for ls, mk, lab in
                (("-", "", "exact chain"), ("--", "", "Fokker-Planck"), (":", "", "Kramers"), ("-.", "", "WKB"),
@@ -54,12 +57,12 @@ def _write_switching(values, out, settings):
         row = sim[(sim.N == key[0]) & (sim.mu == key[1]) & (sim.method == key[2])].iloc[0]
         c.semilogy(t, S, ".", ms=2, label=f"{key[2]}, N = {key[0]}, mu = {key[1]:g} ({times.size} residences)")
         tt = np.linspace(0, t.max(), 100)
-        c.semilogy(tt, np.exp(-tt / row.exact_own), "k-", lw=1, label="exp(-t / exact MFPT)")
+        c.semilogy(tt, np.exp(-tt / row.mfpt_exact), "k-", lw=1, label="exp(-t / exact MFPT)")
         c.set_ylim(max(0.5 / times.size, 1e-4), 1.1)
         c.set_xlabel("residence time  [1/F0]")
         c.set_ylabel("P(T > t)")
         c.legend(fontsize=7)
-        out.table(pd.DataFrame({"t": t, "survival": S, "exponential": np.exp(-t / row.exact_own)}),
+        out.table(pd.DataFrame({"t": t, "survival": S, "exponential": np.exp(-t / row.mfpt_exact)}),
                   "switching_survival.csv")
     out.figure(fig, "switching")
 
@@ -79,12 +82,12 @@ def _write_switching(values, out, settings):
                      f"against exp(-t/T_exact): smallest p-value {sim.ks_pvalue.min():.3g} (the residence time "
                      "includes a relaxation into the well, so the law is exponential only for rare switching).")
     for r in growth.itertuples():
-        lines.append(f"- mu = {r.mu:g}: the Langevin equation underestimates the switching time by a factor "
+        lines.append(f"- mu = {r.mu:g}: the Langevin equation underestimates the MFPT by a factor "
                      f"{r.miss_at_largest_N:.3g} at N = {r.largest_N}; ln(T_chain/T_FP) grows with slope "
                      f"{r.slope:.4g} per disc, against dS - dS_FP = {r.dS_minus_dS_fp:.4g} predicted.")
     last = ex.groupby("mu").tail(1)
-    kw = ", ".join(f"mu = {r.mu:g}: Kramers/FP = {math.exp(r.log_T_kramers - r.log_T_fp):.3f}, "
-                   f"WKB/chain = {math.exp(r.log_T_wkb - r.log_T_chain):.3f}" for r in last.itertuples())
+    kw = ", ".join(f"mu = {r.mu:g}: Kramers/FP = {math.exp(r.log_mfpt_kramers - r.log_mfpt_fp):.3f}, "
+                   f"WKB/chain = {math.exp(r.log_mfpt_wkb - r.log_mfpt_chain):.3f}" for r in last.itertuples())
     lines.append(f"Asymptotics at the largest N ({kw}): WKB = Kramers x exp(N (dS - dS_FP)), see the module "
                  "docstring.")
     return "\n".join(lines)

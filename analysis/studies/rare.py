@@ -8,6 +8,25 @@ Gillespie simulation (``reduced.chain.gillespie``) where that is feasible.
 The first passage is from n_A = N - n_B to n_B = round(N (1/2 + eps*)) for the chain
 (so that ``exact.mfpt(model, n_A, n_B)`` is the reference) and from -eps* to +eps* for
 the Langevin equation; eps* is the exact stable root (``switching.stable_asymmetry``).
+
+Tables (times in the model's units):
+
+``rare_mfpt.csv``, one row per state point and dynamics: ``log10_mfpt`` and
+``log10_mfpt_se``, log10 of the FFS estimate of the MFPT from the start region to the
+target region (chain: n_left <= n_A to n_left >= n_B; Langevin: eps <= -eps* to
+eps >= +eps*) and its standard error; ``rel_se``, its relative standard error;
+``log10_mfpt_exact_chain``, log10 of the chain's exact MFPT from n_left = n_A to n_B;
+``log10_mfpt_exact_fp``, log10 of the Fokker-Planck MFPT from eps = -eps* to +eps*;
+``z = (T / T_exact - 1) / rel_se`` against the exact value of its dynamics.
+
+``rare_error_vs_time.csv``, one row per effort: ``mfpt`` and ``stderr``, the chain's MFPT
+from n_left = n_A to n_left >= n_B by FFS, or by brute-force SSA as the mean of the
+completed residence times between the hysteresis entries n_left <= n_A and n_left >= n_B
+(``reduced.core.switching.mfpt``); ``mfpt_exact``, the exact value; ``rel_error``,
+``rel_se``: |mfpt / mfpt_exact - 1| and stderr / mfpt_exact.
+
+``rare_particles_windowed.csv``: ``log10_mfpt``, log10 of the exact MFPT from n_left = nA to
+n_left >= nB of the chain with windowed disc rates.
 """
 
 import dataclasses
@@ -20,7 +39,7 @@ from particles.rates import measured_flux_model
 from reduced import rare
 from reduced.chain import exact, gillespie
 from reduced.chain.exact.asymptotics import stable_asymmetry
-from reduced.core.switching import mean_first_passage_time, residence_times
+from reduced.core.switching import mfpt, residences, residences_of
 from reduced.theory.flux import HydroFlux
 from reduced.theory.models import SimplifiedFlux
 
@@ -92,8 +111,8 @@ def _point_task(args):
     r = rare.splitting_mfpt(dyn, n_trials=n_trials, n_replicas=rs["n_replicas"], p_target=rs["p_target"],
                                  rng=seed, progress=False)
     return {"model": label, "N": N, "mu": mu, "eps_star": e, "dynamics": method, "dt": dt,
-            "log10_T": r.log_mfpt / LN10, "log10_T_se": r.log_stderr / LN10, "rel_se": r.log_stderr,
-            "log10_exact_chain": ref_chain / LN10, "log10_exact_fp": ref_fp / LN10,
+            "log10_mfpt": r.log_mfpt / LN10, "log10_mfpt_se": r.log_stderr / LN10, "rel_se": r.log_stderr,
+            "log10_mfpt_exact_chain": ref_chain / LN10, "log10_mfpt_exact_fp": ref_fp / LN10,
             "z": (math.exp(r.log_mfpt - ref) - 1.0) / r.log_stderr if r.log_stderr > 0 else math.nan,
             "n_interfaces": r.interfaces.size, "n_trials": r.n_trials, "n_replicas": r.count,
             "trajectories": r.trajectories, "work": r.work, "cpu_time": r.cpu_time}
@@ -127,10 +146,10 @@ def _wp_task(args):
     # residence is a first passage n_A -> n_B (or its mirror image, with the same law)
     gillespie.simulate(model, 1e-9, 1e-9, rng=0)  # load the compiled kernel outside the timing
     g = gillespie.simulate(model, float(x), float(x), n0=nA, rng=seed, eps_in=nB / model.N - 0.5)
-    times = residence_times(g.switching)
-    if times.size < 2:
+    res = residences_of(g.switching)
+    if res.times().size < 2:
         return math.nan, math.nan, g.cpu_time, int(g.events.sum())
-    fp = mean_first_passage_time(times)
+    fp = mfpt(res)
     return fp.mfpt, fp.stderr, g.cpu_time, int(g.events.sum())
 
 
@@ -148,9 +167,9 @@ def _rare_error_vs_time(settings, deps, ctx):
     seeds = replica_seeds(rs["seed"] + 1, len(tasks))
     res = ctx.map(_wp_task, [(k, m, nA, nB, x, s, rs["wp_replicas"]) for (k, x), s in zip(tasks, seeds)])
     rows = [{"method": k, "effort": x, "mfpt": T, "stderr": se, "cpu_time": cpu, "work": w,
-             "exact": ref, "rel_error": abs(T / ref - 1.0), "rel_se": se / ref}
+             "mfpt_exact": ref, "rel_error": abs(T / ref - 1.0), "rel_se": se / ref}
             for (k, x), (T, se, cpu, w) in zip(tasks, res)]
-    return {"table": pd.DataFrame(rows), "N": m.N, "mu": m.mu, "nA": nA, "nB": nB, "exact": ref}
+    return {"table": pd.DataFrame(rows), "N": m.N, "mu": m.mu, "nA": nA, "nB": nB, "mfpt_exact": ref}
 
 
 # ----------------------------------------------------------------------------------
@@ -173,10 +192,10 @@ register_section("rare_particles", {
     "n_pilot": Field("int", 50, "pilot trials per interface", lo=10),
     "n_replicas": Field("int", 16, "FFS replicas", lo=2),
     "p_target": Field("float", 0.2, "target conditional probability per interface", lo=0.0, lo_open=True, hi=0.9),
-    "windowed": Field("bool", True, "predict the switching time from the exact chain with windowed disc rates "
+    "windowed": Field("bool", True, "predict the MFPT from the exact chain with windowed disc rates "
                       "(the [windowed] section's windows)"),
     "predict_N": Field("list", [80], "further N (same Nbar and h) where only the windowed chain predicts the "
-                       "switching time", item=Field("int", lo=8, hi=2000), min_items=0),
+                       "MFPT", item=Field("int", lo=8, hi=2000), min_items=0),
     "seed": seed_field(11),
 }, "forward flux sampling on the disc simulation near the transition")
 
@@ -223,8 +242,8 @@ def _ffs_disc_task(args):
 
 
 def windowed_predictions(settings, ctx, system, N, nA, nB):
-    """The exact chain with windowed disc rates: its mean switching time between the FFS
-    states (nA -> nB) at this N, and between its own stable states at the further N of
+    """The exact chain with windowed disc rates: its MFPT from n_left = nA to n_left >= nB (the
+    FFS states) at this N, and between its own stable states at the further N of
     ``predict_N`` (same Nbar and h), where direct runs and FFS on the discs do not reach."""
     from particles.rates import windowed_model
 
@@ -243,20 +262,18 @@ def windowed_predictions(settings, ctx, system, N, nA, nB):
         else:
             e = stable_asymmetry(model)
             if e is None:
-                rows.append(dict(N=M, W=sys_M.W, nA=np.nan, nB=np.nan, log10_T=np.nan, cpu_time=cpu,
+                rows.append(dict(N=M, W=sys_M.W, nA=np.nan, nB=np.nan, log10_mfpt=np.nan, cpu_time=cpu,
                                  pair_collisions=pairs, note="the windowed chain is monostable here"))
                 continue
             b = int(round(M * (0.5 + e)))
             a = M - b
-        rows.append(dict(N=M, W=sys_M.W, nA=a, nB=b, log10_T=exact.log_mfpt(model, a, b) / LN10,
+        rows.append(dict(N=M, W=sys_M.W, nA=a, nB=b, log10_mfpt=exact.log_mfpt(model, a, b) / LN10,
                          cpu_time=cpu, pair_collisions=pairs, note=""))
     return pd.DataFrame(rows)
 
 
 @stage("rare_particles", reads=("system", "rare_particles", "windowed"))
 def _rare_particles(settings, deps, ctx):
-    from reduced.core.switching import switching_times
-
     ps = settings["rare_particles"]
     if not ps["enabled"]:
         return None
@@ -274,14 +291,18 @@ def _rare_particles(settings, deps, ctx):
     direct, ffs = ctx.map(_run_disc_task, [("direct", (system, ps, seeds[0])),
                                            ("ffs", (system, ps, nA, nB, seeds[1]))])
     flux, measured = measured_flux_model(direct["crossings"], N)
-    rt = residence_times(switching_times(direct["eps"], direct["t"], nB / N - 0.5))
-    fp = mean_first_passage_time(rt) if rt.size >= 2 else None
+    # residences between the entries n_left <= nA and n_left >= nB, compared in counts: in
+    # eps, nA / N - 1/2 <= -(nB / N - 1/2) fails by an ulp for some nB (N = 40: nB = 22,
+    # 27, 32, 37), which would miss the entries at nA
+    n_left = np.rint((direct["eps"] + 0.5) * N)  # inverts eps = n_left / N - 1/2 exactly
+    res = residences(n_left, direct["t"], nA, nB, bounds=(0, N))
+    fp = mfpt(res) if res.times().size >= 2 else None
     windowed = windowed_predictions(settings, ctx, system, N, nA, nB) if ps["windowed"] else None
     return {"N": N, "W": ps["W"], "h": ps["h"], "nA": nA, "nB": nB, "eps_star_hydro": e, "windowed": windowed,
             "mu": system.mu(ps["h"], N / system.W),
-            "T_chain_measured": math.exp(exact.log_mfpt(flux, nA, nB)),
-            "T_chain_hydro": math.exp(exact.log_mfpt(hydro, nA, nB)),
-            "direct_passages": int(rt.size), "direct_mfpt": None if fp is None else fp.mfpt,
+            "mfpt_chain_measured": math.exp(exact.log_mfpt(flux, nA, nB)),
+            "mfpt_chain_hydro": math.exp(exact.log_mfpt(hydro, nA, nB)),
+            "direct_passages": int(res.times().size), "direct_mfpt": None if fp is None else fp.mfpt,
             "direct_stderr": None if fp is None else fp.stderr, "direct_time": ps["t_measure"],
             "direct_cpu": direct["cpu_time"], "hist": direct["hist"], "measured": measured,
             "hydro_logF": hydro.log_rate(np.arange(N + 1, dtype=float)), "ffs": ffs}

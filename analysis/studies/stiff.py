@@ -297,7 +297,7 @@ def _g1(rng):
     return _ssa_mean_abs(SimplifiedFlux(2, 5.0), 2e4, 1.0, rng)
 
 
-@cell("Gillespie", "N = 2, mu = 20: switching time ~ 1e8")
+@cell("Gillespie", "N = 2, mu = 20: MFPT from n_left = 2 to 0, ~ 1e8")
 def _g1b(rng):
     # all discs on one side are left at rate F(2) = 4 e^-20: switching is rare but cheap to simulate
     m = SimplifiedFlux(2, 20.0)

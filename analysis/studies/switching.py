@@ -7,7 +7,33 @@ other well) and the master-equation WKB estimate. Simulations (Gillespie SSA for
 chain, the weak order 2 Langevin scheme for the diffusion) where enough switches fit into
 the scene's budget, with standard errors; the residence-time distribution against an
 exponential; the factor T_chain / T_FP by which the Langevin equation misses the exact
-switching time, and its growth exp(N (dS - dS_FP)) (docs/physics.md, 'Switching').
+MFPT, and its growth exp(N (dS - dS_FP)) (docs/physics.md, 'Switching').
+
+Tables (all times in the model's units, 1/F0):
+
+``switching_exact.csv``, one row per (mu, N): ``eps_in`` (= fraction * eps*, the
+hysteresis thresholds +-eps_in); ``dS``, ``dS_fp`` (barriers per disc, chain and
+Fokker-Planck); ``log_mfpt_chain``, ln of the chain's exact MFPT from n_left = n_hi to
+n_left <= n_lo (``threshold_counts(N, eps_in)``: n_hi the smallest count with
+eps >= eps_in, n_lo = N - n_hi), the mean completed residence time of the SSA;
+``log_mfpt_fp``, ln of the Fokker-Planck MFPT from eps = +eps_in to eps <= -eps_in, that
+of the Langevin equation; ``log_mfpt_kramers``, ln of Kramers' MFPT of the diffusion from
+the well +eps* to the other well; ``log_mfpt_wkb``, ln of the WKB MFPT of the chain from
+the well to the other well; ``log_miss`` = log_mfpt_chain - log_mfpt_fp.
+
+``switching_sim.csv``, one row per simulated (N, mu, method): ``mfpt`` and ``mfpt_se``,
+the mean of the completed residence times between the thresholds of the row's
+``switching_exact.csv`` row (a residence runs from an entry into one state, eps >= +eps_in
+or eps <= -eps_in, to the entry into the other; both states pooled) and
+its standard error; ``residences``, their number; ``mfpt_exact``, the exact MFPT between
+those thresholds of the simulated dynamics (``exp(log_mfpt_chain)`` for "gillespie",
+``exp(log_mfpt_fp)`` for "langevin-weak2"); ``z = (mfpt - mfpt_exact) / mfpt_se``;
+``ks_stat``, ``ks_pvalue``, Kolmogorov-Smirnov of the residence times against
+exp(-t / mfpt_exact); ``t_observed``, simulated time over all replicas; ``cpu_time``.
+
+``switching_miss_growth.csv``, one row per mu: ``slope`` of log_miss against N over the
+larger half of the N, beside ``dS_minus_dS_fp``; ``miss_at_largest_N`` =
+exp(log_miss) at ``largest_N``.
 
 WKB estimate (derived here; Laplace evaluation of the exact birth-death sum). The exact
 MFPT from the well n_m past the saddle n_s is ``sum_k (sum_{l<=k} pi(l)) / (pi(k) W+(k))``;
@@ -30,8 +56,7 @@ from scipy import stats
 
 from reduced.chain import exact, gillespie, langevin
 from reduced.chain.exact.asymptotics import hysteresis_threshold
-from reduced.core.estimators import mfpt_estimate
-from reduced.core.switching import residence_times, threshold_states
+from reduced.core.switching import mean_first_passage_time, residences_of, threshold_counts
 from reduced.theory.models import SimplifiedFlux
 
 from ..scene import Field, positive_float, register_section, seed_field
@@ -49,20 +74,22 @@ register_section("switching", {
     "n_replicas": Field("int", 1, "replicas per simulated point", lo=1, hi=1000),
     "dt_relax": positive_float(0.025, "Langevin time step, in relaxation times", hi=0.5),
     "seed": seed_field(7),
-}, "mean switching times against N: exact chain, Fokker-Planck, Kramers, WKB, simulations")
+}, "mean first-passage times between the states against N: exact chain, Fokker-Planck, Kramers, WKB, "
+   "simulations")
 
 
 def exact_row(N, mu, fraction):
-    """All reference switching times at one point, as logs (they overflow quickly)."""
+    """All reference MFPTs at one point, as logs (they overflow quickly): the columns of
+    ``switching_exact.csv`` (module docstring)."""
     m = SimplifiedFlux(N, mu)
     eps_in = hysteresis_threshold(m, fraction)
-    lo, hi = threshold_states(N, eps_in)
+    lo, hi = threshold_counts(N, eps_in)
     dS, dS_fp = exact.wkb_barrier(m), exact.fp_barrier(m)
     log_k = exact.log_kramers_mfpt(m, "other_well")
     row = dict(N=N, mu=mu, eps_in=eps_in, dS=dS, dS_fp=dS_fp,
-               log_T_chain=exact.log_mfpt(m, hi, lo), log_T_fp=exact.log_fp_mfpt(m, eps_in, -eps_in),
-               log_T_kramers=log_k, log_T_wkb=log_k + N * (dS - dS_fp))
-    row["log_miss"] = row["log_T_chain"] - row["log_T_fp"]
+               log_mfpt_chain=exact.log_mfpt(m, hi, lo), log_mfpt_fp=exact.log_fp_mfpt(m, eps_in, -eps_in),
+               log_mfpt_kramers=log_k, log_mfpt_wkb=log_k + N * (dS - dS_fp))
+    row["log_miss"] = row["log_mfpt_chain"] - row["log_mfpt_fp"]
     return row
 
 
@@ -98,7 +125,7 @@ def _switching_sim(settings, deps, ctx):
     for k, ex in enumerate(deps["switching_exact"].itertuples()):
         m = SimplifiedFlux(ex.N, ex.mu)
         tau, _ = relaxation_time(m)
-        T_chain, T_fp = math.exp(ex.log_T_chain), math.exp(ex.log_T_fp)
+        T_chain, T_fp = math.exp(ex.log_mfpt_chain), math.exp(ex.log_mfpt_fp)
         t_ssa, _, dt = _budget(m, T_chain, tau, v)
         _, t_lan, _ = _budget(m, T_fp, tau, v)
         ss = np.random.SeedSequence([v["seed"], k]).spawn(2)
@@ -112,14 +139,16 @@ def _switching_sim(settings, deps, ctx):
                 n = max(4, int(math.ceil(t_end / dt / 4)))
                 r = langevin.simulate(m, 4 * n * dt, dt, n * dt, method="weak2", n_replicas=R, rng=ss[1],
                                       eps_in=ex.eps_in)
-            times = np.concatenate([residence_times(r.switching, state=s) for s in (1, -1)])
+            # both states pooled, the upper one's residences first (as ``mfpt_estimate``)
+            res = residences_of(r.switching)
+            times = np.concatenate([res.times(state=s) for s in (1, -1)])
             if times.size < v["min_switches"]:  # too few for an honest standard error
                 continue
-            fp = mfpt_estimate(r.switching)
+            fp = mean_first_passage_time(times)
             est, se, count = fp.mfpt, fp.stderr, fp.count
             ks = stats.kstest(times, "expon", args=(0.0, exact_own))
-            rows.append(dict(N=ex.N, mu=ex.mu, method=method, estimate=est, se=se, count=count,
-                             exact_own=exact_own, z=(est - exact_own) / se, ks_stat=ks.statistic,
+            rows.append(dict(N=ex.N, mu=ex.mu, method=method, mfpt=est, mfpt_se=se, residences=count,
+                             mfpt_exact=exact_own, z=(est - exact_own) / se, ks_stat=ks.statistic,
                              ks_pvalue=ks.pvalue, t_observed=t_end * R, cpu_time=r.cpu_time))
             residences[(ex.N, ex.mu, method)] = times
     return {"table": pd.DataFrame(rows), "residences": residences}
