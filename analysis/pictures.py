@@ -17,9 +17,11 @@ import numpy as np
 from matplotlib.collections import EllipseCollection
 from matplotlib.figure import Figure
 
+from .codec import register_dataclass
 from .style import CMAP, time_label
 
 
+@register_dataclass  # a stage value (the movie's), stored in the cache by its fields
 @dataclass(frozen=True)
 class Box:
     """What is drawn around the discs: compartment width ``W``, disc radius ``r``, slit

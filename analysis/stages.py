@@ -19,10 +19,15 @@ was edited after the process started is computed but not stored, with a warning.
 An *output* names the stages it needs and a writer that turns their values into files
 and a paragraph of the report; writers are cheap and always run.
 
-Stage values are pickled to ``<cache>/stages/<name>-<key>.pkl`` atomically, behind a
-header holding the SHA-256 of the pickle: an entry that is truncated, altered or
-foreign is deleted and recomputed, never trusted. A cache folder that cannot be written
-makes the run go uncached, with one warning.
+Stage values are stored as data, never as pickles (``analysis.codec``): one ``.npz``
+archive per entry, ``<cache>/stages/<name>-<key>.npz``, its arrays read with
+``allow_pickle=False`` and a JSON manifest that declares every array's dtype and shape,
+under a SHA-256 digest, written atomically. A value of a type without a codec is
+refused when stored, naming the stage. An entry that is truncated, altered, foreign or
+fails its checks is deleted and recomputed with a warning, never trusted. Entries of the
+old pickle format (``*.pkl``) are never opened: a run reports them once and recomputes
+their stages. A cache folder that cannot be written makes the run go uncached, with one
+warning; an entry that cannot be written (a full disk) is skipped with one.
 """
 
 import ast
@@ -33,15 +38,15 @@ from importlib import metadata
 import importlib.util
 import os
 from pathlib import Path
-import pickle
 import tempfile
 import time
 import warnings
 
 from reduced.core.cache import cache_dir, make_key
 
+from . import codec
+
 FIRST_PARTY = ("reduced", "particles", "analysis")
-_MAGIC = b"sanddemon-pickle-v1\n"
 
 
 @dataclass(frozen=True)
@@ -252,36 +257,55 @@ def stage_key(st, settings, dep_keys):
                      "code": code_identity(st.func.__module__), "deps": list(dep_keys)})
 
 
-# -- the store: checksummed, atomic ------------------------------------------------------
+# -- the store: data only, checked, atomic ------------------------------------------------
+
+def _entry(path):
+    """(what, key) of the entry at ``path``, from its name ``<name>-<key>.npz``: an entry
+    holds both, so that one read under another name is refused."""
+    name, _, key = Path(path).stem.rpartition("-")
+    return ("task " if Path(path).parent.name == "tasks" else "stage ") + name, key
+
 
 def _load(path):
-    """(found, value): an entry whose checksum or pickle does not hold is deleted."""
+    """(found, value): an entry that fails its checks is deleted, with a warning."""
+    what, key = _entry(path)
     try:
-        blob = Path(path).read_bytes()
+        return True, codec.read(path, what, key)
     except FileNotFoundError:
         return False, None
-    n = len(_MAGIC)
-    try:
-        if blob[:n] != _MAGIC or hashlib.sha256(blob[n + 32:]).digest() != blob[n:n + 32]:
-            raise ValueError("checksum mismatch")
-        return True, pickle.loads(blob[n + 32:])
-    except Exception:  # truncated, altered or foreign: recompute rather than trust it
-        Path(path).unlink(missing_ok=True)
+    except Exception as err:  # truncated, altered, foreign or planted: recompute rather than trust it
+        warnings.warn(f"{what}: the cache entry {Path(path).name} failed its checks ({type(err).__name__}: "
+                      f"{str(err)[:200]}); it is recomputed", RuntimeWarning, stacklevel=3)
+        try:
+            Path(path).unlink(missing_ok=True)
+        except OSError:
+            pass
         return False, None
 
 
 def _store(path, value):
-    path = Path(path)
-    payload = pickle.dumps(value, protocol=pickle.HIGHEST_PROTOCOL)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+    """Store ``value`` at ``path``; a value without a codec raises ``TypeError``, a write
+    that fails (a full disk) warns and keeps the run going."""
+    what, key = _entry(path)
     try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(_MAGIC + hashlib.sha256(payload).digest() + payload)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+        codec.write(path, value, what, key)
+    except OSError as err:
+        warnings.warn(f"{what} could not be stored in the cache ({err.strerror or err}); it will be recomputed "
+                      "next time", RuntimeWarning, stacklevel=3)
+
+
+def old_entries(folder):
+    """Entries of the old pickle format (``*.pkl``) in the cache ``folder``: never opened
+    (a pickle runs whatever code it names), reported once by :func:`run_stages`."""
+    return sorted(p for sub in ("stages", "tasks") for p in (Path(folder) / sub).glob("*.pkl"))
+
+
+def _report_old_entries(folder):
+    old = old_entries(folder)
+    if old:
+        warnings.warn(f"the cache folder {str(folder)!r} holds {len(old)} entries of the old pickle format (*.pkl): "
+                      "they are never opened (a pickle can run code) and their stages are recomputed; delete "
+                      "them", RuntimeWarning, stacklevel=3)
 
 
 def writable(folder):
@@ -338,11 +362,11 @@ def task_cache(cache, kind, description, module):
     key = make_key({"kind": kind, "code": code_identity(module), **description})[:40]
     folder = Path(cache) / "tasks"
     folder.mkdir(parents=True, exist_ok=True)
-    return folder / f"{kind}-{key}.pkl", folder / f"{kind}-{key}.ckpt"
+    return folder / f"{kind}-{key}.npz", folder / f"{kind}-{key}.ckpt"
 
 
 def load_result(path):
-    """A task's stored result, or None (absent, or failing its checksum: deleted)."""
+    """A task's stored result, or None (absent; or failing its checks: deleted, with a warning)."""
     if path is None:
         return None
     found, value = _load(path)
@@ -374,6 +398,8 @@ def run_stages(names, settings, ctx, *, cache=None):
     rec.cache = folder
     if ctx.cache is None and folder is not None:
         ctx.cache = str(folder)
+    if folder is not None:
+        _report_old_entries(folder)
     # every key before any work: the identities are those of the code the run started
     # with, even if the source changes (or a module goes) while it runs
     for name in names:
@@ -382,7 +408,7 @@ def run_stages(names, settings, ctx, *, cache=None):
     for name in names:
         st = STAGES[name]
         key = rec.keys[name]
-        path = None if folder is None else folder / "stages" / f"{name}-{key[:32]}.pkl"
+        path = None if folder is None else folder / "stages" / f"{name}-{key[:32]}.npz"
         found, value = _load(path) if path is not None else (False, None)
         if found:
             rec.cached.append(name)
@@ -398,4 +424,5 @@ def run_stages(names, settings, ctx, *, cache=None):
 
 
 __all__ = ["stage", "output", "plan", "subset", "code_modules", "code_identity", "stage_key", "run_stages",
-           "Context", "RunRecord", "task_cache", "load_result", "store_result", "usable_cache", "STAGES", "OUTPUTS"]
+           "Context", "RunRecord", "task_cache", "load_result", "store_result", "usable_cache", "old_entries", "STAGES",
+           "OUTPUTS"]

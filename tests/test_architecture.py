@@ -102,6 +102,35 @@ def test_numba_kernels_take_bundles_not_long_argument_lists():
     assert not bad, "\n".join(bad)
 
 
+# modules that turn bytes into objects by running what the bytes name
+UNPICKLERS = {"pickle", "_pickle", "cPickle", "dill", "cloudpickle", "joblib", "shelve", "marshal", "jsonpickle"}
+
+
+def test_no_file_io_can_run_code_it_reads():
+    """The cache and every file the packages read hold data, never pickles: no module
+    imports an unpickler, and every ``np.load`` passes ``allow_pickle=False`` (a planted
+    pickle is then refused by numpy). Dask's own transport is not file I/O and is not
+    imported here."""
+    bad = []
+    for module, path, is_pkg, tree in MODULES:
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                bad += [f"{_where(path, node)} imports {a.name}" for a in node.names
+                        if a.name.split(".")[0] in UNPICKLERS]
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module.split(".")[0] in UNPICKLERS:
+                bad.append(f"{_where(path, node)} imports from {node.module}")
+            elif isinstance(node, ast.Attribute) and node.attr in ("read_pickle", "to_pickle"):
+                bad.append(f"{_where(path, node)} calls {node.attr}")
+            elif isinstance(node, ast.Call):
+                name = ast.unparse(node.func)
+                pickle_kw = [k for k in node.keywords if k.arg == "allow_pickle"]
+                if any(not (isinstance(k.value, ast.Constant) and k.value.value is False) for k in pickle_kw):
+                    bad.append(f"{_where(path, node)} {name}(allow_pickle=...) not False")
+                if name in ("np.load", "numpy.load") and not pickle_kw:
+                    bad.append(f"{_where(path, node)} {name} without allow_pickle=False")
+    assert not bad, "\n".join(bad)
+
+
 def test_the_import_contracts_hold():
     """The layers and the absence of cycles (import-linter's contracts in pyproject.toml)."""
     out = subprocess.run([str(Path(sys.executable).with_name("lint-imports")), "--no-cache", "--no-logo"],

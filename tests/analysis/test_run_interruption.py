@@ -117,6 +117,13 @@ def _finish(scene, out, cache, tmp_path):
     return out
 
 
+def _finished_runs(cache):
+    """The disc runs whose results are in the task cache (not the temporary files of
+    their checkpoints, ``disc-run-<key>.ckpt.<pid>.tmp.npz``)."""
+    return [p for p in (cache / "tasks").glob("disc-run-*.npz") if p.name.count(".") == 1] \
+        if (cache / "tasks").exists() else []
+
+
 def _tables(folder):
     return {p.name: p.read_bytes() for p in sorted(Path(folder).glob("*.csv"))}
 
@@ -136,7 +143,7 @@ def test_a_scene_killed_mid_stage_leaves_no_worker_and_resumes(tmp_path, sweep_r
     cache = tmp_path / "cache"
     proc, tag = _start(tmp_path, scene, tmp_path / "out", cache)
     # wait until the first disc run has finished (its result is in the task cache)
-    _wait_for(lambda: any((cache / "tasks").glob("disc-run-*.pkl")) if (cache / "tasks").exists() else False, proc)
+    _wait_for(lambda: bool(_finished_runs(cache)), proc)
     assert len(_tagged(tag)) >= 2  # the scene and its workers are running
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=30)
@@ -145,7 +152,7 @@ def test_a_scene_killed_mid_stage_leaves_no_worker_and_resumes(tmp_path, sweep_r
         assert err.decode().strip().splitlines()[-1].startswith("sanddemon run: interrupted")
     assert _wait_gone(tag), f"workers outlived the scene: {_tagged(tag)}"
     assert not (tmp_path / "out" / "crosscheck.csv").exists()
-    done = len(list((cache / "tasks").glob("disc-run-*.pkl")))
+    done = len(_finished_runs(cache))
     assert done >= 1
     _finish(scene, tmp_path / "out", cache, tmp_path)
     assert _tables(tmp_path / "out") == sweep_reference

@@ -1,15 +1,20 @@
 """The stage graph: a scene computes exactly what its outputs need, and caches it."""
 
 import dataclasses
+import hashlib
 import os
+import pickle
 import subprocess
 import sys
 import time
+import warnings
 
+import numpy as np
 import pytest
 
 from analysis import run as run_mod
 from analysis.stages import plan
+from reduced.core import cache as disk_cache
 import reduced.theory.profile
 
 SIMPLIFIED = """
@@ -70,7 +75,7 @@ def test_a_corrupt_cache_entry_is_recomputed(tmp_path):
     scene = _write(tmp_path, SIMPLIFIED)
     kw = dict(cache=tmp_path / "c", max_workers=1)
     run_mod.run_scene(scene, tmp_path / "o1", **kw)
-    (entry,) = (tmp_path / "c" / "stages").glob("bifurcation_simplified-*.pkl")
+    (entry,) = (tmp_path / "c" / "stages").glob("bifurcation_simplified-*.npz")
     entry.write_bytes(entry.read_bytes()[:20])  # as if killed mid-write by another tool
     rec = run_mod.run_scene(scene, tmp_path / "o2", **kw)
     assert rec.ran == ["bifurcation_simplified"]
@@ -207,15 +212,96 @@ def test_source_changed_during_a_run_does_not_break_it(tmp_path, monkeypatch):
 def test_a_flipped_byte_in_a_stage_entry_is_caught_and_recomputed(tmp_path):
     scene = _write(tmp_path, TWO)
     kw = dict(cache=tmp_path / "c", max_workers=1, progress=False)
-    run_mod.run_scene(scene, tmp_path / "o1", **kw)
-    (entry,) = (tmp_path / "c" / "stages").glob("hopping-*.pkl")
+    first = run_mod.run_scene(scene, tmp_path / "o1", **kw)
+    (entry,) = (tmp_path / "c" / "stages").glob("hopping-*.npz")
     blob = bytearray(entry.read_bytes())
-    k = blob.index(b"\x00\x00\x00", len(blob) // 2)  # inside the pickled arrays
+    eps = first.values["hopping"]["eps"].tobytes()
+    k = blob.index(eps) + len(eps) // 2  # inside the stored eps (the archive is not compressed)
     blob[k] ^= 0x01
     entry.write_bytes(bytes(blob))
     rec = run_mod.run_scene(scene, tmp_path / "o2", **kw)
     assert rec.ran == ["hopping"]
     assert (tmp_path / "o2" / "hopping_eps.csv").read_text() == (tmp_path / "o1" / "hopping_eps.csv").read_text()
+
+
+class _Planted:
+    """Unpickling this creates the marker file: what a crafted cache entry would run
+    before handing back the true value."""
+
+    def __init__(self, marker):
+        self.marker = str(marker)
+
+    def __reduce__(self):
+        return open, (self.marker, "w")
+
+
+def _old_entry(payload):
+    """An entry of the old format: a header holding the SHA-256 of the pickle, then the
+    pickle (analysis.stages before entries were data)."""
+    return b"sanddemon-pickle-v1\n" + hashlib.sha256(payload).digest() + payload
+
+
+@pytest.mark.parametrize("form", ["pickle under the new name", "pickled member"])
+def test_a_planted_pickle_anywhere_in_the_cache_is_never_run(tmp_path, form):
+    scene = _write(tmp_path, TWO)
+    kw = dict(cache=tmp_path / "c", max_workers=1, progress=False)
+    first = run_mod.run_scene(scene, tmp_path / "o1", **kw)
+    marker = tmp_path / "ran"
+    payload = pickle.dumps(_Planted(marker))
+    entries = sorted((tmp_path / "c" / "stages").glob("*.npz"))
+    assert [p.name.split("-")[0] for p in entries] == sorted(first.ran)
+    for entry in entries:
+        entry.with_suffix(".pkl").write_bytes(_old_entry(payload))  # the old name, a valid old header
+        if form == "pickle under the new name":
+            entry.write_bytes(_old_entry(payload))
+        else:  # a well-formed archive whose array is a pickled object
+            with open(entry, "wb") as fh:
+                np.savez(fh, allow_pickle=True, manifest=np.frombuffer(b"{}", np.uint8),
+                         digest=np.zeros(32, np.uint8), a0=np.array([_Planted(marker)], dtype=object))
+    task, _ = stages.task_cache(str(tmp_path / "c"), "disc-run", {"N": 24}, "analysis.tasks")
+    task.write_bytes(_old_entry(payload))
+    task.with_suffix(".pkl").write_bytes(_old_entry(payload))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert stages.load_result(task) is None
+        rec = run_mod.run_scene(scene, tmp_path / "o2", **kw)
+    assert not marker.exists()
+    assert sorted(rec.ran) == sorted(first.ran) and rec.cached == []
+    for name in ("hopping_eps.csv", "bifurcation_simplified.csv"):
+        assert (tmp_path / "o2" / name).read_bytes() == (tmp_path / "o1" / name).read_bytes()
+    messages = [str(w.message) for w in caught]
+    assert len([m for m in messages if "old pickle format" in m]) == 1, messages
+    assert "3 entries of the old pickle format" in " ".join(messages)  # two stages and the task
+    for name in first.ran:
+        assert any(m.startswith(f"stage {name}: the cache entry") for m in messages), (name, messages)
+    again = run_mod.run_scene(scene, tmp_path / "o3", **kw)  # the rebuilt entries serve
+    assert again.ran == [] and not marker.exists()
+
+
+def test_a_tampered_flux_table_is_rebuilt_and_the_scene_is_unchanged(tmp_path, monkeypatch):
+    """Every flux table of a scene reversed in place (a valid archive, its old checksum
+    kept), the stages dropped so that they read the tables again: the tables are
+    rebuilt, with a warning each, and the scene writes the same files."""
+    scene = _write(tmp_path, THEORY)
+    kw = dict(cache=tmp_path / "c", max_workers=1, progress=False)
+    monkeypatch.setenv("SANDDEMON_CACHE", str(tmp_path / "c"))  # where the flux tables go
+    run_mod.run_scene(scene, tmp_path / "o1", **kw)
+    tables = sorted((tmp_path / "c" / "flux").glob("*.npz"))
+    assert tables
+    for f in tables:
+        with np.load(f, allow_pickle=False) as data:
+            arrays = {k: data[k] for k in data.files}
+        arrays["log_flux"] = arrays["log_flux"][::-1].copy()
+        with open(f, "wb") as fh:
+            np.savez(fh, **arrays)
+    for f in (tmp_path / "c" / "stages").glob("*.npz"):
+        f.unlink()
+    with pytest.warns(disk_cache.CacheWarning, match="does not match its checksum") as caught:
+        rec = run_mod.run_scene(scene, tmp_path / "o2", **kw)
+    assert len([w for w in caught if "checksum" in str(w.message)]) == len(tables)
+    assert "bifurcation_full" in rec.ran
+    for f in sorted((tmp_path / "o1").glob("*.csv")):
+        assert (tmp_path / "o2" / f.name).read_bytes() == f.read_bytes(), f.name
 
 
 def test_an_unwritable_cache_runs_uncached_with_one_warning(tmp_path):
@@ -290,7 +376,7 @@ def test_a_stage_whose_code_changed_after_the_process_started_is_computed_but_no
     assert sorted(rec.ran) == ["bifurcation_simplified", "hopping"]
     assert len([w for w in caught if "changed after" in str(w.message)]) == 1
     assert (tmp_path / "o1" / "hopping_eps.csv").exists()
-    assert [p.name.split("-")[0] for p in (tmp_path / "c" / "stages").glob("*.pkl")] == ["bifurcation_simplified"]
+    assert [p.name.split("-")[0] for p in (tmp_path / "c" / "stages").glob("*.npz")] == ["bifurcation_simplified"]
     monkeypatch.undo()
     again = run_mod.run_scene(scene, tmp_path / "o2", **kw)
     assert again.ran == ["hopping"] and again.cached == ["bifurcation_simplified"]
