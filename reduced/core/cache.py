@@ -2,7 +2,12 @@
 
 Entries are keyed by the SHA-256 of a canonical JSON description of their inputs and
 written atomically (temporary file + ``os.replace``), so an interrupted run never leaves
-a corrupt entry; an entry that fails to load is deleted and recomputed, never trusted.
+a corrupt entry. An entry is an ``.npz`` archive of plain arrays, read with
+``allow_pickle=False``; beside the arrays it holds its key (the hash of the inputs that
+made it) and a checksum of that key and of every array's name, dtype, shape and bytes
+(:func:`checksum`). An entry that fails to load, is stored under another key or whose
+content no longer matches its checksum (an array altered in place, a damaged file) is
+deleted and recomputed with a :class:`CacheWarning`, never trusted.
 The folder is the ``cache=`` path of a call, else ``$SANDDEMON_CACHE``, else
 ``~/.cache/sanddemon``.
 
@@ -23,7 +28,15 @@ import numpy as np
 
 
 class CacheWarning(UserWarning):
-    """The disk cache could not be used; the computation runs (or ran) uncached."""
+    """The disk cache could not be used, or an entry of it was not; the computation runs
+    (or ran) uncached."""
+
+
+class _Unchecked(ValueError):
+    """An entry without a checksum."""
+
+
+_UNCHECKED = set()  # kinds whose entries without a checksum were reported
 
 
 def cache_dir(path=None):
@@ -56,8 +69,35 @@ def make_key(description):
     return hashlib.sha256(text.encode()).hexdigest()
 
 
+def checksum(key, arrays):
+    """SHA-256 (hex) of an entry: its ``key`` and, in the order of their names, every
+    array's name, dtype, shape and bytes."""
+    h = hashlib.sha256(key.encode())
+    for name in sorted(arrays):
+        a = np.asarray(arrays[name])
+        h.update(f"\0{name}\0{a.dtype.str}\0{a.shape}\0".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def _verified(f, key):
+    """The arrays of the entry file ``f`` once it passed its checks (else ValueError)."""
+    with np.load(f, allow_pickle=False) as data:
+        out = {k: data[k] for k in data.files}
+    stored, digest = out.pop("key", None), out.pop("checksum", None)
+    if stored is None or str(stored) != key:
+        raise ValueError("stored under another key")
+    if digest is None:
+        raise _Unchecked("written without a checksum, by an older version")
+    if str(digest) != checksum(key, out):
+        raise ValueError("its content does not match its checksum")
+    return out
+
+
 def load(kind, key, path=None):
-    """The arrays stored under ``kind/key``, or None if absent or unreadable."""
+    """The arrays stored under ``kind/key``, or None if absent, unreadable, stored under
+    another key or altered since it was written (then deleted, with a :class:`CacheWarning`;
+    entries of an older version without a checksum: one warning per kind)."""
     f = cache_dir(path) / kind / f"{key}.npz"
     try:
         if not f.is_file():
@@ -65,12 +105,13 @@ def load(kind, key, path=None):
     except OSError:  # the folder cannot even be looked at: nothing cached there
         return None
     try:
-        with np.load(f, allow_pickle=False) as data:
-            out = {k: data[k] for k in data.files}
-        if out.get("key") is None or str(out["key"]) != key:
-            raise ValueError("key mismatch")
-        return out
-    except Exception:  # corrupt or foreign: recompute rather than trust it
+        return _verified(f, key)
+    except Exception as err:  # corrupt, foreign or altered: recompute rather than trust it
+        old = isinstance(err, _Unchecked)
+        if not old or kind not in _UNCHECKED:
+            _UNCHECKED.update([kind] if old else [])
+            what = f"the {kind} entries" if old else f"the cache entry {kind}/{f.name}"
+            warnings.warn(f"{what} in {f.parent.parent} not used ({err}); recomputed", CacheWarning, stacklevel=2)
         try:
             f.unlink(missing_ok=True)
         except OSError:
@@ -107,7 +148,7 @@ def save(kind, key, arrays, path=None):
         folder.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
         with os.fdopen(fd, "wb") as fh:
-            np.savez(fh, key=np.array(key), **arrays)
+            np.savez(fh, allow_pickle=False, key=np.array(key), checksum=np.array(checksum(key, arrays)), **arrays)
         os.replace(tmp, folder / f"{key}.npz")
         return True
     except OSError as err:
@@ -121,4 +162,4 @@ def save(kind, key, arrays, path=None):
         raise
 
 
-__all__ = ["CacheWarning", "cache_dir", "make_key", "load", "save", "usable", "warn_unusable"]
+__all__ = ["CacheWarning", "cache_dir", "make_key", "checksum", "load", "save", "usable", "warn_unusable"]

@@ -63,3 +63,76 @@ def test_a_write_that_fails_after_the_work_keeps_the_result(tmp_path, monkeypatc
 def test_a_bad_cache_argument_is_named():
     with pytest.raises(ValueError, match="cache"):
         flux_table(System(), NB, 0.5, cache=3)
+
+
+# -- checksums: an altered table is rebuilt, never served ----------------------------------
+
+def _entry(folder):
+    (f,) = (folder / "flux").glob("*.npz")
+    with np.load(f, allow_pickle=False) as data:
+        return f, {k: data[k] for k in data.files}
+
+
+def _rewrite(f, arrays):
+    with open(f, "wb") as fh:
+        np.savez(fh, **arrays)
+
+
+def test_a_table_reversed_in_place_is_rebuilt_equal_to_a_fresh_one(tmp_path):
+    flux_table(System(), NB, 0.5, cache=tmp_path)
+    f, arrays = _entry(tmp_path)
+    arrays["log_flux"] = arrays["log_flux"][::-1].copy()  # a valid file, its key and checksum kept
+    _rewrite(f, arrays)
+    with pytest.warns(disk_cache.CacheWarning, match="does not match its checksum"):
+        tab = flux_table(System(), NB, 0.5, cache=tmp_path)
+    assert not tab.from_cache
+    np.testing.assert_array_equal(tab.log_flux, _uncached())
+    again = flux_table(System(), NB, 0.5, cache=tmp_path)  # the rebuilt entry serves
+    assert again.from_cache
+    np.testing.assert_array_equal(again.log_flux, _uncached())
+
+
+def test_a_table_under_another_key_is_not_served(tmp_path):
+    flux_table(System(), NB, 0.5, cache=tmp_path)
+    f, arrays = _entry(tmp_path)
+    other = f.with_name("0" * 64 + ".npz")
+    f.rename(other)
+    with pytest.warns(disk_cache.CacheWarning, match="another key"):
+        assert disk_cache.load("flux", "0" * 64, tmp_path) is None
+    assert not other.exists()
+
+
+def test_tables_without_a_checksum_are_rebuilt_with_one_warning(tmp_path, monkeypatch):
+    monkeypatch.setattr(disk_cache, "_UNCHECKED", set())
+    for h in (0.5, 0.6):
+        flux_table(System(), NB, h, cache=tmp_path)
+    for f in (tmp_path / "flux").glob("*.npz"):  # as an older version wrote them
+        with np.load(f, allow_pickle=False) as data:
+            _rewrite(f, {k: data[k] for k in data.files if k != "checksum"})
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        tabs = [flux_table(System(), NB, h, cache=tmp_path) for h in (0.5, 0.6)]
+    assert [str(w.message) for w in caught if "without a checksum" in str(w.message)] and len(caught) == 1
+    assert not any(t.from_cache for t in tabs)
+    np.testing.assert_array_equal(tabs[0].log_flux, _uncached())
+
+
+class _Planted:
+    def __init__(self, marker):
+        self.marker = str(marker)
+
+    def __reduce__(self):
+        return open, (self.marker, "w")
+
+
+def test_a_pickle_planted_as_a_table_is_never_run(tmp_path):
+    import pickle
+
+    flux_table(System(), NB, 0.5, cache=tmp_path)
+    f, _ = _entry(tmp_path)
+    marker = tmp_path / "ran"
+    f.write_bytes(pickle.dumps(_Planted(marker)))
+    with pytest.warns(disk_cache.CacheWarning, match="pickled"):
+        tab = flux_table(System(), NB, 0.5, cache=tmp_path)
+    assert not marker.exists()
+    np.testing.assert_array_equal(tab.log_flux, _uncached())
