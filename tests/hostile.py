@@ -42,6 +42,18 @@ def hostile_values():
     )
 
 
+class Planted:
+    """A crafted pickle's payload: unpickling it creates the file ``marker`` (as a planted
+    cache entry could run any command). A test places ``pickle.dumps(Planted(marker))``
+    where a file is read and asserts that ``marker`` never appears."""
+
+    def __init__(self, marker):
+        self.marker = str(marker)
+
+    def __reduce__(self):
+        return open, (self.marker, "w")
+
+
 class Hang(Exception):
     """A call outlived its time limit."""
 

@@ -16,7 +16,7 @@ import pytest
 
 from analysis import codec
 from analysis.pictures import Box
-from tests.hostile import HOSTILE, hostile_values
+from tests.hostile import HOSTILE, Planted, hostile_values
 
 
 def same(a, b, where="value"):
@@ -176,25 +176,15 @@ def test_a_dataclass_entry_with_other_fields_is_refused():
         codec.decode(bad, "stage t", "k")
 
 
-class _Planted:
-    """Unpickling this creates the marker file: what a crafted entry would run."""
-
-    def __init__(self, marker):
-        self.marker = str(marker)
-
-    def __reduce__(self):
-        return open, (self.marker, "w")
-
-
 @pytest.mark.parametrize("form", ["pickle", "object member", "pickled manifest"])
 def test_a_planted_pickle_is_never_run(tmp_path, form):
     marker = tmp_path / "ran"
     path = tmp_path / "t-k.npz"
     if form == "pickle":
-        path.write_bytes(pickle.dumps(_Planted(marker)))
+        path.write_bytes(pickle.dumps(Planted(marker)))
     else:
         members = _through_a_file(_entry())
-        planted = np.array([_Planted(marker)], dtype=object)
+        planted = np.array([Planted(marker)], dtype=object)
         members = dict(members, **({"a0": planted} if form == "object member" else {"manifest": planted}))
         with open(path, "wb") as fh:
             np.savez(fh, allow_pickle=True, **members)

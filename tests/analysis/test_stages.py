@@ -16,6 +16,7 @@ from analysis import run as run_mod
 from analysis.stages import plan
 from reduced.core import cache as disk_cache
 import reduced.theory.profile
+from tests.hostile import Planted
 
 SIMPLIFIED = """
 name = "t-simplified"
@@ -224,17 +225,6 @@ def test_a_flipped_byte_in_a_stage_entry_is_caught_and_recomputed(tmp_path):
     assert (tmp_path / "o2" / "hopping_eps.csv").read_text() == (tmp_path / "o1" / "hopping_eps.csv").read_text()
 
 
-class _Planted:
-    """Unpickling this creates the marker file: what a crafted cache entry would run
-    before handing back the true value."""
-
-    def __init__(self, marker):
-        self.marker = str(marker)
-
-    def __reduce__(self):
-        return open, (self.marker, "w")
-
-
 def _old_entry(payload):
     """An entry of the old format: a header holding the SHA-256 of the pickle, then the
     pickle (analysis.stages before entries were data)."""
@@ -247,7 +237,7 @@ def test_a_planted_pickle_anywhere_in_the_cache_is_never_run(tmp_path, form):
     kw = dict(cache=tmp_path / "c", max_workers=1, progress=False)
     first = run_mod.run_scene(scene, tmp_path / "o1", **kw)
     marker = tmp_path / "ran"
-    payload = pickle.dumps(_Planted(marker))
+    payload = pickle.dumps(Planted(marker))
     entries = sorted((tmp_path / "c" / "stages").glob("*.npz"))
     assert [p.name.split("-")[0] for p in entries] == sorted(first.ran)
     for entry in entries:
@@ -257,7 +247,7 @@ def test_a_planted_pickle_anywhere_in_the_cache_is_never_run(tmp_path, form):
         else:  # a well-formed archive whose array is a pickled object
             with open(entry, "wb") as fh:
                 np.savez(fh, allow_pickle=True, manifest=np.frombuffer(b"{}", np.uint8),
-                         digest=np.zeros(32, np.uint8), a0=np.array([_Planted(marker)], dtype=object))
+                         digest=np.zeros(32, np.uint8), a0=np.array([Planted(marker)], dtype=object))
     task, _ = stages.task_cache(str(tmp_path / "c"), "disc-run", {"N": 24}, "analysis.tasks")
     task.write_bytes(_old_entry(payload))
     task.with_suffix(".pkl").write_bytes(_old_entry(payload))

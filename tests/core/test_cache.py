@@ -1,6 +1,8 @@
 """The flux-table disk cache: an unwritable cache (a file, a read-only place, a write that
-fails) costs neither the work nor the result; the call runs uncached with one warning."""
+fails) costs neither the work nor the result; the call runs uncached with one warning. A
+table altered, renamed or replaced by a pickle is rebuilt, never served."""
 
+import pickle
 import warnings
 
 import numpy as np
@@ -9,6 +11,7 @@ import pytest
 from reduced import System
 from reduced.core import cache as disk_cache
 from reduced.theory.flux import flux_table
+from tests.hostile import Planted
 
 NB = np.linspace(10.0, 40.0, 5)
 
@@ -117,21 +120,11 @@ def test_tables_without_a_checksum_are_rebuilt_with_one_warning(tmp_path, monkey
     np.testing.assert_array_equal(tabs[0].log_flux, _uncached())
 
 
-class _Planted:
-    def __init__(self, marker):
-        self.marker = str(marker)
-
-    def __reduce__(self):
-        return open, (self.marker, "w")
-
-
 def test_a_pickle_planted_as_a_table_is_never_run(tmp_path):
-    import pickle
-
     flux_table(System(), NB, 0.5, cache=tmp_path)
     f, _ = _entry(tmp_path)
     marker = tmp_path / "ran"
-    f.write_bytes(pickle.dumps(_Planted(marker)))
+    f.write_bytes(pickle.dumps(Planted(marker)))
     with pytest.warns(disk_cache.CacheWarning, match="pickled"):
         tab = flux_table(System(), NB, 0.5, cache=tmp_path)
     assert not marker.exists()
