@@ -116,12 +116,15 @@ def array(name, value, *, lo=None, hi=None, lo_open=False, hi_open=False, ndim=N
     if isinstance(value, (str, bytes)) or value is None:
         raise ValueError(f"{name} must be an array of finite real numbers, got {_show(value)}")
     try:
-        a = np.asarray(value, dtype=float)
+        raw = np.asarray(value)
+        a = None if raw.dtype.kind == "c" else np.asarray(raw, dtype=float)
     except (TypeError, ValueError, OverflowError):
         raise ValueError(f"{name} must be an array of finite real numbers, got {_show(value)}") from None
+    if a is None:  # numpy would drop the imaginary parts with a warning only
+        raise ValueError(f"{name} must hold real numbers, not complex ones, got {_show(value)}")
     if a.dtype.kind != "f":
         raise ValueError(f"{name} must be an array of finite real numbers, got {_show(value)}")
-    if np.asarray(value).dtype.kind == "b":
+    if raw.dtype.kind == "b":
         raise ValueError(f"{name} must hold real numbers, not booleans, got {_show(value)}")
     if ndim is not None and a.ndim != ndim:
         raise ValueError(f"{name} must have {ndim} dimension(s), got shape {a.shape}")
