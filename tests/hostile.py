@@ -102,6 +102,13 @@ def meets_contract(call, name, *, seconds=20.0, check=None):
     return out
 
 
+def case_meets_contract(cases, entry, name, value):
+    """:func:`meets_contract` for ``cases[entry] = (function, baseline keyword arguments)``
+    with the argument ``name`` replaced by ``value``."""
+    f, kw = cases[entry]
+    return meets_contract(lambda: f(**{**kw, name: value}), name)
+
+
 def small_limits(monkeypatch, memory=2**28, work=2e7):
     """Lower the memory (bytes) and work (events or steps) one call may take, for
     hostile-input tests: a value that implies an absurd run is refused at once."""

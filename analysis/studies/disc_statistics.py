@@ -42,7 +42,7 @@ def eps_statistics(runs):
     binder = 1.0 - np.mean(eps**4) / (3.0 * m2 * m2)
     binder_se = _binder_jackknife(np.array_split(eps, n_b, axis=1))
     folded = mean_abs > 3.0 * a.std()  # two separated states: fold them onto one
-    within = batch_means(a if folded else eps, "well_std", n_batches=n_b)
+    within = batch_means(eps, "well_std" if folded else "std", n_batches=n_b)
     tau = tau_abs if folded else integrated_time(eps, dt=dt)
     return dict(mean_abs=mean_abs, mean_abs_se=se_abs, second=m2, second_se=se2, binder=binder,
                 binder_se=binder_se, std_within=within[0],

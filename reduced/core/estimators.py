@@ -3,8 +3,11 @@ its sampling error.
 
 Estimators (:data:`ESTIMATORS`):
 
-- ``"well_std"``: std of eps within the upper state (runs started there and staying
-  there: far from the pitchfork, or N large);
+- ``"well_std"``: std of eps within a state, both states folded onto one: the std of
+  |eps|, so runs that switch, or replicas in different states, give the within-state
+  spread (by the mirror symmetry the law of |eps| is that of eps in the upper half,
+  ``reduced.chain.exact.well_moments(split="halves")``);
+- ``"std"``: std of eps over both states (the width of a one-peaked law);
 - ``"second_moment"``: the stationary <eps^2> (both states; needs frequent switching);
 - ``"mean_abs"``: the stationary <|eps|>;
 - ``"mfpt"``: the mean residence time between hysteresis entries, i.e. the mean
@@ -25,23 +28,44 @@ The exact value each estimator estimates, for the chain or its diffusion, is
 
 from dataclasses import dataclass
 import math
+import warnings
 
 import numpy as np
 
 from .recording import Summary
 from .switching import SwitchingEvents, mean_first_passage_time, residence_times
-from .validation import array, choice, instance, integer, real
+from .validation import array, choice, instance, integer, integer_array, real
 
-ESTIMATORS = ("well_std", "second_moment", "mean_abs", "mfpt")
+ESTIMATORS = ("well_std", "std", "second_moment", "mean_abs", "mfpt")
 N_BATCHES = 20  # default batches of the batch-means error
 
 
 def jackknife_error(left_out):
     """Delete-one jackknife standard error from a statistic's values with each batch
-    left out in turn (shape (n,) or (n, k): k statistics at once)."""
-    v = np.asarray(left_out, dtype=float)
+    left out in turn.
+
+    Parameters
+    ----------
+    left_out : array_like, shape (n,) or (n, k)
+        The statistic (or k statistics at once) with batch i left out, for n >= 2
+        batches: with one batch there is nothing to leave out.
+
+    Returns
+    -------
+    float or ndarray, shape (k,)
+    """
+    v = array("left_out", left_out, ndim_max=2)
+    if v.ndim == 0 or v.shape[0] < 2:
+        got = "a single number" if v.ndim == 0 else f"{v.shape[0]} along its first axis"
+        raise ValueError(f"left_out must hold the statistic with each of n >= 2 batches left out, got {got}")
     n = v.shape[0]
-    return np.sqrt((n - 1) / n * np.sum((v - v.mean(axis=0)) ** 2, axis=0))
+    d = v - v.mean(axis=0)
+    with np.errstate(over="ignore"):
+        out = np.sqrt((n - 1) / n * np.sum(d**2, axis=0))
+    if not np.all(np.isfinite(out)):  # values near the float range: the squares overflow, the error need not
+        scale = np.max(np.abs(d), axis=0)
+        out = scale * np.sqrt((n - 1) / n * np.sum((d / np.where(scale > 0, scale, 1.0)) ** 2, axis=0))
+    return float(out) if v.ndim == 1 else out
 
 
 @dataclass(frozen=True)
@@ -60,7 +84,8 @@ class IntegratedTime:
         M, the lags summed.
     converged : bool
         Whether the window reached ``c`` times the estimate (``success``); if not, the
-        runs are too short for their correlations and ``tau`` is a lower bound.
+        runs are too short for their correlations (or ``c`` too large for them) and
+        ``tau`` is the largest partial sum tau(M), a lower bound.
     message : str
     """
 
@@ -77,11 +102,13 @@ def integrated_time(x, dt=1.0, c=5.0):
     The autocovariance is averaged over the replicas about their pooled mean (a replica
     that stays in one of two states then shows its correlation with the other state's
     replicas), computed by FFT, and summed over lags k = 1..M with M the first lag at
-    which M >= c tau(M) (A. D. Sokal, "Monte Carlo methods in statistical mechanics",
-    1996; N. Madras and A. D. Sokal, J. Stat. Phys. 50, 109 (1988)). For an exponential
-    correlation the truncation biases tau by about exp(-c); batch means of B blocks
-    give a relative error sqrt(2 / (B - 1)), this about sqrt(2 (2 M + 1) / n), smaller
-    where the runs are many correlation times long.
+    which tau(M) > 0 and M >= c tau(M) (A. D. Sokal, "Monte Carlo methods in statistical
+    mechanics", 1996; N. Madras and A. D. Sokal, J. Stat. Phys. 50, 109 (1988)). For an
+    exponential correlation the truncation biases tau by about exp(-c); batch means of
+    B blocks give a relative error sqrt(2 / (B - 1)), this about sqrt(2 (2 M + 1) / n),
+    smaller where the runs are many correlation times long. Where a partial sum tau(M)
+    falls to 0 before the window (anticorrelated samples, whose tau is below 1/2
+    sample), the window does not resolve tau: a ``RuntimeWarning`` says so.
 
     Parameters
     ----------
@@ -90,7 +117,7 @@ def integrated_time(x, dt=1.0, c=5.0):
     dt : float
         Sampling interval (> 0).
     c : float
-        Window factor (>= 1).
+        Window factor (finite, >= 1); a window longer than the runs is not converged.
 
     Returns
     -------
@@ -123,21 +150,34 @@ def integrated_time(x, dt=1.0, c=5.0):
     rho = acov / acov[0]
     cum = 0.5 + np.cumsum(rho[1:])          # tau(M) in samples, M = 1..n-1
     M = np.arange(1, n)
-    ok = M >= c * cum
+    # a window needs a time, tau(M) > 0: where the first lags are anticorrelated the
+    # partial sums dip below 0, and any window would pass M >= c tau(M) there
+    with np.errstate(over="ignore"):  # c tau(M) beyond the float range is no window
+        ok = (cum > 0.0) & (M >= c * cum)
     if ok.any():
         m = int(np.argmax(ok)) + 1
         conv, msg = True, f"window {m} lags"
+        if np.any(cum[:m] <= 0.0):
+            k = int(np.argmax(cum <= 0.0)) + 1
+            msg += f"; tau(M) <= 0 at lag {k}: anticorrelated samples"
+            warnings.warn(f"integrated_time: the partial sum tau(M) is <= 0 at lag {k} (anticorrelated samples, "
+                          f"or too few of them): the window does not resolve tau = {cum[m - 1]:.3g} samples "
+                          "below about 1/2", RuntimeWarning, stacklevel=2)
     else:
-        m = n - 1
-        conv, msg = False, (f"no window M >= {c:g} tau(M) below {n} samples: the runs are too short, "
-                            "tau is a lower bound")
-    tau = float(cum[m - 1])
+        # the full sum of a replica's correlations about its own mean vanishes: the
+        # largest partial sum is the bound the runs give
+        m = int(np.argmax(cum)) + 1
+        conv, msg = False, (f"no window M >= {c:g} tau(M) below {n} samples: the runs are too short (or c too "
+                            "large), tau is a lower bound")
+    tau = max(float(cum[m - 1]), 0.0)
     return IntegratedTime(tau=tau * dt, rel_se=math.sqrt(2.0 * (2 * m + 1) / a.size), window=m,
                           converged=conv, message=msg)
 
 
 def _per_block(name, x):
-    if name == "well_std":
+    if name == "well_std":  # both states folded onto one: |eps| - <|eps|> is the deviation within a state
+        return float(np.abs(x).std())
+    if name == "std":
         return float(x.std())
     if name == "second_moment":
         return float(np.mean(x * x))
@@ -146,8 +186,8 @@ def _per_block(name, x):
 
 def _of_moments(name, m):
     """The estimator from pooled moments (``Summary.pooled``)."""
-    if name == "well_std":
-        return np.sqrt(m["var"])
+    if name in ("well_std", "std"):
+        return np.sqrt(m["var_abs" if name == "well_std" else "var"])
     return m["second"] if name == "second_moment" else m["mean_abs"]
 
 
@@ -158,7 +198,9 @@ def batch_means(eps, name, n_batches=None, discard=None):
     ----------
     eps : array_like, shape (n_replicas, n_samples) or (n_samples,), or recording.Summary
         Samples of eps, or the summary of a run recorded with ``record="histogram"``.
-    name : {"well_std", "second_moment", "mean_abs"}
+    name : {"well_std", "std", "second_moment", "mean_abs"}
+        ``"well_std"`` is the std of |eps|: the spread within a state whether or not
+        the runs switch between the two.
     n_batches : int, optional
         Batches along time (>= 2; default 20, or the summary's ``n_blocks``, which it
         must equal if given).
@@ -223,26 +265,57 @@ def increment_ratio(paths, dt, nu, lags, pieces=INCREMENT_PIECES):
 
     Parameters
     ----------
-    paths : sequence of 1-D arrays
+    paths : sequence of 1-D arrays, or a 2-D array (one path per row)
         Occupations n(t) (e.g. n_left), each sampled every ``dt[i]``.
     dt, nu : sequence of float
         Per path: the sampling interval and the jumps (slit passages) per unit time.
     lags : sequence of int
-        Lags in samples (>= 1).
+        Lags in samples (>= 1), each shorter than a piece of every path.
     pieces : int
-        Each path is cut into this many pieces; the error is the spread over all pieces.
+        Each path is cut into this many pieces (>= 1; at least 2 in all); the error is
+        the spread over all pieces.
 
     Returns
     -------
     (ndarray, ndarray)
         R and its standard error, over ``lags``.
     """
+    paths, dt, nu, lags, pieces = _increment_arguments(paths, dt, nu, lags, pieces)
     vals = []
     for n, step, rate in zip(paths, dt, nu):
         for piece in np.array_split(np.asarray(n), pieces):
             vals.append([np.var(piece[lag:] - piece[:-lag]) / (rate * lag * step) for lag in lags])
     vals = np.array(vals)
     return vals.mean(axis=0), vals.std(axis=0, ddof=1) / math.sqrt(len(vals))
+
+
+def _increment_arguments(paths, dt, nu, lags, pieces):
+    """:func:`increment_ratio`'s arguments checked: every piece of every path longer
+    than the longest lag, at least two pieces in all for the spread."""
+    if isinstance(paths, np.ndarray) and paths.ndim == 2:  # one path per row
+        paths = list(paths)
+    if isinstance(paths, (str, bytes, np.ndarray)) or not hasattr(paths, "__len__") or len(paths) < 1:
+        raise ValueError(f"paths must be a non-empty sequence of 1-D arrays of occupations, got {paths!r:.60}")
+    paths = [array(f"paths[{i}]", p, ndim=1) for i, p in enumerate(paths)]
+    per_path = []
+    for name, value in (("dt", dt), ("nu", nu)):
+        a = array(name, value, lo=0.0, lo_open=True, ndim=1)
+        if a.size != len(paths):
+            raise ValueError(f"{name} must hold one value per path of paths ({len(paths)}), got {a.size}")
+        per_path.append(a)
+    lags = integer_array("lags", lags, lo=1)
+    if lags.ndim != 1 or lags.size < 1:
+        raise ValueError(f"lags must be a non-empty 1-D sequence of integers >= 1, got shape {lags.shape}")
+    pieces = integer("pieces", pieces, lo=1)
+    if pieces * len(paths) < 2:
+        raise ValueError(f"pieces must make at least 2 pieces in all for the error, got {pieces} of {len(paths)} path(s)")
+    longest = int(lags.max())
+    for i, p in enumerate(paths):
+        if p.size // pieces <= longest:
+            raise ValueError(f"paths[{i}] has {p.size} samples: cut into pieces = {pieces} pieces, each needs more "
+                             f"than max(lags) = {longest}, so at least {pieces * (longest + 1)}")
+    dt, nu = per_path
+    return paths, dt, nu, lags, pieces
 
 
 __all__ = ["ESTIMATORS", "batch_means", "mfpt_estimate", "integrated_time", "IntegratedTime", "jackknife_error",

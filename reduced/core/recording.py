@@ -150,7 +150,9 @@ class Summary:
     def pooled(self, per_block=False):
         """Moments of eps pooled over the replicas, per block (arrays of length n_blocks)
         or over all blocks: a dict with ``count``, ``mean``, ``var`` (population
-        variance, ddof = 0), ``second`` (<eps^2>) and ``mean_abs`` (<|eps|>)."""
+        variance, ddof = 0), ``second`` (<eps^2>), ``mean_abs`` (<|eps|>) and ``var_abs``
+        (the population variance of |eps|: the within-well variance, both wells folded
+        onto one)."""
         axis = 0 if per_block else None
         c = self.block_count.sum(axis=axis).astype(float)
         m1 = self.block_sum.sum(axis=axis) / c
@@ -158,7 +160,34 @@ class Summary:
         var = np.maximum(m2 - m1 * m1, 0.0)
         mean = self.shift + m1
         return {"count": c, "mean": mean, "var": var, "second": var + mean * mean,
-                "mean_abs": self.block_sum_abs.sum(axis=axis) / c}
+                "mean_abs": self.block_sum_abs.sum(axis=axis) / c, "var_abs": self._var_abs(axis)}
+
+    def _one_signed(self):
+        """Per replica: +1 if the histogram shows all its samples at eps >= 0, -1 if all at
+        eps <= 0, 0 if some bin on each side of 0 (or one across it) holds samples."""
+        lower, upper = self.edges[:-1], self.edges[1:]
+        # outside the edges the sign is known only beyond 0
+        neg = self.counts[:, lower < 0.0].sum(axis=1) + self.below + (self.above if self.edges[-1] < 0.0 else 0)
+        pos = self.counts[:, upper > 0.0].sum(axis=1) + self.above + (self.below if self.edges[0] > 0.0 else 0)
+        return np.where(neg == 0, 1, np.where(pos == 0, -1, 0))
+
+    def _var_abs(self, axis):
+        """The variance of |eps| pooled over replicas (and blocks unless ``axis == 0``),
+        by the law of total variance over the (replica, block) cells. A replica on one
+        side of 0 has |eps| = +-eps, so its cells' spread comes from the sums about
+        ``shift`` without cancellation; one on both sides from <eps^2> - <|eps|>^2."""
+        c = self.block_count.astype(float)
+        s1, s2 = self.block_sum, self.block_sum_sq
+        mean_abs = self.block_sum_abs / c
+        spread = s2 - s1 * s1 / c  # sum of (eps - cell mean)^2: that of |eps| on one side of 0
+        sq = s2 + 2.0 * self.shift * s1 + c * self.shift**2  # sum of eps^2
+        mixed = self._one_signed() == 0
+        spread[mixed] = sq[mixed] - c[mixed] * mean_abs[mixed] ** 2
+        spread = np.maximum(spread, 0.0)
+        total = c.sum(axis=axis)
+        centre = (c * mean_abs).sum(axis=axis) / total
+        between = (c * (mean_abs - centre) ** 2).sum(axis=axis)
+        return (spread.sum(axis=axis) + between) / total
 
 
 def summary_from_kernel(hist, mom, bounds, *, edges, scale, shift, mid, dt_sample, n_samples, discard,

@@ -15,7 +15,7 @@ from reduced.chain.langevin import SDETable
 from reduced.core import estimators, recording, switching
 from reduced.theory.models import SimplifiedFlux
 
-from ..hostile import HOSTILE, hostile_values, meets_contract, small_limits
+from ..hostile import HOSTILE, case_meets_contract, hostile_values, meets_contract, small_limits
 
 M = SimplifiedFlux(12, 6.0)
 TABLE = SDETable.from_model(M, 64)
@@ -57,6 +57,11 @@ CASES = {
     "estimators.batch_means": (estimators.batch_means, dict(eps=EPS, name="second_moment", n_batches=5,
                                                             discard=0)),
     "estimators.mfpt_estimate": (estimators.mfpt_estimate, dict(switching=EVENTS)),
+    "estimators.integrated_time": (estimators.integrated_time, dict(x=EPS, dt=0.5, c=5.0)),
+    "estimators.jackknife_error": (estimators.jackknife_error, dict(left_out=[1.0, 2.0, 4.0])),
+    "estimators.increment_ratio": (estimators.increment_ratio, dict(
+        paths=[np.cumsum(np.sign(EPS[0])), np.cumsum(np.sign(EPS[1]))], dt=[0.1, 0.1], nu=[10.0, 10.0],
+        lags=[1, 3], pieces=5)),
     "reference.exact_value": (exact_value, dict(model=M, name="mfpt", of="chain", eps_in=0.2)),
     "splitting.splitting_mfpt": (splitting.splitting_mfpt, dict(
         dynamics=M, eps_start=None, eps_target=None, n_trials=20, n_replicas=2, p_target=0.2, n_pilot=100,
@@ -87,5 +92,4 @@ def test_every_baseline_meets_the_contract(monkeypatch):
 @given(value=hostile_values())
 def test_hostile_value(entry, name, value, monkeypatch):
     small_limits(monkeypatch)
-    f, kw = CASES[entry]
-    meets_contract(lambda: f(**{**kw, name: value}), name)
+    case_meets_contract(CASES, entry, name, value)

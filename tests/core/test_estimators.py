@@ -77,3 +77,79 @@ def test_integrated_time_flags_runs_too_short_and_refuses_bad_input():
         integrated_time(np.arange(40.0), c=0.5)
     with pytest.raises(ValueError, match="16"):
         integrated_time(np.arange(10.0))
+
+
+def _two_states(centre, spread, n_replicas=2, dwell=50, n_dwell=40):
+    """Replicas that switch between +-(centre + d) every ``dwell`` samples, d = +-spread
+    in turn: the within-state std is ``spread`` exactly, the std of eps about 0 is
+    sqrt(centre^2 + spread^2)."""
+    d = spread * np.where(np.arange(dwell * n_dwell) % 2 == 0, 1.0, -1.0)
+    sign = np.repeat(np.where(np.arange(n_dwell) % 2 == 0, 1.0, -1.0), dwell)
+    return np.array([sign * (centre + d) * (-1) ** r for r in range(n_replicas)])
+
+
+def test_well_std_is_the_spread_within_a_state_when_the_runs_switch():
+    """Issue 24: a run switching between two states gave 0.275 against the within-state
+    std 0.077. The two-state series has within-state std 0.077 exactly; 'std' keeps the
+    spread over both states, sqrt(0.3^2 + 0.077^2)."""
+    x = _two_states(0.3, 0.077)
+    est, se = batch_means(x, "well_std", n_batches=10)
+    assert est == pytest.approx(0.077, rel=1e-12) and se == pytest.approx(0.0, abs=1e-12)
+    # one replica in each state, neither switching: the same
+    d = 0.077 * (-1.0) ** np.arange(200)
+    steady = np.array([0.3 + d, -0.3 - d])
+    assert batch_means(steady, "well_std", n_batches=4)[0] == pytest.approx(0.077, rel=1e-12)
+    assert batch_means(x, "std", n_batches=10)[0] == pytest.approx(np.hypot(0.3, 0.077), rel=1e-12)
+
+
+def test_integrated_time_is_never_a_negative_time():
+    """Issue 24: c = 1e300 returned a negative time marked converged. A window can only
+    be reached where tau(M) > 0; no window within the runs is a lower bound, >= 0."""
+    rng = np.random.default_rng(3)
+    x = _ar1(rng, 0.5, (1, 400))
+    r = integrated_time(x, c=1e300)
+    assert not r.converged and r.tau >= 0.0 and "lower bound" in r.message
+    # the largest partial sum: at least the exact tau of the first lag, 1/2 + rho_1 (rho_1 ~ 0.5)
+    assert r.tau >= 0.5 + 0.3
+    # strictly alternating samples: tau(1) = 1/2 - 1 < 0 would pass any window; now a
+    # warning says the window does not resolve tau, and tau > 0
+    alt = np.tile([1.0, -1.0], 50) + 1e-3 * rng.standard_normal(100)
+    with pytest.warns(RuntimeWarning, match="anticorrelated"):
+        r = integrated_time(alt)
+    assert r.tau > 0.0
+
+
+def test_integrated_time_refuses_complex_samples():
+    with pytest.raises(ValueError, match="x must hold real numbers, not complex"):
+        integrated_time(np.arange(40.0) + 1j)
+
+
+def test_the_jackknife_needs_two_batches():
+    """Issue 24: jackknife_error([1.0]) returned 0.0 from one batch."""
+    from reduced.core.estimators import jackknife_error
+
+    for bad in ([1.0], [], 3.0, [[1.0, 2.0]]):
+        with pytest.raises(ValueError, match="left_out"):
+            jackknife_error(bad)
+    with pytest.raises(ValueError, match="left_out must be finite"):
+        jackknife_error([1.0, np.nan, 2.0])
+    # two batches: sqrt((n - 1) / n * sum of squared deviations) = sqrt(1/2 * 2 * 0.25) = 0.5
+    assert jackknife_error([1.0, 2.0]) == pytest.approx(0.5, rel=1e-15)
+
+
+def test_increment_ratio_of_a_known_path_and_its_refusals():
+    """Steps of +1, +1, -1, -1, ...: in four pieces of 41 samples every piece's 40
+    increments over one sample are +-1 with mean 0 exactly, variance 1; with nu = 1
+    jump per unit time and dt = 1, R(1) = 1 with no spread."""
+    from reduced.core.estimators import increment_ratio
+
+    steps = np.tile([1.0, 1.0, -1.0, -1.0], 41)[:163]
+    n = np.concatenate([[0.0], np.cumsum(steps)])  # 164 samples
+    R, se = increment_ratio([n], [1.0], [1.0], [1], pieces=4)
+    assert R[0] == pytest.approx(1.0, rel=1e-12) and se[0] == pytest.approx(0.0, abs=1e-12)
+    for kw, name in ((dict(lags=[300]), "paths"), (dict(lags=[0]), "lags"), (dict(pieces=0), "pieces"),
+                     (dict(pieces=1), "pieces"), (dict(dt=[0.0]), "dt"), (dict(nu=[1.0, 2.0]), "nu"),
+                     (dict(paths=[]), "paths"), (dict(paths=[n[:3]]), "paths")):
+        args = {**dict(paths=[n], dt=[1.0], nu=[1.0], lags=[1], pieces=4), **kw}
+        with pytest.raises(ValueError, match=name):
+            increment_ratio(**args)

@@ -50,7 +50,7 @@ def _fp_moment(model, name, n=FP_GRID):
     d = np.diff(e)
     w = np.exp(lp - lp.max()) * np.concatenate([[d[0]], d[:-1] + d[1:], [d[-1]]]) / 2
     w /= w.sum()
-    if name == "well_std":
+    if name in ("well_std", "std"):
         m = w @ e
         return float(np.sqrt(w @ (e - m) ** 2))
     return float(w @ (e * e)) if name == "second_moment" else float(w @ np.abs(e))
@@ -62,7 +62,7 @@ def exact_value(model, name, *, of="chain", eps_in=None):
     Parameters
     ----------
     model : flux model
-    name : {"well_std", "second_moment", "mean_abs", "mfpt"}
+    name : {"well_std", "std", "second_moment", "mean_abs", "mfpt"}
     of : {"chain", "diffusion"}
         The chain's value (for the Gillespie simulation) or its diffusion
         approximation's (Fokker-Planck; for the Langevin integrators).
@@ -88,6 +88,8 @@ def exact_value(model, name, *, of="chain", eps_in=None):
         if name == "well_std":
             return well_moments(model, +1, split="halves").std
         m = stationary_moments(model)
+        if name == "std":  # the law is mirror-symmetric, pi(n) = pi(N - n): <eps> = 0
+            return math.sqrt(m.second)
         return m.second if name == "second_moment" else m.mean_abs
     return _fp_moment(model, name)
 
