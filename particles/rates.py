@@ -49,6 +49,15 @@ import numpy as np
 import pandas as pd
 
 from reduced.core.estimators import jackknife_error
+from reduced.core.validation import (
+    array,
+    check_memory,
+    check_work,
+    instance,
+    integer,
+    integer_array,
+    positive,
+)
 from reduced.theory.models import TabulatedFlux
 
 MIN_ATTEMPTS = 25  # a rate from fewer attempts (relative error > 20%) is interpolated instead
@@ -60,6 +69,11 @@ def same_run_rates(crossings, min_crossings=20):
     """F(N_side) pooled over free runs (both sides), with Poisson errors, at the
     occupations with at least ``min_crossings`` crossings; ``crossings`` is a list of
     ``Simulation.crossings()`` tables. Columns ``N_side, crossings, time, F, F_err``."""
+    if isinstance(crossings, pd.DataFrame) or not isinstance(crossings, (list, tuple)) or not crossings:
+        raise ValueError(f"crossings must be a non-empty list of Simulation.crossings() tables, got {crossings!r:.60}")
+    for i, c in enumerate(crossings):
+        _table(f"crossings[{i}]", c, ("side", "N_side", "crossings", "time"))
+    min_crossings = integer("min_crossings", min_crossings, lo=1)
     df = pd.concat(crossings)
     df = df[df.side == "both"].groupby("N_side", as_index=False)[["crossings", "time"]].sum()
     df = df[df.crossings >= min_crossings]
@@ -74,10 +88,14 @@ def measured_flux_model(crossings, N):
     from are filled by linear extrapolation of ln F in N_side from the nearest three
     measured points: the chain needs a rate in every state, and unvisited states carry no
     weight in the passage."""
+    _table("crossings", crossings, ("side", "N_side", "crossings", "F"))
+    N = integer("N", N, lo=1)
+    check_memory(32.0 * (N + 1), f"N = {N} (a rate at every n_side = 1..N)")
     b = crossings[(crossings.side == "both") & (crossings.crossings > 0)]
-    n, lF = b.N_side.to_numpy(float), np.log(b.F.to_numpy(float))
+    n = integer_array("crossings.N_side", b.N_side.to_numpy(), lo=1, hi=N).astype(float)
+    lF = np.log(array("crossings.F", b.F.to_numpy(float), lo=0.0, lo_open=True))
     if n.size < 3:
-        raise ValueError("too few measured occupations for a flux table")
+        raise ValueError(f"crossings: {n.size} occupations with crossings; a flux table needs at least 3")
     if n.max() < N:
         k = np.polyfit(n[-3:], lF[-3:], 1)
         extra = np.arange(n.max() + 1, N + 1, dtype=float)
@@ -89,8 +107,33 @@ def windows(N, width, margin, n_min=1):
     """``[(lo, hi, c_lo, c_hi)]``: the windows and the central occupations read from each,
     covering n_left = N - N // 2 .. N - n_min once. By the mirror symmetry that is every
     n_side once: the left side emits at n_side = n_left >= N/2, the right side at
-    n_side = N - n_left <= N/2."""
+    n_side = N - n_left <= N/2.
+
+    Parameters
+    ----------
+    N : int
+        Discs (>= 2).
+    width : int
+        States of n_left per window, in [2 margin + 1, N + 1].
+    margin : int
+        States at each edge whose rates are not read (>= 0).
+    n_min : int
+        Smallest n_side covered, in [0, N // 2].
+    """
+    N = integer("N", N, lo=2)
+    margin = integer("margin", margin, lo=0)
+    if margin > N // 2:
+        raise ValueError(f"margin must be an integer in [0, N // 2] = [0, {N // 2}] (N = {N}), got {margin}")
+    width = integer("width", width)
+    if not 2 * margin + 1 <= width <= N + 1:  # else no centre is left, or the window leaves the box
+        raise ValueError(f"width must be an integer in [2 margin + 1, N + 1] = [{2 * margin + 1}, {N + 1}] "
+                         f"(margin = {margin} states off each edge leave a centre; n_left = 0..N = {N}), got {width}")
+    n_min = integer("n_min", n_min, lo=0)
+    if n_min > N // 2:
+        raise ValueError(f"n_min must be an integer in [0, N // 2] = [0, {N // 2}] (N = {N}), got {n_min}")
     step = width - 2 * margin
+    count = (N // 2 - n_min) / step + 1.0
+    check_memory(200.0 * count, f"N = {N} in windows of width = {width} with margin = {margin}: {count:.3g} windows")
     out = []
     c = N - N // 2
     while c <= N - n_min:
@@ -110,8 +153,23 @@ def window_chunks(sim, window, centre, target, chunk, t_max):
     or the chunks reach ``t_max``. Returns per chunk, over n_left = lo..hi, the attempts
     of each side (``left_attempts`` at N_side = n_left, ``right_attempts`` at
     N_side = N - n_left) and the time spent there (``time``)."""
-    (lo, hi), (c_lo, c_hi) = window, centre
+    from .simulation import Simulation
+
+    instance("sim", sim, Simulation, "a particles.Simulation of two compartments")
+    if sim.mode != "two-compartment":
+        raise ValueError(f"sim must be a Simulation of two compartments (a window holds n_left), got mode {sim.mode!r}")
     N = sim.N
+    lo, hi = _pair("window", window, 0, N)
+    c_lo, c_hi = _pair("centre", centre, lo, hi)
+    target = integer("target", target, lo=1)
+    chunk = positive("chunk", chunk)
+    t_max = positive("t_max", t_max)
+    n_chunks = t_max / chunk + 1.0  # may exceed every int
+    # the events of the run, and per chunk a crossings table of the N + 1 occupations
+    check_work(max(t_max, chunk) * sim.events_per_time() + n_chunks * (N + 1.0),
+               f"t_max = {t_max:g} in chunks of chunk = {chunk:g} ({n_chunks:.3g} chunks)", "lower t_max or raise chunk")
+    check_memory(32.0 * n_chunks * (hi - lo + 1), f"t_max / chunk = {n_chunks:.3g} chunks of the window's "
+                 f"{hi - lo + 1} occupations", "raise chunk")
     states = np.arange(lo, hi + 1)
     central = (states >= c_lo) & (states <= c_hi)
     chunks = []
@@ -140,6 +198,8 @@ def pooled_rates(results, N, target):
     used: 0 means the rate rests on a window's edge, where the reflection perturbs the gas
     near the slit (occupations a window cannot hold from its centre: far downhill of the
     stable states the drift keeps the run at the edge nearer to them)."""
+    N = integer("N", N, lo=1)
+    target = positive("target", target)
     per = {}
     for res in results:
         lo, hi = res["window"]
@@ -179,6 +239,7 @@ def ensemble_batches(blocks):
     batch: the blocks of one replica share the lineages of its walkers (at fig3's
     h = 0.75 the spread between 8 replicas is twice what their blocks suggest). With
     fewer, every block of every replica is a batch."""
+    blocks = _blocks(blocks)
     a = np.stack([b[:, 2, :] + b[:, 1, ::-1] for b in blocks])  # (replicas, blocks, N + 1)
     t = np.stack([b[:, 0, :] + b[:, 0, ::-1] for b in blocks])
     if len(blocks) >= MIN_BATCHES:
@@ -189,6 +250,11 @@ def ensemble_batches(blocks):
 def ensemble_rates(blocks, N):
     """F(n_side) with its batch-means standard error from the ``blocks`` of
     weighted-ensemble replicas (:func:`ensemble_batches`, :func:`batch_rates`)."""
+    N = integer("N", N, lo=1)
+    blocks = _blocks(blocks)
+    if blocks[0].shape[2] != N + 1:
+        raise ValueError(f"blocks must be indexed by n_left = 0..N = {N} (last axis N + 1 = {N + 1}), got shape "
+                         f"{blocks[0].shape}")
     return batch_rates(*ensemble_batches(blocks), N)
 
 
@@ -198,6 +264,7 @@ def batch_rates(a, t, N):
     effective number (F / F_err)^2 (the weighted counts are fractions of one walker's
     weight). Occupations seen in fewer than ``MIN_BATCHES`` batches are left out (the
     chain's model interpolates there)."""
+    a, t, N = _batches(a, t, N)
     rows = []
     for k in range(N + 1):
         T, A = t[:, k].sum(), a[:, k].sum()
@@ -227,7 +294,13 @@ def jackknife(batches, N, statistic):
     only its rates F change: the statistic then varies with the data alone, not with
     which occupations pass the table's thresholds (with exactly ``MIN_BATCHES``
     batches no occupation would pass them once one batch is out)."""
-    a, t = batches
+    if isinstance(batches, (str, bytes)) or not hasattr(batches, "__len__") or len(batches) != 2:
+        raise ValueError(f"batches must be the pair (attempts, time) of ensemble_batches, got {batches!r:.60}")
+    a, t, N = _batches(*batches, N, names=("batches[0] (attempts)", "batches[1] (time)"))
+    if a.shape[0] < 2:
+        raise ValueError(f"batches must hold at least 2 batches (one is left out at a time), got {a.shape[0]}")
+    if not callable(statistic):
+        raise TypeError(f"statistic must be a callable of a rate table, got {statistic!r:.60}")
     full = batch_rates(a, t, N)
     value = np.asarray(statistic(full), float)
     k = full.N_side.to_numpy()
@@ -245,6 +318,10 @@ def jackknife(batches, N, statistic):
 def resampled(table, rng):
     """A copy of a rate table with every F drawn lognormally with its relative
     standard error (for the errors of what a chain predicts from it)."""
+    _table("table", table, ("F", "F_err"))
+    array("table.F", table.F.to_numpy(float), lo=0.0, lo_open=True)
+    array("table.F_err", table.F_err.to_numpy(float), lo=0.0)
+    instance("rng", rng, np.random.Generator, "a numpy.random.Generator")
     rel = (table.F_err / table.F).to_numpy()
     out = table.copy()
     out["F"] = table.F.to_numpy() * np.exp(rel * rng.standard_normal(rel.size))
@@ -260,6 +337,11 @@ def windowed_model(table, N):
     growing with the occupation pushes the chain back into the measured range, where a
     line through the last few (noisy, rarely visited) rates could bend down and invent a
     stable state out there."""
+    N = integer("N", N, lo=1)
+    check_memory(32.0 * (N + 1), f"N = {N} (a rate at every n_side = 1..N)")
+    _table("table", table, ("N_side", "F", "attempts"))
+    integer_array("table.N_side", table.N_side.to_numpy(), lo=1, hi=N)  # a compartment holds at most N discs
+    array("table.F", table.F.to_numpy(float), lo=0.0)
     t = table[(table.F > 0) & (table.attempts >= MIN_ATTEMPTS)]
     n, lF = t.N_side.to_numpy(float), np.log(t.F.to_numpy(float))
     if n.size < 3:
@@ -268,6 +350,45 @@ def windowed_model(table, N):
         extra = np.arange(n[-1] + 1, N + 1, dtype=float)
         n, lF = np.concatenate([n, extra]), np.concatenate([lF, lF[-1] + 2.0 * np.log(extra / n[-1])])
     return TabulatedFlux(N, n, np.exp(lF))
+
+
+def _table(name, table, columns):
+    """A DataFrame holding ``columns``."""
+    instance(name, table, pd.DataFrame, "a pandas.DataFrame")
+    missing = [c for c in columns if c not in table.columns]
+    if missing:
+        raise ValueError(f"{name} must have the columns {', '.join(columns)}; missing {', '.join(missing)}")
+    return table
+
+
+def _pair(name, value, lo, hi):
+    """(a, b), integers with lo <= a <= b <= hi."""
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 2:
+        raise ValueError(f"{name} must be a pair (lo, hi) of counts, got {value!r:.60}")
+    a = integer(f"{name}[0]", value[0], lo=lo, hi=hi)
+    return a, integer(f"{name}[1]", value[1], lo=a, hi=hi)
+
+
+def _blocks(blocks):
+    """The replicas' blocks, each (blocks, 3, N + 1) of the same shape, as arrays."""
+    if isinstance(blocks, (str, bytes)) or not hasattr(blocks, "__len__") or len(blocks) < 1:
+        raise ValueError(f"blocks must be a non-empty list of the replicas' .blocks, got {blocks!r:.60}")
+    out = [array(f"blocks[{i}]", b, lo=0.0, ndim=3) for i, b in enumerate(blocks)]
+    for i, b in enumerate(out):
+        if b.shape[1] != 3 or b.shape[2] < 2 or b.shape != out[0].shape:
+            raise ValueError(f"blocks[{i}] must have the shape (blocks, 3, N + 1) of blocks[0] = {out[0].shape}, "
+                             f"got {b.shape}")
+    return out
+
+
+def _batches(a, t, N, names=("a", "t")):
+    """The ensemble's batches (attempts, time), each (batches, N + 1), checked."""
+    N = integer("N", N, lo=1)
+    a = array(names[0], a, lo=0.0, ndim=2)
+    if a.shape[1] != N + 1:
+        raise ValueError(f"{names[0]} must have shape (batches, N + 1) = (batches, {N + 1}): one column per "
+                         f"n_side = 0..N, got {a.shape}")
+    return a, array(names[1], t, lo=0.0, shape=a.shape), N
 
 
 __all__ = ["same_run_rates", "measured_flux_model", "windows", "window_chunks", "pooled_rates", "ensemble_batches",

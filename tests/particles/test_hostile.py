@@ -6,13 +6,14 @@ runs keep it to a few seconds; the memory and work limits are lowered so that a 
 implying an absurd run is refused at once."""
 
 import numpy as np
+import pandas as pd
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from particles import CheckpointError, ParticleDynamics, Simulation
+from particles import CheckpointError, ParticleDynamics, Simulation, rates
 from reduced import System
-from tests.hostile import HOSTILE, hostile_values, meets_contract, small_limits
+from tests.hostile import HOSTILE, case_meets_contract, hostile_values, meets_contract, small_limits
 
 SYSTEM = System(r=0.01, e=0.9, v_b=0.149, W=0.2, S=0.1)
 FEW = settings(HOSTILE, max_examples=25)
@@ -152,3 +153,38 @@ def test_particle_dynamics(monkeypatch, warm, name, value):
         trials = dyn.run_until(dyn.take([warm], [0]), -0.2, 0.2, np.random.default_rng(0))
         return trials.elapsed, trials.max_order
     meets_contract(call, name)
+
+
+_N_RATES = 10
+_RNG = np.random.default_rng(0)
+_A, _T = _RNG.uniform(1.0, 2.0, (6, _N_RATES + 1)), _RNG.uniform(1.0, 2.0, (6, _N_RATES + 1))
+_TABLE = pd.DataFrame({"N_side": np.arange(1, _N_RATES + 1), "F": np.arange(1.0, _N_RATES + 1) ** 2,
+                       "F_err": 0.1, "attempts": 100})
+RATES = {
+    "windows": (rates.windows, dict(N=20, width=7, margin=2, n_min=1)),
+    "batch_rates": (rates.batch_rates, dict(a=_A, t=_T, N=_N_RATES)),
+    "jackknife": (rates.jackknife, dict(batches=(_A, _T), N=_N_RATES, statistic=lambda tab: float(tab.F.sum()))),
+    "ensemble_rates": (rates.ensemble_rates, dict(blocks=[_RNG.uniform(1.0, 2.0, (4, 3, _N_RATES + 1))] * 2,
+                                                  N=_N_RATES)),
+    "windowed_model": (lambda **kw: rates.windowed_model(**kw).log_rates(), dict(table=_TABLE, N=_N_RATES)),
+    "resampled": (rates.resampled, dict(table=_TABLE, rng=np.random.default_rng(1))),
+}
+RATE_PAIRS = [(entry, name) for entry, (_, kw) in RATES.items() for name in kw]
+
+
+@pytest.mark.parametrize("entry, name", RATE_PAIRS, ids=[f"{e}:{n}" for e, n in RATE_PAIRS])
+@FEW
+@given(value=hostile_values())
+def test_rates(monkeypatch, entry, name, value):
+    small_limits(monkeypatch)
+    case_meets_contract(RATES, entry, name, value)
+
+
+@pytest.mark.parametrize("name", ["window", "centre", "target", "chunk", "t_max"])
+@FEW
+@given(value=hostile_values())
+def test_window_chunks(monkeypatch, warm, name, value):
+    small_limits(monkeypatch, work=2e6)
+    args = dict(window=(0, 12), centre=(5, 7), target=1, chunk=0.05, t_max=0.1)
+    args[name] = value
+    meets_contract(lambda: rates.window_chunks(warm.copy(), **args), name)

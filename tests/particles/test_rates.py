@@ -5,6 +5,7 @@ batch-means error; the delete-one jackknife over batches carries the correlation
 neighbouring rates that resampling each rate alone misses."""
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from particles.rates import MIN_BATCHES, batch_rates, ensemble_rates, jackknife, resampled, windowed_model
@@ -94,3 +95,69 @@ def test_the_jackknife_works_with_as_few_batches_as_a_table_needs():
     assert value == row.F
     # the delete-one jackknife of a ratio estimator is its batch-means error to O(1/m)
     assert se == pytest.approx(row.F_err, rel=0.2)   # measured 0.95-1.14 over five seeds
+
+
+def test_windows_cover_every_occupation_once_from_their_centres():
+    """Every n_left in N - N//2 .. N - n_min is read from exactly one window, from at
+    least ``margin`` states off any window edge inside the box, in windows of exactly
+    ``width`` states."""
+    from particles.rates import windows
+
+    for N, width, margin, n_min in ((180, 15, 5, 1), (41, 7, 3, 0), (10, 11, 5, 1), (2, 3, 1, 1)):
+        read = []
+        for lo, hi, c_lo, c_hi in windows(N, width, margin, n_min):
+            assert hi - lo + 1 == width and 0 <= lo <= c_lo <= c_hi <= hi <= N
+            inner = [e for e in (lo, hi) if 0 < e < N]  # the box's own walls reflect nothing
+            assert all(abs(c - e) >= margin for c in (c_lo, c_hi) for e in inner)
+            read += range(c_lo, c_hi + 1)
+        assert read == list(range(N - N // 2, N - n_min + 1))
+
+
+@pytest.mark.parametrize("args, name", [
+    ((10, 10, 5), "width"),   # no centre left: looped for ever
+    ((10, 9, 5), "margin"),   # 2 margin > width
+    ((10, 12, 1), "width"),   # wider than the box
+    ((10, 5, 2, 6), "n_min"),
+    ((1, 2, 0), "N"),
+    ((10, 5.5, 2), "width"),
+])
+def test_impossible_window_layouts_are_refused(args, name):
+    from particles.rates import windows
+
+    with pytest.raises(ValueError, match=name):
+        windows(*args)
+
+
+def test_short_or_malformed_batches_are_refused_by_name():
+    """Issue 24: batch_rates and the jackknife over input shorter than N + 1 raised
+    IndexError; the jackknife of one batch has nothing to leave out."""
+    N = 10
+    rng = np.random.default_rng(0)
+    a, t = rng.uniform(1.0, 2.0, (6, N + 1)), rng.uniform(1.0, 2.0, (6, N + 1))
+    assert len(batch_rates(a, t, N)) == N + 1
+    for args, name in (((a[:, :3], t[:, :3], N), "a"), ((a, t[:, :-1], N), "t"), ((a, -t, N), "t"),
+                       ((a[0], t[0], N), "a"), ((a, t, 0), "N")):
+        with pytest.raises(ValueError, match=name):
+            batch_rates(*args)
+    for batches, name in (((a[:1], t[:1]), "batches"), ((a[:, :3], t[:, :3]), "batches"), ((a,), "batches")):
+        with pytest.raises(ValueError, match=name):
+            jackknife(batches, N, lambda tab: float(tab.F.sum()))
+    with pytest.raises(TypeError, match="statistic"):
+        jackknife((a, t), N, 3.0)
+    with pytest.raises(ValueError, match="blocks"):
+        ensemble_rates([np.ones((2, 3, N + 1))], N + 1)
+
+
+def test_windowed_model_refuses_occupations_beyond_N():
+    """Issue 24: a rate table reaching N_side > N crashed; a compartment holds at most N."""
+    N = 10
+    n = np.arange(1, 16)
+    table = pd.DataFrame({"N_side": n, "F": n ** 2.0, "attempts": 100})
+    with pytest.raises(ValueError, match="N_side"):
+        windowed_model(table, N)
+    model = windowed_model(table[table.N_side <= N], N)
+    assert model.log_rate(5.0) == pytest.approx(2.0 * np.log(5.0), rel=1e-12)  # the table's own F = n^2
+    with pytest.raises(ValueError, match="rng"):
+        resampled(table.assign(F_err=1.0), 7)
+    with pytest.raises(ValueError, match="table"):
+        windowed_model(table.drop(columns="attempts"), N)
