@@ -76,7 +76,7 @@ import numpy as np
 import pandas as pd
 
 from reduced.core.system import System
-from reduced.core.validation import check_work, flag, instance, integer, nonnegative, positive
+from reduced.core.validation import check_memory, check_work, flag, instance, integer, nonnegative, positive
 
 from . import _checkpoint, _engine, _layout as L, _tables
 from ._checkpoint import CheckpointError
@@ -141,7 +141,8 @@ class Simulation:
         Elastic static floor instead of the sawtooth (equilibrium tests).
     sample_dt : float
         Interval at which the occupations are recorded and the profiles are sampled
-        (default 0.1; 0 switches sampling off).
+        (>= 0; default 0.1; 0 switches sampling off). Each sample keeps 8 (1 + K) bytes:
+        a run whose samples would exceed the memory limit is refused before it starts.
     profile_dz, profile_height : float, optional
         Bin width (default ``r``) and extent (default ``grid_height``) of the profiles.
     grid_height : float, optional
@@ -232,6 +233,22 @@ class Simulation:
         per = {0: 1.0, 1: float(self.N), 2: float(self.N) ** 2}[self._meta["check"]]
         check_work(events * per, what)
 
+    def _check_samples(self, span, what):
+        """Refuse a stretch of ``span`` simulated time whose samples (every ``sample_dt``)
+        would take more than ``reduced.core.validation.check_work`` (each visits every
+        disc) or, kept with those recorded so far, more than ``check_memory``."""
+        dts = self._meta["sample_dt"]
+        if not (dts > 0.0 and span > 0.0):
+            return
+        n = span / dts
+        check_work(n * self.N, f"{what} at sample_dt = {dts:g}: {n:.3g} samples, each visiting the N = {self.N} "
+                   "discs", "build the Simulation with a larger sample_dt (0 records none)")
+        if self.K > 1:  # the time and K occupations of every sample, kept and copied when read
+            kept = sum(c.shape[1] for c in self._eps_chunks) + int(self._s.ist[L.FILL]) + n
+            check_memory(16.0 * (1 + self.K) * kept, f"{what} at sample_dt = {dts:g}: {kept:.3g} samples of the "
+                         f"time and the K = {self.K} occupations", "build the Simulation with a larger sample_dt "
+                         "(0 records none), or drop the recorded samples between runs (copy(history=False))")
+
     def step(self, events=1):
         """Process exactly ``events`` events (stale predictions and cell crossings
         included), for tests and debugging.
@@ -245,6 +262,7 @@ class Simulation:
         """
         events = integer("events", events, lo=1)
         self._check_cost(events, "step(events)")
+        self._check_samples(events / self.events_per_time(), "step(events)")
         target = self._events_done() + events
         while self._events_done() < target:  # the kernel pauses when its eps buffer fills
             self._kernel(np.inf, _NO_TARGET, target - self._events_done())
@@ -315,8 +333,10 @@ class Simulation:
         Raises
         ------
         ValueError
-            For invalid arguments, a run that cannot end (collisions with one disc) or
-            one beyond ``reduced.core.validation.check_work``.
+            For invalid arguments, a run that cannot end (collisions with one disc), one
+            beyond ``reduced.core.validation.check_work``, or one whose samples (every
+            ``sample_dt``, kept with those recorded so far) would exceed
+            ``reduced.core.validation.check_memory``.
         RuntimeError
             If simulated time stops advancing (an inelastic collapse: with a static
             floor and e < 1 the gas can freeze into infinitely many collisions).
@@ -386,13 +406,19 @@ class Simulation:
 
     def _t_end(self, t, until, collisions):
         """The absolute end time of a run for ``t`` more (inf: none); refuses a t beyond
-        the float range and, without a collision count, a t beyond the work limit."""
+        the float range and, without a collision count, a t beyond the work limit, and a
+        run whose samples would exceed the work or memory limit."""
         t_end = np.inf if t is None else (until if until is not None else self.t + t)
         if not math.isfinite(t_end):
             if t is not None:
                 raise ValueError(f"t = {t} takes the simulated time beyond the float range")
         elif collisions is None:
             self._check_cost(t * self.events_per_time(), "t (or until)")
+        span = t_end - self.t
+        if collisions is not None:  # the time they take, at the events per collision and per time so far
+            span = min(span, collisions * self._events_per_pair() / self.events_per_time())
+        self._check_samples(span, "t (or until)" if collisions is None else "collisions" if t is None
+                            else "t and collisions")
         return t_end
 
     def _run_chunks(self, t_end, target, bounds, stop_when, *, bar, by_time, checkpoint,

@@ -81,3 +81,32 @@ def test_absurd_N_is_refused(monkeypatch):
     with pytest.raises(ValueError, match="T0"):
         Simulation(SYSTEM, 40, 0.3, T0=1e307)
     assert np.isfinite(Simulation(SYSTEM, 40, 0.3, T0=1e200).energy())
+
+
+def test_samples_beyond_memory_are_refused_before_the_run(monkeypatch):
+    """Issue 24: sample_dt = 1e-9 over a long run, or a run of 1e12 samples, ran until the
+    memory was gone. The samples a run implies (8 (1 + K) bytes each, kept and copied
+    when read) are checked against the memory limit before the first event; nothing runs."""
+    monkeypatch.setenv("SANDDEMON_MAX_MEMORY", str(2**30))
+    monkeypatch.setenv("SANDDEMON_MAX_WORK", "1e30")  # the memory alone refuses
+    fine = Simulation(SYSTEM, 40, 0.3, rng=1, sample_dt=1e-9)
+    for kwargs, name in ((dict(t=10.0), "t (or until)"), (dict(until=10.0), "t (or until)"),
+                         (dict(collisions=10**4), "collisions"), (dict(t=10.0, collisions=10**4), "t and collisions")):
+        with pytest.raises(ValueError, match="memory") as err:
+            fine.run(progress=False, **kwargs)
+        assert name in str(err.value) and "sample_dt = 1e-09" in str(err.value)
+    with pytest.raises(ValueError, match="step"):
+        fine.step(10**4)
+    coarse = Simulation(SYSTEM, 40, 0.3, rng=1, sample_dt=0.1)
+    with pytest.raises(ValueError, match="sample_dt = 0.1"):
+        coarse.run(t=1e11, progress=False)  # 1e12 samples
+    assert fine.t == coarse.t == 0.0 and fine.counts["pair"] == 0
+    # the samples kept so far count: a run that fits alone is refused after them
+    few = Simulation(SYSTEM, 40, 0.3, rng=1, sample_dt=1e-5)
+    few.run(t=0.5, progress=False)
+    kept = len(few.eps)
+    monkeypatch.setenv("SANDDEMON_MAX_MEMORY", str(16 * 3 * (kept + 0.4 / 1e-5)))
+    with pytest.raises(ValueError, match="memory"):
+        few.run(t=0.5, progress=False)
+    few.run(t=0.3, progress=False)
+    assert abs(len(few.eps) - (kept + 30000)) <= 1
