@@ -46,7 +46,7 @@ import math
 import numpy as np
 
 from reduced.core._rng import seed_states
-from reduced.core.validation import check_memory, instance, integer
+from reduced.core.validation import check_memory, instance, integer, integer_array
 from reduced.rare.dynamics import N_LANES, PARALLEL_WORK, Trials, batch, ends
 
 from . import _gillespie as _kernels
@@ -57,10 +57,34 @@ __all__ = ["CompartmentDynamics", "order", "cluster_start"]
 
 
 def order(states, K=None, N=None):
-    """eps = sum_k k N_k / (N (K - 1)) - 1/2 of compositions ``states`` (shape (..., K))."""
-    s = np.asarray(states)
-    K = s.shape[-1] if K is None else K
-    N = s.sum(axis=-1) if N is None else N
+    """The order parameter eps = sum_k k N_k / (N (K - 1)) - 1/2 of compositions.
+
+    Parameters
+    ----------
+    states : array_like of int, shape (..., K)
+        Compositions: K >= 2 counts >= 0 each, at least one disc in all.
+    K : int, optional
+        The number of compartments, which the last axis must match (default: its length).
+    N : int, optional
+        The discs, which every composition must hold (default: each its own sum).
+
+    Returns
+    -------
+    float or ndarray, shape (...)
+        In [-1/2, 1/2].
+    """
+    s = integer_array("states", states, lo=0)
+    if s.ndim < 1 or s.shape[-1] < 2:
+        raise ValueError(f"states must be compositions of K >= 2 counts (shape (..., K)), got shape {s.shape}")
+    if K is not None and integer("K", K, lo=2) != s.shape[-1]:
+        raise ValueError(f"K must be None or {s.shape[-1]}, the counts along the states' last axis, got {K!r}")
+    K, total = s.shape[-1], s.sum(axis=-1)
+    if N is None:
+        if np.any(total == 0):
+            raise ValueError("states must hold at least one disc each (eps of an empty box is undefined)")
+        N = total
+    elif np.any(total != integer("N", N, lo=1)):
+        raise ValueError(f"states must be compositions of N = {N} discs, got sums {np.unique(total)[:3].tolist()}")
     return (s @ np.arange(K)) / (N * (K - 1.0)) - 0.5
 
 
@@ -173,7 +197,10 @@ class CompartmentDynamics:
         return np.broadcast_to(self.start, (size, self.K)).copy()
 
     def order(self, states):
-        return order(np.asarray(states), self.K, self.N)
+        s = np.asarray(states)
+        if s.size == 0:  # an empty pool (a list of no compositions)
+            return np.zeros(0)
+        return order(s, self.K, self.N)
 
     def take(self, states, idx):
         """A list of compositions (the estimator extends its pools with ``+=``)."""

@@ -28,6 +28,26 @@ def test_order_and_start():
     assert s.sum() == 12 and s[0] == s.max()
 
 
+@pytest.mark.parametrize("args, name", [
+    (([-1, 5, 8],), "states"),        # a negative count gave eps = 0.6
+    (([0, 0, 0],), "states"),         # 0 / 0
+    (([1.5, 2.0, 0.0],), "states"),
+    (([3],), "states"),
+    (([1, 2, 3], 4), "K"),
+    (([1, 2, 3], None, 7), "N"),      # not compositions of N
+])
+def test_order_refuses_what_is_not_a_composition(args, name):
+    with pytest.raises(ValueError, match=name):
+        order(*args)
+
+
+def test_order_of_a_batch_is_the_centre_of_mass():
+    s = np.array([[4, 0, 0], [0, 4, 0], [1, 1, 2], [0, 0, 4]])
+    expect = [-0.5, 0.0, 5 / 8 - 0.5, 0.5]  # (N_1 + 2 N_2) / 8 - 1/2
+    assert np.array_equal(order(s, 3, 4), expect) and np.array_equal(order(s), expect)
+    assert order(np.zeros((0, 3), np.int64), 3, 4).shape == (0,)
+
+
 def test_direct_passages_against_lattice(hop):
     d, exact = hop
     r = direct_mfpt(d, d.eps_start, d.eps_target, n_runs=1000, rng=1)
