@@ -45,7 +45,7 @@ from .geometry import Compartments, compartments
 from .lattice import as_generator, lattice_log_pi
 
 __all__ = ["StationaryLaw", "stationary_law", "lattice_law", "ClusterLaw", "cluster_law", "cluster_fraction_distribution",
-           "time_stationary_law"]
+           "time_stationary_law", "law_work", "cluster_work"]
 
 
 def _cut(N):
@@ -120,13 +120,63 @@ class StationaryLaw:
         return float(self.log_pi[self.lattice.index(c)])
 
 
+_INSTEAD = ("for large N sample the compositions instead (reduced.compartments.gillespie.simulate, or the "
+            "Langevin equation of reduced.compartments.langevin), or take the stable states of the mean field "
+            "(reduced.compartments.branches.stationary_states)")
+
+
+def law_work(K, N):
+    """Steps of the product-form normalisation at worst: K - 1 log-space convolutions
+    of N + 1 terms, (N + 1)^2 / 2 pairs each."""
+    return 0.5 * (K - 1) * (N + 1.0) ** 2
+
+
+def cluster_work(K, N):
+    """Steps of :func:`cluster_law` in the product case: the law (:func:`law_work`), the
+    powers of the truncated weights (at worst) and, exactly, the inner steps of the
+    recursion over the truncation level (``_convolve.max_law_dp``: at level M, for
+    p = 2..K-1, n = M..N - (K-p)(M+1) with p terms each), summed in closed form."""
+    K, N = float(K), float(N)
+    m0 = math.ceil(N / K) - 1.0
+    work = law_work(K, N) + sum((p * m0 + 1.0) * (m0 + 1.0) for p in range(2, int(K)))  # g * trunc, p = 2..K-1
+    top = math.floor(N / 2) - 1.0  # the last level that raises the truncation
+    for p in range(2, int(K)):
+        c, d = N + 1.0 - (K - p), K - p + 1.0  # n counts c - d M at level M, while positive
+        hi = min(top, math.floor((c - 1.0) / d))
+        if hi >= m0 + 1.0:
+            L = hi - m0
+            work += p * (L * c - d * (m0 + 1.0 + hi) * L / 2.0)
+    return work + K * max(N / 2 - m0, 0.0)
+
+
+_LOG_P_ERROR = 1e-3  # largest rounding of log P (relative error of P) a law may carry
+
+
+def _check_resolution(lw, K):
+    """Refuse log weights whose size leaves their differences unresolved: a composition's
+    log weight sums K of them, each rounded to ~1 ulp, and the law compares sums formed
+    along different routes, so log P carries ~K ulp of the largest. Beyond _LOG_P_ERROR
+    (|log w| > 1.5e12 for K = 3) mathematically equal weights come out different and
+    the normalisation is wrong by factors up to K (at mu = 1e300 the convolutions lost
+    every term and raised FloatingPointError)."""
+    scale = float(np.max(np.abs(lw)))
+    err = K * scale * np.finfo(float).eps
+    if not err <= _LOG_P_ERROR:
+        raise ValueError(f"compartments: the flux model's log weights log w(n) = -sum_(m<=n) log F(m) reach "
+                         f"{scale:.3g}, so log P would be rounded by ~{err:.3g}, more than the {_LOG_P_ERROR:g} "
+                         f"allowed (|log w| <= {_LOG_P_ERROR / (K * np.finfo(float).eps):.3g} for K = {K}): a flux "
+                         "this steep (e.g. SimplifiedFlux with a huge mu) holds every disc in one compartment, "
+                         "P(max_k N_k = N) -> 1; lower mu or N for the exact law")
+
+
 def _product_parts(comp):
     """log w (tilted), log Z_{K-1}(n) over n = 0..N, log Z_K(N), the tilt theta."""
     K, N = comp.K, comp.N
     check_memory(8.0 * (K + 2) * (N + 1), "N and K")
-    check_work(0.5 * (K - 1) * (N + 1.0) ** 2, "N and K")
+    check_work(law_work(K, N), f"the exact law of N = {N} discs in K = {K} compartments", _INSTEAD)
     lF = comp.log_rates(0)
     lw = np.concatenate([[0.0], -_convolve.compensated_cumsum(lF[1:])])
+    _check_resolution(lw, K)
     # an exponential tilt w(n) -> w(n) exp(theta n) changes every composition's weight by
     # exp(theta N): the law not at all. This one gives the heavier of the uniform and the
     # all-in-one compositions weight ~1, so the logs that matter stay small (absolute
@@ -188,6 +238,13 @@ def stationary_law(compartments):
     Returns
     -------
     StationaryLaw
+
+    Raises
+    ------
+    ValueError
+        Product case: a call whose work (:func:`law_work`) exceeds
+        ``reduced.core.validation.check_work`` (the message says what to use instead),
+        or a flux so steep that the log weights lose their differences to rounding.
     """
     comp = instance("compartments", compartments, Compartments)
     if comp.case != "product":
@@ -281,10 +338,19 @@ def cluster_law(compartments):
     Returns
     -------
     ClusterLaw
+
+    Raises
+    ------
+    ValueError
+        Product case: a call whose work (:func:`cluster_work`, O(K^2 N^2)) exceeds
+        ``reduced.core.validation.check_work`` (the message says what to use instead),
+        or a flux so steep that the log weights lose their differences to rounding.
     """
     comp = instance("compartments", compartments, Compartments)
     t0 = time.perf_counter()
     if comp.case == "product":
+        check_work(cluster_work(comp.K, comp.N), f"the exact law of the cluster of N = {comp.N} discs in "
+                   f"K = {comp.K} compartments (O(K^2 N^2))", _INSTEAD)
         Ms, lp = _product_max_law(comp, stationary_law(comp))
     else:
         law = lattice_law(comp)

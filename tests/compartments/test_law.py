@@ -237,3 +237,51 @@ def test_cluster_law_below_half_against_truncated_convolution(K, mu):
     for M in np.linspace(math.ceil(N / K) + 2, N // 2, 4).astype(int):
         expect = log_count(M) - log_count(N)
         assert cdf[M - cl.M[0]] == pytest.approx(expect, rel=1e-10, abs=1e-10)
+
+
+def _recursion_steps(K, N):
+    """The inner steps of the recursion over the truncation level, counted by walking
+    its loops (``_convolve.max_law_dp``): at level M, p terms for each n of each power p."""
+    steps, m0 = 0, -(-N // K) - 1
+    for M in range(m0 + 1, N // 2):
+        for p in range(2, K):
+            steps += p * max(0, N - (K - p) * (M + 1) - M + 1)
+    return steps
+
+
+@pytest.mark.parametrize("K", [2, 3, 4, 6])
+@pytest.mark.parametrize("N", [1, 7, 60, 301])
+def test_the_cluster_laws_work_estimate_covers_its_recursion(K, N):
+    """The estimate checked against the work limit holds the law's convolutions at worst
+    ((K - 1) (N + 1)^2 / 2), the truncated powers at worst, and the recursion's steps
+    exactly (to the K per level)."""
+    from reduced.compartments.law import cluster_work, law_work
+
+    assert law_work(K, N) == 0.5 * (K - 1) * (N + 1) ** 2
+    extra = cluster_work(K, N) - law_work(K, N) - _recursion_steps(K, N)
+    assert 0 <= extra <= K * K * (N / K + 1) ** 2 / 2 + K * N
+
+
+def test_a_law_beyond_hours_or_beyond_double_precision_is_refused_at_once(monkeypatch):
+    """Issue 24: at N = 1e7 the cluster law ran for hours; at mu = 1e300 it raised
+    FloatingPointError / ZeroDivisionError. Both are refused before any convolution: the
+    work (against $SANDDEMON_MAX_WORK) and the size of the log weights (log P would be
+    rounded by more than 1e-3)."""
+    from reduced.compartments.law import cluster_work
+
+    monkeypatch.setenv("SANDDEMON_MAX_WORK", "1e12")
+    big = compartments(3, SimplifiedFlux(10**7, 9.0))
+    assert cluster_work(3, 10**7) > 1e14
+    with pytest.raises(ValueError, match="N = 10000000 discs in K = 3") as err:
+        cluster_law(big)
+    assert "gillespie" in str(err.value)  # what to do instead
+    with pytest.raises(ValueError, match="compartments: the flux model's log weights"):
+        cluster_law(compartments(3, SimplifiedFlux(30, 1e300)))
+    with pytest.raises(ValueError, match="model"):
+        cluster_fraction_distribution(SimplifiedFlux(30, 1e300), 3)
+    # a steep but resolved flux: every disc in one compartment, as enumeration says
+    m = SimplifiedFlux(9, 1e4)
+    comps, p, _ = naive.product_law(m, 3)
+    full = np.zeros(10)
+    full[cluster_law(compartments(3, m)).M] = cluster_law(compartments(3, m)).p
+    np.testing.assert_allclose(full, _brute_marginals(comps, p, 3, 9)[1], rtol=1e-12, atol=1e-15)
