@@ -96,7 +96,17 @@ class GranularProfileError(ProfileError):
 def exobase_mass(system):
     """Discs per unit width above the exobase of a dilute column, ``1 / (2 sqrt(2) r)``:
     where the mean free path ``1 / (2 sqrt(2) r n)`` equals the scale height ``T/g`` of a
-    barometric layer, whose mass above is ``n T / g``."""
+    barometric layer, whose mass above is ``n T / g``.
+
+    Parameters
+    ----------
+    system : System
+
+    Returns
+    -------
+    float
+    """
+    instance("system", system, System, "a reduced.System")
     return 1.0 / (2.0 * math.sqrt(2.0) * system.r)
 
 
@@ -333,7 +343,10 @@ class GranularProfile:
         return self.floor == "maxwellian"
 
     def _state(self, z):
-        z = array("z", z, lo=self.z_floor, ndim_max=8)
+        z = array("z", z, ndim_max=8)
+        if z.size and z.min() < self.z_floor:
+            raise ValueError(f"z must be >= z_floor = {self.z_floor:g} (disc-centre heights of the column start at "
+                             f"the floor), got {float(z.min())!r}")
         flat = z.ravel()
         u = np.empty_like(flat)
         ln_n = np.empty_like(flat)
@@ -416,15 +429,24 @@ class GranularProfile:
 
     def dissipation(self, z):
         """Energy lost in collisions per unit area and time, ``n T zeta``."""
-        n = self.n(z)
-        T = self.T(z)
+        shape, u, ln_n, _ = self._state(z)
+        n = np.exp(ln_n).reshape(shape)
+        T = self._T(u, ln_n).reshape(shape)
         r, e = self.system.r, self.system.e
         if self.coefficients == "paper":
             zs = (1.0 - e) * np.ones_like(n)
         else:
             phi = math.pi * r * r * n if self.coefficients == "granular" else 0.0 * n
             zs = zeta_star(phi, e, D)
-        return 4.0 * r * math.sqrt(math.pi) * n * n * T**1.5 * zs
+        with np.errstate(over="ignore", invalid="ignore"):
+            out = 4.0 * r * math.sqrt(math.pi) * n * n * T**1.5 * zs
+        far = ~np.isfinite(np.ravel(out))  # far up n underflows and T overflows: n^2 T^1.5 in logs
+        if not np.any(far):
+            return out
+        ln_T = math.log(self.system.g * self.nbar_local) + u - ln_n - np.log(self.pstar(np.exp(ln_n)))
+        flat = np.array(out, dtype=float).ravel()
+        flat[far] = 4.0 * r * math.sqrt(math.pi) * np.ravel(zs)[far] * np.exp(2.0 * ln_n[far] + 1.5 * ln_T[far])
+        return flat.reshape(shape) if shape else flat[0]
 
 
 _LEGGAUSS5 = np.polynomial.legendre.leggauss(5)

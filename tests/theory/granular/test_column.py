@@ -88,6 +88,22 @@ def test_refuses_columns_beyond_the_theory():
         solve_granular_profile(System(e=1.0), 100.0)
 
 
+def test_heights_outside_the_column_and_a_system_that_is_not_one():
+    """Issue 24: a height below the floor gave a message that did not name the floor
+    (z_floor); exobase_mass of a non-System raised AttributeError; far above the column
+    the dissipation n^2 T^1.5 zeta was 0 * inf = NaN (n underflows, T overflows)."""
+    s = System(W=0.8)
+    p = solve_granular_profile(s, 100.0)
+    with pytest.raises(ValueError, match=r"z must be >= z_floor = 0.01"):
+        p.n([0.5, 0.0])
+    with pytest.raises(ValueError, match="system must be a reduced.System"):
+        exobase_mass("not a system")
+    z = np.array([0.5, 1e300])
+    d = p.dissipation(z)
+    # n^2 T^1.5 falls as a power of z above the top (n ~ z^-(1+beta)/beta, T ~ z): 0 there
+    assert d[1] == 0.0 and d[0] == float(p.dissipation(0.5)) > 0.0
+
+
 # -- against the disc simulation ------------------------------------------------------
 
 def column_residuals(top="infinity"):
