@@ -12,6 +12,8 @@ from reduced.theory.bifurcation import bifurcation_diagram
 from reduced.theory.flux import flux_table
 from reduced.theory.profile import solve_profile
 
+from .cli import bench_parser
+
 
 def timed(f, repeat):
     """(median, best) wall time of ``repeat`` calls of f."""
@@ -24,6 +26,7 @@ def timed(f, repeat):
 
 
 def main(argv=None):
+    bench_parser("hydro", __doc__).parse_args(argv)
     s = System()
     t = time.perf_counter()
     solve_profile(s, 200.0)
@@ -49,3 +52,7 @@ def main(argv=None):
     print(f"  same, table from the cache:       {med:8.3f} s")
     med, best = timed(lambda: bifurcation_diagram(s, 225.0, hs, theory="simplified"), 5)
     print(f"bifurcation diagram, 50 h (simplified): {1e3 * med:6.2f} ms")
+
+
+if __name__ == "__main__":
+    main()

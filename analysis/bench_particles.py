@@ -22,13 +22,14 @@ instructions and branch mispredictions per pair collision as the difference over
 K2 - K1 (run one replay under valgrind first: numba compiles again for valgrind's CPU).
 """
 
-import argparse
 import time
 
 import numpy as np
 
 from particles import Simulation
 from reduced import System
+
+from .cli import bench_parser, positive_int
 
 _BOOKKEEPING_ONLY = ("tc_elastic", "cutoff_elastic", "grazing")  # not separate events
 
@@ -98,13 +99,12 @@ def replay(path, collisions):
 
 
 def main(argv=None):
-    p = argparse.ArgumentParser(prog="sanddemon bench particles", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--collisions", type=int, default=1_000_000,
+    p = bench_parser("particles", __doc__)
+    p.add_argument("--collisions", type=positive_int, default=1_000_000,
                    help="timed pair collisions per case (default 1e6)")
-    p.add_argument("--warmup", type=int, default=1_000_000,
+    p.add_argument("--warmup", type=positive_int, default=1_000_000,
                    help="pair collisions before timing (default 1e6)")
-    p.add_argument("--large-N", type=int, default=10_000, help="N of the wide case")
+    p.add_argument("--large-N", type=positive_int, default=10_000, help="N of the wide case")
     p.add_argument("--save-warm", metavar="DIR", help="write the warmed-up cases to DIR/warm<N>.npz")
     p.add_argument("--replay", metavar="CHECKPOINT", help="load CHECKPOINT, run --collisions, print")
     args = p.parse_args(argv)

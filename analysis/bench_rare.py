@@ -13,7 +13,6 @@ the pilot. The brute-force column is what direct SSA would need for the same err
 short run) at the SSA rate measured in the same run.
 """
 
-import argparse
 import math
 import time
 
@@ -25,6 +24,8 @@ from reduced.chain import exact, gillespie
 from reduced.chain.exact.asymptotics import stable_asymmetry
 from reduced.core.system import nearest_count
 from reduced.theory.models import SimplifiedFlux
+
+from .cli import bench_parser
 
 MU = 6.0
 TARGETS = (6, 12, 20)
@@ -72,13 +73,13 @@ def run_case(log10_target, rel_error, seed):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="sanddemon bench rare", description=__doc__.split("\n\n")[0])
+    ap = bench_parser("rare", __doc__)
     ap.add_argument("--quick", action="store_true", help="only 1e6 and 1e12")
     ap.add_argument("--rel-error", type=float, default=0.1, help="target relative error (default 0.1)")
     ap.add_argument("--seed", type=int, default=2026)
     args = ap.parse_args(argv)
     if not 0.0 < args.rel_error < 1.0:
-        raise SystemExit(f"--rel-error must lie in (0, 1), got {args.rel_error}")
+        ap.error(f"argument --rel-error: must lie in (0, 1), got {args.rel_error}")
     targets = TARGETS[:2] if args.quick else TARGETS
     old = numba.get_num_threads()
     numba.set_num_threads(1)

@@ -13,7 +13,6 @@ runs held in windows (``reflect``) and the weighted ensemble (``ensemble``). The
 the relative error reached (batch means) and how far from a window's edge the rates come.
 """
 
-import argparse
 import time
 
 from reduced import System
@@ -21,6 +20,7 @@ from reduced.theory.granular import solve_granular_profile, time_flux_table
 from reduced.theory.profile import solve_profile
 
 from .bench_hydro import timed
+from .cli import bench_parser
 
 
 def granular(repeat=20):
@@ -52,7 +52,7 @@ def windowed(N=180, W=0.8, h=0.9, attempts=2500, t_max=20000.0, workers=2, seed=
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="sanddemon bench rates", description=__doc__.split("\n\n")[0])
+    ap = bench_parser("rates", __doc__)
     ap.add_argument("--quick", action="store_true", help="a small windowed table (N = 60, fewer attempts)")
     args = ap.parse_args(argv)
     rows, table_s = granular(5 if args.quick else 20)

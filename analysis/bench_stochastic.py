@@ -9,7 +9,6 @@ The exact values of the error tables come from ``reduced.chain.exact`` (the chai
 diffusion's Fokker-Planck ones) through ``analysis.work_precision``.
 """
 
-import argparse
 import time
 
 import numba
@@ -20,6 +19,7 @@ from reduced.compartments import compartments
 from reduced.compartments.gillespie import simulate as simulate_k
 from reduced.theory.models import SimplifiedFlux
 
+from .cli import bench_parser
 from .work_precision import error_vs_time
 
 N, MU = 200, 6.0
@@ -143,7 +143,7 @@ def _print_table(df, square=False):
 
 
 def main(argv=None):
-    p = argparse.ArgumentParser(prog="bench_stochastic", description=__doc__.splitlines()[0])
+    p = bench_parser("stochastic", __doc__)
     p.add_argument("--quick", action="store_true", help="short runs (noisier numbers)")
     args = p.parse_args(argv)
     print(f"# stochastic benchmark: SimplifiedFlux N={N}, mu={MU}; numba threads = "
