@@ -192,12 +192,29 @@ def flux_model(name, model):
 
 # -- what a call implies -----------------------------------------------------------------
 
+def environment_limit(variable, unit):
+    """The number in the environment variable ``variable`` (a limit in ``unit``), or None
+    when it is unset or empty. ValueError naming the variable unless it is a positive
+    finite number (``8e9``, ``2000000000``, surrounding blanks ignored)."""
+    text = os.environ.get(variable, "")
+    if not text.strip():
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0.0):
+        raise ValueError(f"${variable} must be a positive finite number of {unit} (such as 8e9), "
+                         f"got {_show(text)}; unset it for the default")
+    return value
+
+
 def memory_limit():
     """Bytes one call may allocate: ``$SANDDEMON_MAX_MEMORY`` if set, else half the
     machine's physical memory (16 GiB where it cannot be read)."""
-    env = os.environ.get("SANDDEMON_MAX_MEMORY")
-    if env:
-        return float(env)
+    env = environment_limit("SANDDEMON_MAX_MEMORY", "bytes")
+    if env is not None:
+        return env
     try:
         return 0.5 * os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
     except (ValueError, OSError, AttributeError):  # pragma: no cover - non-POSIX
@@ -209,16 +226,17 @@ def check_memory(nbytes, what, hint=""):
     beyond :func:`memory_limit`; ``what`` names the parameters responsible."""
     limit = memory_limit()
     if not nbytes <= limit:
+        whose = ("$SANDDEMON_MAX_MEMORY" if environment_limit("SANDDEMON_MAX_MEMORY", "bytes") is not None
+                 else "half the machine's memory; $SANDDEMON_MAX_MEMORY sets another limit")
         raise ValueError(f"{what} needs {_bytes(nbytes)} of memory, more than the {_bytes(limit)} allowed "
-                         f"(half the machine's memory; $SANDDEMON_MAX_MEMORY sets another limit)"
-                         + (f"; {hint}" if hint else ""))
+                         f"({whose})" + (f"; {hint}" if hint else ""))
 
 
 def check_work(units, what, hint=""):
     """Refuse a call expected to take more than ``$SANDDEMON_MAX_WORK`` (default
     :data:`MAX_WORK`) events or time steps; ``what`` names the parameters responsible."""
-    env = os.environ.get("SANDDEMON_MAX_WORK")
-    limit = float(env) if env else MAX_WORK
+    limit = environment_limit("SANDDEMON_MAX_WORK", "events or steps")
+    limit = MAX_WORK if limit is None else limit
     if not units <= limit:
         raise ValueError(f"{what} implies about {units:.3g} events or steps, more than the {limit:.3g} one call "
                          f"may take ($SANDDEMON_MAX_WORK sets another limit)" + (f"; {hint}" if hint else ""))
@@ -232,4 +250,5 @@ def _bytes(n):
 
 
 __all__ = ["real", "positive", "nonnegative", "probability", "integer", "flag", "choice", "array",
-           "integer_array", "instance", "flux_model", "memory_limit", "check_memory", "check_work", "MAX_WORK"]
+           "integer_array", "instance", "flux_model", "environment_limit", "memory_limit", "check_memory",
+           "check_work", "MAX_WORK"]
