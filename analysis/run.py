@@ -70,6 +70,7 @@ def run_scene(name_or_path, out=None, *, quick=False, scheduler=None, max_worker
     t0 = time.perf_counter()
     with executor(scheduler or ex["scheduler"] or None, max_workers or ex["max_workers"] or None) as pool:
         rec = run_stages(names, settings, Context(executor=pool, quick=quick, progress=progress), cache=cache)
+        where = pool.report()  # while a Dask client still answers
     folder.begin(f"sanddemon run {sc['name']}")
     sections = []
     with styled():
@@ -78,6 +79,7 @@ def run_scene(name_or_path, out=None, *, quick=False, scheduler=None, max_worker
             sections.append((f"{name}: {o.doc}", o.writer(rec.values, folder, settings)))
     timings = {f"stage {k}": v for k, v in rec.timings.items()}
     timings["total"] = time.perf_counter() - t0
+    sections.append(("Executor", where))
     sections.append(("Stages", f"computed: {', '.join(rec.ran) or 'none'}; from the cache: "
                                f"{', '.join(rec.cached) or 'none'}." + (" (quick variant)" if quick else "")
                      + ("" if rec.cache is not None else " Caching was off for this run.")))

@@ -1,4 +1,8 @@
-"""The same seed gives the same tables whichever executor ran the replicas."""
+"""The same seed gives the same tables whichever executor ran the replicas, and the
+report says which executor and which worker ran each."""
+
+import os
+import socket
 
 import pytest
 
@@ -25,10 +29,39 @@ def _run(tmp_path, tag, **kw):
     return (tmp_path / tag / "hopping_eps.csv").read_text(), rec
 
 
+def _executor_section(tmp_path, tag):
+    """(first line of the report's Executor section, {task index: worker} of the
+    scene's one map of replicas)."""
+    report = (tmp_path / tag / "report.md").read_text()
+    section = report.split("## Executor\n\n", 1)[1].split("\n## ", 1)[0]
+    (line,) = [x for x in section.splitlines() if x.startswith("- `_replica_task`")]
+    head, _, ran = line.partition("): ")
+    assert head.endswith("(3 tasks"), line
+    by_index = {}
+    for part in ran.split("; "):
+        worker, _, indices = part.rpartition(": ")
+        for rng in indices.split(", "):
+            lo, _, hi = rng.partition("-")
+            for k in range(int(lo), int(hi or lo) + 1):
+                assert k not in by_index, line  # each task ran once
+                by_index[k] = worker
+    assert sorted(by_index) == [0, 1, 2], line
+    return section.splitlines()[0], by_index
+
+
 def test_serial_and_process_pool_agree(tmp_path):
     serial, _ = _run(tmp_path, "serial", max_workers=1)
     pooled, _ = _run(tmp_path, "pool", max_workers=2)
     assert serial == pooled
+    # the reports say where each replica ran: this process, or two others
+    me = f"{socket.gethostname()} pid {os.getpid()}"
+    head, ran = _executor_section(tmp_path, "serial")
+    assert head.startswith("Executor: serial") and f"1 worker: {me} (" in head, head
+    assert set(ran.values()) == {me}
+    head, ran = _executor_section(tmp_path, "pool")
+    assert head.startswith("Executor: 2 local worker processes") and "; 2 workers" in head, head
+    assert me not in ran.values() and all(w.startswith(f"{socket.gethostname()} pid ") for w in ran.values())
+    assert all(f"{w} (1 thread)" in head for w in ran.values()), head
 
 
 def test_dask_cluster_agrees_with_local_processes(tmp_path):
@@ -37,7 +70,14 @@ def test_dask_cluster_agrees_with_local_processes(tmp_path):
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster:
         on_dask, _ = _run(tmp_path, "dask", scheduler=cluster.scheduler_address)
+        workers = {w.worker_address for w in cluster.workers.values()}
     assert local == on_dask
+    # the report names the scheduler, its workers with their threads, and where each task ran
+    head, ran = _executor_section(tmp_path, "dask")
+    assert head.startswith(f"Executor: Dask distributed, scheduler {cluster.scheduler_address}; 2 workers, "
+                           "2 threads in all"), head
+    assert all(f"{w} (1 thread)" in head for w in workers), head
+    assert set(ran.values()) <= workers
     # and a different seed does change the tables (the comparison has power)
     other = SCENE.replace("seed = 99", "seed = 100")
     (tmp_path / "scene.toml").write_text(other)
@@ -47,7 +87,6 @@ def test_dask_cluster_agrees_with_local_processes(tmp_path):
 
 # -- a scheduler address that is not a Dask scheduler: one clear error, quickly ------------
 
-import socket  # noqa: E402
 import threading  # noqa: E402
 import time  # noqa: E402
 
