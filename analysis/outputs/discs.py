@@ -75,10 +75,8 @@ def _write_fig3(values, out, settings):
     out.table(crit, "fig3_critical.csv")
     fig = Figure(figsize=(5.8, 4.2), layout="constrained")
     ax = fig.subplots()
-    for df, color, ls, name in ((full["table"], "C0", "-", "full theory"), (simp["table"], "C2", ":", "simplified theory")):
-        st = df[(df.eps >= 0) & df.stable].sort_values("h")
-        ax.plot(st.h, st.eps, ls, color=color, label=f"{name}: stable eps* >= 0")
     ht = hop["table"]
+    _theory_branches(ax, full, simp, min(ht.h.min(), dt.h.min()))
     ax.plot(ht.h, ht.mean_abs, "--", color="C1", label=f"hopping chain (paper's rates), exact <|eps|>")
     for name, color, mk in (("granular", "C3", "s"), ("windowed", "C4", "D")):
         t = chains[name]["table"]
@@ -96,7 +94,7 @@ def _write_fig3(values, out, settings):
     ax.set_xlabel("slit height h  [L]")
     ax.set_ylabel("<|eps|>")
     ax.set_xlim(min(ht.h.min(), dt.h.min()), max(ht.h.max(), dt.h.max()))
-    ax.set_ylim(0.0, 0.52)
+    ax.set_ylim(-0.01, 0.52)  # eps* = 0 stays visible above the axis
     ax.legend(loc="upper left")
     ax.set_title("asymmetry against slit height; dotted: critical heights")
     out.figure(fig, "fig3_eps_vs_h")
@@ -111,6 +109,17 @@ def _write_fig3(values, out, settings):
             "jackknife errors over blocks of time, by resampling)." + gap +
             f" Disc runs: {int(dt.pair_collisions.sum())} pair collisions in {dt.cpu_time.sum():.1f} s CPU "
             f"(seed {disc['seed']}). The finite-N heights use the Binder cumulant crossing U* = {BINDER_LIMIT:.4f}.")
+
+
+def _theory_branches(ax, full, simp, h_min):
+    """The theories' stable eps* > 0 from their critical heights (the simplified one from
+    its dense exact branch), and their common stable state eps* = 0 below them once."""
+    st = full["table"][(full["table"].eps > 0) & full["table"].stable].sort_values("h")
+    ax.plot(np.r_[full["h_c"], st.h], np.r_[0.0, st.eps], "-", color="C0", label="full theory: stable eps* > 0")
+    ax.plot(simp["branch"].h, simp["branch"].eps, ":", color="C2", lw=1.6, label="simplified theory: stable eps* > 0")
+    h_top = max(full["h_c"], simp["h_c"])
+    ax.plot([min(h_min, simp["h_c"]), h_top], [0.0, 0.0], "-", color="0.4", lw=2.0, zorder=1,
+            label="both theories: stable eps* = 0 below their h_c")
 
 
 def _mean_abs_comparison(chain, discs):

@@ -1,11 +1,10 @@
 """Outputs of the hydrodynamic theory: the profiles (paper Fig. 2) and the bifurcation
 diagram (Fig. 3)."""
 
-import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from ..figures import bifurcation_figure, profiles_figure
+from ..figures import bifurcation_figure, profiles_figure, symmetric_state
 from ..stages import output
 from ..studies.theory import profile_nbar, system_of
 
@@ -39,10 +38,10 @@ def _write_bif_simplified(values, out, settings):
     out.table(df, "bifurcation_simplified.csv")
     fig = Figure(figsize=(5.0, 3.6), layout="constrained")
     ax = fig.subplots()
-    for stable, style in ((True, "-"), (False, "--")):
-        for sign in (1, -1, 0):
-            g = df[(np.sign(df.eps) == sign) & (df.stable == stable)].sort_values("h")
-            ax.plot(g.h, g.eps, style, color="C2", label=("stable" if stable else "unstable") if sign == 1 else None)
+    symmetric_state(ax, {"simplified": df}, {"simplified": "C2"}, {"simplified": v["h_c"]}, (df.h.min(), df.h.max()))
+    for sign in (1.0, -1.0):  # the asymmetric states, drawn from the dense exact branch
+        ax.plot(v["branch"].h, sign * v["branch"].eps, "-", color="C2", lw=1.6,
+                label="eps* != 0, exact root (stable)" if sign > 0 else None)
     lead = v["leading_order"]
     ax.plot(lead.h, lead.eps, ":", color="C3", label="leading order sqrt(3(mu-4)/16)")
     ax.axvline(v["h_c"], color="k", lw=0.6, ls=":")
@@ -67,6 +66,7 @@ def _write_bifurcation(values, out, settings):
     out.table(crit, "critical.csv")
     out.figure(bifurcation_figure(full["table"], simp["table"], simp["leading_order"],
                                   {"full": full["h_c"], "simplified": simp["h_c"]},
-                                  title=f"stationary states, Nbar = {full['nbar']:g}"), "fig3_bifurcation")
+                                  title=f"stationary states, Nbar = {full['nbar']:g}",
+                                  simplified_branch=simp["branch"]), "fig3_bifurcation")
     return (f"Nbar = {full['nbar']:g}. Critical heights: " + _critical_text(s, [("full", full), ("simplified", simp)])
             + f". Largest flux-balance residual |ln F_l - ln F_r|: {table.residual.max():.1e}.")

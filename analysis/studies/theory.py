@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 
 from reduced import System
-from reduced.theory.bifurcation import bifurcation_diagram, critical_height, eps_leading_order
+from reduced.theory.bifurcation import bifurcation_diagram, critical_height, eps_leading_order, simplified_root
 from reduced.theory.profile import constant_temperature_profile, solve_profile
 
 from ..scene import Field, positive_float, register_section
@@ -99,6 +99,24 @@ def _leading_order(system, nbar, hs):
     return pd.DataFrame({"h": h[up], "mu": mu[up], "eps": eps_leading_order(mu[up])})
 
 
+def simplified_branch(system, nbar, h_max, n=400):
+    """The simplified theory's stable asymmetric state ``eps* > 0`` from its critical
+    height to ``h_max``, densely enough to draw (columns h, mu, eps): the exact root
+    (``2 eps*`` solves ``x = tanh(mu x / 4)``, eq. dte) at heights spaced evenly in h, and
+    at heights spaced evenly in eps* itself, which crowd on h_c where the branch rises
+    like sqrt(h - h_c). Inverting the root, ``mu = 4 artanh(x) / x``, and eq. (mu) is
+    linear in h: ``h = h_c mu / 4``."""
+    h_c = system.h_critical_simplified(nbar)
+    if not h_max > h_c:
+        return pd.DataFrame({"h": [], "mu": [], "eps": []})
+    x_max = 2.0 * simplified_root(system.mu(h_max, nbar))
+    x = np.linspace(0.0, x_max, n)[1:]
+    h = np.concatenate([[h_c], h_c * np.arctanh(x) / x, np.linspace(h_c, h_max, n)[1:]])
+    h = np.unique(np.minimum(h, h_max))
+    mu = np.array([system.mu(v, nbar) for v in h])
+    return pd.DataFrame({"h": h, "mu": mu, "eps": [simplified_root(m) for m in mu]})
+
+
 @stage("bifurcation_simplified", reads=("system", "bifurcation"))
 def _bif_simplified(settings, deps, ctx):
     s = system_of(settings)
@@ -109,7 +127,8 @@ def _bif_simplified(settings, deps, ctx):
     if hs is None:  # from the simplified critical height alone: no profile is solved here
         hs = _crowded([h_s], h_s, b["n_h"])
     return {"table": bifurcation_diagram(s, nbar, hs, theory="simplified"), "leading_order": _leading_order(s, nbar, hs),
-            "h_c": critical_height(s, nbar, theory="simplified"), "nbar": nbar}
+            "h_c": critical_height(s, nbar, theory="simplified"), "nbar": nbar,
+            "branch": simplified_branch(s, nbar, float(np.max(hs)))}
 
 
 @stage("bifurcation_full", reads=("system", "bifurcation"))
