@@ -16,6 +16,10 @@ sys.path.insert(0, str(HERE / "_ext"))
 # directory unless the caller chose one.
 os.environ.setdefault("SANDDEMON_CACHE", str(HERE / "_build" / "cache"))
 os.environ.setdefault("MPLBACKEND", "agg")
+# The gallery captures what an example prints: a progress bar (tqdm writes to stderr,
+# which sphinx-gallery records) would land in the page. The examples pass
+# progress=False; tqdm's own switch keeps any bar they miss out of the pages.
+os.environ["TQDM_DISABLE"] = "1"
 
 project = "sanddemon"
 author = "sanddemon developers"

@@ -38,7 +38,7 @@ for N in Ns:
 sim_N, sim_tau, sim_err = [], [], []
 for N in (20, 40, 60):
     m = SimplifiedFlux(N=N, mu=mu)
-    run = gillespie.simulate(m, t_end=2e5, dt_sample=0.5, n_replicas=2, rng=N)
+    run = gillespie.simulate(m, t_end=2e5, dt_sample=0.5, n_replicas=2, rng=N, progress=False)
     fp = mean_first_passage_time(residence_times(run.switching))
     sim_N.append(N), sim_tau.append(fp.mfpt), sim_err.append(fp.stderr)
     print(f"N = {N}: SSA {fp.mfpt:.4g} +- {fp.stderr:.2g} ({fp.count} residences), "

@@ -25,7 +25,8 @@ class DirectResult(FirstPassage):
         The passage times.
     eps_start, eps_target : float
         Start state and target.
-    (and ``work``, ``cpu_time``, ``wall_time``, ``seed`` of :class:`FirstPassage`)
+    work, cpu_time, wall_time, seed
+        As in :class:`~reduced.core.switching.FirstPassage`.
     """
 
     times: np.ndarray

@@ -143,9 +143,10 @@ class SplittingResult(FirstPassage):
     replica_log_mfpt : ndarray
         Each replica's own estimate ln(num_r / P_r) (-inf never; +inf if P_r = 0).
     dynamics : str
-    (and ``count``, ``work``, ``cpu_time``, ``wall_time`` (pilot included) and ``seed``
-    of :class:`FirstPassage`: of ``root = seed.replica(0)``, child 0 drove the pilot and
-    child r + 1 replica r, each split into trial streams and a resampler)
+    count, work, cpu_time, wall_time, seed
+        As in :class:`~reduced.core.switching.FirstPassage`, the pilot included; of
+        ``root = seed.replica(0)``, child 0 drove the pilot and child r + 1 replica r,
+        each split into trial streams and a resampler.
     """
 
     log_mfpt: float
