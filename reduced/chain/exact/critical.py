@@ -20,9 +20,10 @@ import math
 
 from scipy.special import gamma
 
+# plain floats (scipy's gamma returns numpy scalars, whose repr shows in signatures)
 C_QUARTIC = 8.0 / 3.0  # p(x) ~ exp(-C_QUARTIC x^4) at mu = 4, x = N^(1/4) eps
-X2_LIMIT = gamma(0.75) / (gamma(0.25) * math.sqrt(C_QUARTIC))   # lim sqrt(N) <eps^2>
+X2_LIMIT = float(gamma(0.75) / (gamma(0.25) * math.sqrt(C_QUARTIC)))   # lim sqrt(N) <eps^2>
 X4_LIMIT = 1.0 / (4.0 * C_QUARTIC)                                        # lim N <eps^4>
-BINDER_LIMIT = 1.0 - gamma(0.25) ** 2 / (12.0 * gamma(0.75) ** 2)  # = 1 - X4 / (3 X2^2)
+BINDER_LIMIT = float(1.0 - gamma(0.25) ** 2 / (12.0 * gamma(0.75) ** 2))  # = 1 - X4 / (3 X2^2)
 
 __all__ = ["C_QUARTIC", "X2_LIMIT", "X4_LIMIT", "BINDER_LIMIT"]
