@@ -45,7 +45,7 @@ from .geometry import Compartments, compartments
 from .lattice import as_generator, lattice_log_pi
 
 __all__ = ["StationaryLaw", "stationary_law", "lattice_law", "ClusterLaw", "cluster_law", "cluster_fraction_distribution",
-           "time_stationary_law", "law_work", "cluster_work"]
+           "time_stationary_law", "law_work", "cluster_work", "EXACT_WORK"]
 
 
 def _cut(N):
@@ -125,6 +125,11 @@ _INSTEAD = ("for large N sample the compositions instead (reduced.compartments.g
             "(reduced.compartments.branches.stationary_states)")
 
 
+# Steps an exact law may take by default: ~5 min at the ~3e9 steps/s of the cluster
+# recursion (N = 1e5, K = 3 took 4.2 s); beyond it sampling is the faster route
+EXACT_WORK = 1e12
+
+
 def law_work(K, N):
     """Steps of the product-form normalisation at worst: K - 1 log-space convolutions
     of N + 1 terms, (N + 1)^2 / 2 pairs each."""
@@ -173,7 +178,8 @@ def _product_parts(comp):
     """log w (tilted), log Z_{K-1}(n) over n = 0..N, log Z_K(N), the tilt theta."""
     K, N = comp.K, comp.N
     check_memory(8.0 * (K + 2) * (N + 1), "N and K")
-    check_work(law_work(K, N), f"the exact law of N = {N} discs in K = {K} compartments", _INSTEAD)
+    check_work(law_work(K, N), f"the exact law of N = {N} discs in K = {K} compartments", _INSTEAD,
+               default=EXACT_WORK)
     lF = comp.log_rates(0)
     lw = np.concatenate([[0.0], -_convolve.compensated_cumsum(lF[1:])])
     _check_resolution(lw, K)
@@ -343,14 +349,15 @@ def cluster_law(compartments):
     ------
     ValueError
         Product case: a call whose work (:func:`cluster_work`, O(K^2 N^2)) exceeds
-        ``reduced.core.validation.check_work`` (the message says what to use instead),
+        ``$SANDDEMON_MAX_WORK`` or, when that is unset, :data:`EXACT_WORK` (a few
+        minutes; N = 1e7 in K = 3 would take ~12 h): the message says what to use instead;
         or a flux so steep that the log weights lose their differences to rounding.
     """
     comp = instance("compartments", compartments, Compartments)
     t0 = time.perf_counter()
     if comp.case == "product":
         check_work(cluster_work(comp.K, comp.N), f"the exact law of the cluster of N = {comp.N} discs in "
-                   f"K = {comp.K} compartments (O(K^2 N^2))", _INSTEAD)
+                   f"K = {comp.K} compartments (O(K^2 N^2))", _INSTEAD, default=EXACT_WORK)
         Ms, lp = _product_max_law(comp, stationary_law(comp))
     else:
         law = lattice_law(comp)

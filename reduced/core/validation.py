@@ -235,11 +235,12 @@ def check_memory(nbytes, what, hint=""):
                          f"({whose})" + (f"; {hint}" if hint else ""))
 
 
-def check_work(units, what, hint=""):
-    """Refuse a call expected to take more than ``$SANDDEMON_MAX_WORK`` (default
-    :data:`MAX_WORK`) events or time steps; ``what`` names the parameters responsible."""
+def check_work(units, what, hint="", default=MAX_WORK):
+    """Refuse a call expected to take more than ``$SANDDEMON_MAX_WORK`` events or time
+    steps (``default`` when unset, :data:`MAX_WORK` unless the caller has a faster route
+    to its answer and refuses sooner); ``what`` names the parameters responsible."""
     limit = environment_limit("SANDDEMON_MAX_WORK", "events or steps")
-    limit = MAX_WORK if limit is None else limit
+    limit = default if limit is None else limit
     if not units <= limit:
         raise ValueError(f"{what} implies about {units:.3g} events or steps, more than the {limit:.3g} one call "
                          f"may take ($SANDDEMON_MAX_WORK sets another limit)" + (f"; {hint}" if hint else ""))

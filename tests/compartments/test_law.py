@@ -269,12 +269,15 @@ def test_a_law_beyond_hours_or_beyond_double_precision_is_refused_at_once(monkey
     rounded by more than 1e-3)."""
     from reduced.compartments.law import cluster_work
 
-    monkeypatch.setenv("SANDDEMON_MAX_WORK", "1e12")
+    monkeypatch.delenv("SANDDEMON_MAX_WORK", raising=False)
     big = compartments(3, SimplifiedFlux(10**7, 9.0))
-    assert cluster_work(3, 10**7) > 1e14
+    assert cluster_work(3, 10**7) > 1e14  # ~12 h at the measured 3e9 steps/s
     with pytest.raises(ValueError, match="N = 10000000 discs in K = 3") as err:
-        cluster_law(big)
+        cluster_law(big)  # the default budget of an exact law, EXACT_WORK, refuses it
     assert "gillespie" in str(err.value)  # what to do instead
+    monkeypatch.setenv("SANDDEMON_MAX_WORK", "1e14")
+    with pytest.raises(ValueError, match="more than the 1e\\+14"):
+        cluster_law(big)  # a limit the user sets replaces the default
     with pytest.raises(ValueError, match="compartments: the flux model's log weights"):
         cluster_law(compartments(3, SimplifiedFlux(30, 1e300)))
     with pytest.raises(ValueError, match="model"):
