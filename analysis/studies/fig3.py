@@ -83,11 +83,15 @@ def windowed_errors(rates, N, seed):
         U = [moments(tables[h])[0] for h in hs]
         var, mean_abs_se = 0.0, {}
         for i, h in enumerate(hs):
-            def stat(table, i=i):
+            lost = []  # tables on which the crossing vanishes: h_c's error is then undefined (NaN)
+
+            def stat(table, i=i, lost=lost):
                 b, m = moments(table)
-                return crossing(U[:i] + [b] + U[i + 1:]), m
+                c = crossing(U[:i] + [b] + U[i + 1:])
+                lost.append(not np.isfinite(c))
+                return (c if np.isfinite(c) else 0.0), m  # the jackknife takes finite values only
             _, (se_hc, se_m) = jackknife(rates["batches"][h], N, stat)
-            var += float(se_hc) ** 2
+            var += np.nan if any(lost) else float(se_hc) ** 2
             mean_abs_se[h] = float(se_m)
         return {"h_c_se": math.sqrt(var) if len(hs) > 1 else np.nan, "mean_abs_se": mean_abs_se}
     rng = np.random.default_rng([seed, 3])
