@@ -33,16 +33,9 @@ for ax, h, t_end, dt_sample in [(axes[0], 0.9, 2e3, 1.0), (axes[1], 0.78, 4e5, 2
     model = HydroFlux(System(W=0.8), N=180, h=h)  # the flux table is cached on disk
     eps_star = stable_asymmetry(model)
     n_star = round(model.N * (0.5 + eps_star))
-<<<<<<< HEAD
     tau = exact.mfpt(model, model.N - n_star, n_star)  # from n_left = N - n* to n*
-    run = gillespie.simulate(model, t_end=t_end, dt_sample=dt_sample, n0=90, rng=11)
-    print(f"h = {h}: eps* = {eps_star:.3f}, exact MFPT from -eps* to +eps* {tau:.3g}; "
-=======
-    tau = exact.mfpt(model, model.N - n_star, n_star)
     run = gillespie.simulate(model, t_end=t_end, dt_sample=dt_sample, n0=90, rng=11, progress=False)
-    times = residence_times(run.switching)
-    print(f"h = {h}: eps* = {eps_star:.3f}, exact mean switching time {tau:.3g}; "
->>>>>>> cli
+    print(f"h = {h}: eps* = {eps_star:.3f}, exact MFPT from -eps* to +eps* {tau:.3g}; "
           f"{run.events.sum():.3g} jumps in {run.cpu_time:.2f} s CPU")
     res = residences_of(run.switching)
     if res.times().size >= 2:
