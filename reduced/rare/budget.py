@@ -69,7 +69,7 @@ class Budget:
             R = min(R, max(self.min_replicas, math.ceil(self.max_trajectories / max(trajectories_per_replica, 1))))
         if self.cpu_budget is not None:
             R = min(R, max(self.min_replicas, self.cpu_budget * EVENTS_PER_CPU_SECOND / max(work_per_replica, 1.0)))
-        if self.rel_error is not None:
+        if self.rel_error is not None and self.rel_error ** 2 > 0.0:  # else no cut (underflow)
             R = min(R, max(self.min_replicas, log_var / self.rel_error ** 2))
         return R
 
