@@ -82,6 +82,33 @@ def same_run_rates(crossings, min_crossings=20):
     return df
 
 
+def passage_rate(crossings):
+    """nu, the slit passages per unit time of a free two-compartment run, both directions
+    together: the jump rate of n_left, the nu of ``R(dt) = Var[n_left(t + dt) -
+    n_left(t)] / (nu dt)`` (``reduced.core.estimators.increment_ratio``,
+    ``reduced.core.estimators.slow_dynamics``). For a run of the chain the same number is
+    ``result.events / t_end``.
+
+    Parameters
+    ----------
+    crossings : pandas.DataFrame
+        A ``Simulation.crossings()`` table of two compartments (rows of sides "left",
+        "right" and "both"), since the last reset.
+
+    Returns
+    -------
+    float
+        The crossings of both sides over the time measured (the left side's times add up
+        to it).
+    """
+    _table("crossings", crossings, ("side", "crossings", "time"))
+    left = crossings[crossings.side == "left"]
+    T = float(left.time.sum())
+    if not T > 0:
+        raise ValueError("crossings: no measured time on the left side (a two-compartment run's table, after a run)")
+    return float(crossings[crossings.side.isin(("left", "right"))].crossings.sum()) / T
+
+
 def measured_flux_model(crossings, N):
     """(``TabulatedFlux``, the rows used) from one ``Simulation.crossings()`` table (the
     pooled "both" rows with at least one crossing). Occupations the run never emitted

@@ -17,6 +17,7 @@ import math
 
 import numpy as np
 
+from particles.rates import passage_rate
 from reduced.chain import exact
 from reduced.chain.exact.critical import BINDER_LIMIT
 from reduced.core.estimators import batch_means, increment_ratio, integrated_time, jackknife_error
@@ -110,9 +111,7 @@ def disc_increment_ratio(runs, lags):
         keep = r["t"] >= r["t_warmup"]
         paths.append(r["N"] * np.asarray(r["eps"])[keep])
         dts.append(float(np.median(np.diff(r["t"][keep]))))
-        cr = r["crossings"]
-        left = cr[cr.side == "left"]  # its times add up to the measured time
-        nus.append(float(cr[cr.side != "both"].crossings.sum() / left.time.sum()))
+        nus.append(passage_rate(r["crossings"]))
     return increment_ratio(paths, dts, nus, lags)
 
 

@@ -14,6 +14,10 @@
     them.
 ``estimators``
     Batch means, integrated autocorrelation times, the delete-one jackknife.
+``msm``
+    Lag-time Markov models of integer trajectories: transition counts, the reversible
+    maximum-likelihood matrix, implied timescales, the Chapman-Kolmogorov test, MFPTs,
+    core sets.
 ``cache``
     A content-addressed disk cache of arrays.
 ``compat``

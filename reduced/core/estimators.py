@@ -33,7 +33,7 @@ import warnings
 import numpy as np
 
 from .recording import Summary
-from .switching import SwitchingEvents, mean_first_passage_time, residence_times
+from .switching import Residences, SwitchingEvents, mean_first_passage_time, mfpt, residence_times, residences
 from .validation import array, choice, instance, integer, integer_array, real
 
 ESTIMATORS = ("well_std", "std", "second_moment", "mean_abs", "mfpt")
@@ -318,5 +318,105 @@ def _increment_arguments(paths, dt, nu, lags, pieces):
     return paths, dt, nu, lags, pieces
 
 
+LAG_TIMES = (2.0, 8.0, 32.0, 128.0)  # the lags of R(dt) in the issue's and the scene's tables
+
+
+@dataclass(frozen=True)
+class SlowDynamics:
+    """The slow dynamics of occupations n_left(t), on one definition for disc and chain
+    runs alike (:func:`slow_dynamics`).
+
+    Attributes
+    ----------
+    lag_times : ndarray
+        The lags dt of R, in time units.
+    R, R_se : ndarray
+        ``R(dt) = Var[n(t + dt) - n(t)] / (nu dt)`` and its standard error
+        (:func:`increment_ratio`).
+    tau_int, tau_int_se : float
+        The integrated autocorrelation time of eps = n / N - 1/2 and its standard error
+        (:func:`integrated_time`).
+    tau_int_converged : bool
+        Whether Sokal's window converged (else tau_int is a lower bound).
+    passage : ResidenceMFPT
+        The MFPT between the thresholds, both states pooled, with its error, the number
+        of completed residences and their quantiles (``reduced.core.switching.mfpt``).
+    """
+
+    lag_times: np.ndarray
+    R: np.ndarray
+    R_se: np.ndarray
+    tau_int: float
+    tau_int_se: float
+    tau_int_converged: bool
+    passage: object
+
+
+def slow_dynamics(paths, dt, nu, N, lower, upper, lag_times=LAG_TIMES, *, probabilities=(0.1, 0.25, 0.5, 0.75, 0.9)):
+    """R(dt), the integrated autocorrelation time of eps and the MFPT between two
+    thresholds of the same occupations: the three measures of the slow dynamics,
+    computed alike from disc runs and from chain runs so that they compare on one
+    definition.
+
+    Parameters
+    ----------
+    paths : sequence of 1-D arrays, or a 2-D array (one path per row)
+        Occupations n_left(t) in 0..N of independent stationary runs, sampled every ``dt``
+        from time 0 of each (warm-up already dropped).
+    dt : float
+        The sampling interval of every path (> 0).
+    nu : float or sequence of float
+        Jumps of n_left per unit time, one for all paths or one per path (> 0): for disc
+        runs the slit passages (``particles.rates.passage_rate``), for the chain
+        ``result.events / t_end``.
+    N : int
+        Discs in all (>= 2), the range of n_left.
+    lower, upper : float
+        Thresholds in counts, ``0 <= lower < upper <= N``: the states n_left <= lower and
+        n_left >= upper (``reduced.core.switching.residences``).
+    lag_times : sequence of float
+        The lags of R, in time units, each a whole number of ``dt``.
+    probabilities : sequence of float
+        Where the quantiles of the residence times are evaluated, each in [0, 1].
+
+    Returns
+    -------
+    SlowDynamics
+        tau_int is computed over the paths cut to the length of the shortest; R over
+        :data:`INCREMENT_PIECES` pieces of each path; the MFPT over the completed
+        residences of all paths (at least 2 of them).
+    """
+    dt = real("dt", dt, lo=0.0, lo_open=True)
+    N = integer("N", N, lo=2)
+    if isinstance(paths, np.ndarray) and paths.ndim == 2:
+        paths = list(paths)
+    if isinstance(paths, (str, bytes, np.ndarray)) or not hasattr(paths, "__len__") or len(paths) < 1:
+        raise ValueError(f"paths must be a non-empty sequence of 1-D arrays of occupations, got {paths!r:.60}")
+    paths = [array(f"paths[{i}]", p, lo=0.0, hi=float(N), ndim=1, min_size=2) for i, p in enumerate(paths)]
+    nu = array("nu", nu, lo=0.0, lo_open=True, ndim_max=1)
+    if nu.ndim == 1 and nu.size != len(paths):
+        raise ValueError(f"nu must be one value or one per path of paths ({len(paths)}), got {nu.size}")
+    lt = array("lag_times", lag_times, lo=0.0, lo_open=True, ndim=1, min_size=1)
+    lags = np.rint(lt / dt)
+    n_min = min(p.size for p in paths)
+    if np.any(lags < 1) or np.any(np.abs(lags * dt - lt) > 1e-9 * lt):
+        raise ValueError(f"lag_times must be whole multiples (>= 1) of dt = {dt:g}, got {lt.tolist()!r:.60}")
+    if lags.max() >= n_min // INCREMENT_PIECES:
+        raise ValueError(f"lag_times: the longest, {lt.max():g} = {lags.max():.0f} dt at dt = {dt:g}, must be shorter "
+                         f"than a {INCREMENT_PIECES}th of the shortest path of paths ({n_min} samples)")
+    R, R_se = increment_ratio(paths, np.full(len(paths), dt), np.broadcast_to(nu, (len(paths),)), lags.astype(int))
+    try:  # tau of eps = n / N - 1/2 is that of n
+        tau = integrated_time(np.array([p[:n_min] for p in paths]), dt=dt)
+    except ValueError as err:
+        raise ValueError(f"paths: {err}") from None
+    parts = [residences(p, dt * np.arange(p.size), lower, upper, bounds=(0, N)) for p in paths]
+    pooled = Residences(*(np.concatenate([getattr(r, f) for r in parts]) for f in ("start", "end", "state",
+                                                                                    "censored")),
+                        np.concatenate([np.full(r.start.size, i, dtype=np.int64) for i, r in enumerate(parts)]),
+                        parts[0].lower, parts[0].upper, max(r.t_end for r in parts))
+    return SlowDynamics(lag_times=lt, R=R, R_se=R_se, tau_int=tau.tau, tau_int_se=tau.rel_se * tau.tau,
+                        tau_int_converged=tau.converged, passage=mfpt(pooled, probabilities=probabilities))
+
+
 __all__ = ["ESTIMATORS", "batch_means", "mfpt_estimate", "integrated_time", "IntegratedTime", "jackknife_error",
-           "increment_ratio"]
+           "increment_ratio", "LAG_TIMES", "SlowDynamics", "slow_dynamics"]

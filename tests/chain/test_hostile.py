@@ -12,7 +12,7 @@ from reduced.chain import gillespie, langevin
 from reduced.chain.exact.asymptotics import hysteresis_threshold
 from reduced.chain.exact.reference import exact_value
 from reduced.chain.langevin import SDETable
-from reduced.core import estimators, recording, switching
+from reduced.core import estimators, msm, recording, switching
 from reduced.theory.models import SimplifiedFlux
 
 from ..hostile import HOSTILE, case_meets_contract, hostile_values, meets_contract, small_limits
@@ -67,6 +67,18 @@ CASES = {
     "estimators.increment_ratio": (estimators.increment_ratio, dict(
         paths=[np.cumsum(np.sign(EPS[0])), np.cumsum(np.sign(EPS[1]))], dt=[0.1, 0.1], nu=[10.0, 10.0],
         lags=[1, 3], pieces=5)),
+    "msm.transition_counts": (msm.transition_counts, dict(trajectories=[[0, 1, 1, 2, 1, 0]], lag=1, n_states=None)),
+    "msm.markov_model": (msm.markov_model, dict(trajectories=[[0, 1, 1, 2, 1, 0, 1]], lag=1, dt=0.5, reversible=True,
+                                               n_states=None)),
+    "msm.reversible_transition_matrix": (msm.reversible_transition_matrix, dict(
+        counts=[[3.0, 1.0], [2.0, 5.0]], tol=1e-12, max_iterations=1000)),
+    "msm.milestones": (msm.milestones, dict(trajectories=[[0, 3, 5, 2]], cores=[(0, 1), (4, 5)])),
+    "msm.chapman_kolmogorov": (msm.chapman_kolmogorov, dict(
+        trajectories=[[0, 1, 1, 2, 1, 0, 1, 2, 2, 1, 0]], lag=1, multiples=[2], sets=[[0], [2]], dt=1.0,
+        reversible=True)),
+    "estimators.slow_dynamics": (estimators.slow_dynamics, dict(
+        paths=[np.tile([0, 1, 2, 3, 2, 1], 40), np.tile([3, 2, 1, 0, 1, 2], 40)], dt=0.5, nu=2.0, N=3, lower=0,
+        upper=3, lag_times=[0.5, 1.0], probabilities=[0.5])),
     "reference.exact_value": (exact_value, dict(model=M, name="mfpt", of="chain", eps_in=0.2)),
     "splitting.splitting_mfpt": (splitting.splitting_mfpt, dict(
         dynamics=M, eps_start=None, eps_target=None, n_trials=20, n_replicas=2, p_target=0.2, n_pilot=100,

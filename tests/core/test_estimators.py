@@ -153,3 +153,34 @@ def test_increment_ratio_of_a_known_path_and_its_refusals():
         args = {**dict(paths=[n], dt=[1.0], nu=[1.0], lags=[1], pieces=4), **kw}
         with pytest.raises(ValueError, match=name):
             increment_ratio(**args)
+
+
+def test_slow_dynamics_of_chain_runs_against_the_exact_chain():
+    """On SSA runs of a known chain (SimplifiedFlux(30, 5), thresholds n <= 7 and
+    n >= 23), fed as a disc run would be (occupations, a sampling interval, the jumps
+    per unit time), R(dt) at three lags, tau_int of eps and the MFPT between the
+    thresholds each agree with the chain's exact values (exact.increment_variance_ratio,
+    exact.integrated_autocorrelation_time, exact.mfpt) within 3 SE (fixed seed)."""
+    from reduced.chain import exact, gillespie
+    from reduced.core.estimators import slow_dynamics
+    from reduced.theory.models import SimplifiedFlux
+
+    m = SimplifiedFlux(30, 5.0)
+    t_end, dt = 6000.0, 0.01
+    run = gillespie.simulate(m, t_end, dt, n_replicas=8, n0=15, rng=21, progress=False)
+    warm = 500  # samples dropped: 5 time units, a third of tau_int, from the symmetric start
+    s = slow_dynamics(run.n[:, warm:], dt, run.events / t_end, 30, 7, 23, lag_times=[0.01, 0.1, 1.0])
+    ref_R = exact.increment_variance_ratio(m, s.lag_times)
+    assert np.all(np.abs(s.R - ref_R) < 3 * s.R_se), (s.R, ref_R, s.R_se)
+    assert ref_R[-1] < 0.6  # the lags reach where the drift pulls increments back
+    tau = exact.integrated_autocorrelation_time(m, "eps")
+    assert s.tau_int_converged and abs(s.tau_int - tau) < 3 * s.tau_int_se, (s.tau_int, tau, s.tau_int_se)
+    T = exact.mfpt(m, 23, 7)
+    p = s.passage
+    assert p.count > 500 and abs(p.mfpt - T) < 3 * p.stderr, (p.mfpt, T, p.stderr, p.count)
+    assert np.all(np.diff(p.quantiles) > 0) and p.quantiles[2] < p.mfpt  # a skewed law: the median below the mean
+    for kw, name in ((dict(lag_times=[0.015]), "lag_times"), (dict(nu=[1.0, 2.0]), "nu"), (dict(dt=0.0), "dt"),
+                     (dict(paths=[[0.0, 31.0]]), "paths"), (dict(lower=23), "lower")):
+        args = {**dict(paths=run.n[:, :1000], dt=dt, nu=1.0, N=30, lower=7, upper=23, lag_times=[0.01]), **kw}
+        with pytest.raises(ValueError, match=name):
+            slow_dynamics(**args)

@@ -161,3 +161,23 @@ def test_windowed_model_refuses_occupations_beyond_N():
         resampled(table.assign(F_err=1.0), 7)
     with pytest.raises(ValueError, match="table"):
         windowed_model(table.drop(columns="attempts"), N)
+
+
+def test_passage_rate_counts_every_jump_of_n_left_over_the_elapsed_time(warm_discs):
+    """After a reset, the passages per unit time of a free run are its slit books' every
+    crossing (both directions, the raw books rather than the table) over the simulated
+    time since the reset (the clock rather than the books' occupation times)."""
+    from particles.rates import passage_rate
+
+    sim = warm_discs(30, 0.2, 1.0)
+    sim.reset_averages()
+    t0 = sim.t
+    sim.run(t=40.0, progress=False)
+    nu = passage_rate(sim.crossings())
+    _, crossed = sim.slit_books()
+    assert nu == pytest.approx(crossed.sum() / (sim.t - t0), rel=1e-9)
+    assert crossed.sum() > 20  # the run has passages to count
+    with pytest.raises(ValueError, match="crossings"):
+        passage_rate(sim.crossings().drop(columns="time"))
+    with pytest.raises(ValueError, match="crossings"):
+        passage_rate(sim.crossings().iloc[:0])
