@@ -293,6 +293,40 @@ class MarkovModel:
         return float(w @ m[a]) * self.tau
 
 
+    def increment_ratio(self, nu, multiples):
+        """The model's ``R(k tau) = Var[x(t + k tau) - x(t)] / (nu k tau)`` at stationarity,
+        ``2 (Var x - Cov(x(0), x(k tau))) / (nu k tau)`` with the covariance from
+        ``T^k``: the twin of ``reduced.core.estimators.increment_ratio`` for the model,
+        with the states taken as the values of x (n_left).
+
+        Parameters
+        ----------
+        nu : float
+            The jumps per unit time that normalise R (> 0; the model has no jumps
+            between its samples, so the measured passage rate).
+        multiples : sequence of int
+            k >= 1.
+
+        Returns
+        -------
+        ndarray
+            R at ``k tau`` for each k.
+        """
+        nu = real("nu", nu, lo=0.0, lo_open=True)
+        ks = integer_array("multiples", multiples, lo=1, hi=10**6)
+        if ks.ndim != 1 or ks.size < 1:
+            raise ValueError(f"multiples must be a non-empty 1-D sequence of integers >= 1, got shape {ks.shape}")
+        v = self.states - self.stationary @ self.states
+        var = self.stationary @ (v * v)
+        out, g, done = np.empty(ks.size), v.astype(float), 0
+        for i in np.argsort(ks):
+            for _ in range(int(ks[i]) - done):  # T^k v, one step at a time: k is small, T dense
+                g = self.transition @ g
+            done = int(ks[i])
+            out[i] = 2.0 * (var - self.stationary @ (v * g)) / (nu * ks[i] * self.tau)
+        return out
+
+
 def markov_model(trajectories, lag, dt=1.0, *, reversible=True, n_states=None):
     """Estimate a Markov model at lag time ``lag * dt`` from trajectories.
 

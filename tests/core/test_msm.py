@@ -202,3 +202,31 @@ def test_bootstrap_error_of_a_mean():
 def test_refusals_name_the_parameter(call, name):
     with pytest.raises(ValueError, match=name):
         call()
+
+
+def test_increment_ratio_of_a_model_is_the_chains_exact_one():
+    """A model whose matrix is the hopping chain's exp(L tau) (scipy's expm of the
+    generator) has the chain's R(k tau) (reduced.chain.exact.increment_variance_ratio,
+    a spectral formula) to 1e-8 relative, nu the chain's mean jump rate."""
+    from scipy.linalg import expm
+
+    from reduced.chain import exact
+    from reduced.theory.models import SimplifiedFlux
+
+    chain = SimplifiedFlux(30, 5.0)
+    ld, lu = (np.exp(a) for a in chain.log_rates())
+    up, down = lu.copy(), ld.copy()
+    up[-1], down[0] = 0.0, 0.0
+    L = np.diag(up[:-1], 1) + np.diag(down[1:], -1) - np.diag(up + down)
+    pi = np.exp(exact.log_stationary_distribution(chain))
+    pi /= pi.sum()
+    tau = 0.05
+    m = msm.MarkovModel(states=np.arange(31), transition=expm(L * tau), stationary=pi, counts=L, lag=1, dt=tau,
+                        reversible=True)
+    ks = np.array([1, 4, 16, 64])
+    np.testing.assert_allclose(m.increment_ratio(pi @ (up + down), ks[::-1])[::-1],
+                               exact.increment_variance_ratio(chain, tau * ks), rtol=1e-8)
+    with pytest.raises(ValueError, match="nu"):
+        m.increment_ratio(0.0, [1])
+    with pytest.raises(ValueError, match="multiples"):
+        m.increment_ratio(1.0, [0])
