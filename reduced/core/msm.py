@@ -543,10 +543,13 @@ def bootstrap(trajectories, statistic, n_resamples=100, *, rng=None):
         raise ValueError(f"trajectories must be a sequence of at least 2 independent pieces, got {trajectories!r:.60}")
     if not callable(statistic):
         raise ValueError(f"statistic must be a callable of a list of trajectories, got {statistic!r:.60}")
-    n_resamples = integer("n_resamples", n_resamples, lo=2, hi=10**6)
+    n_resamples = integer("n_resamples", n_resamples, lo=2, hi=10**5)
     gen = _generator(rng)
     pieces = list(trajectories)
-    whole = float(statistic(pieces))
+    try:
+        whole = float(statistic(pieces))
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"statistic(trajectories) failed on all the trajectories: {err}") from None
     values = []
     for _ in range(n_resamples):
         pick = gen.integers(0, len(pieces), len(pieces))

@@ -22,6 +22,7 @@ TABLE = SDETable.from_model(M, 64)
 TABS = gillespie.chain_tables(M)
 EVENTS = switching.switching_entries([0.0, 0.3, -0.3, 0.3, 0.0], [0.0, 1.0, 2.0, 3.5, 4.0], 0.2)
 EPS = np.random.default_rng(0).uniform(-0.5, 0.5, (2, 100))
+MSM = msm.markov_model([[0, 1, 1, 2, 1, 0, 1, 2, 2, 1, 0]], 1)
 
 
 def _call(f):
@@ -76,6 +77,11 @@ CASES = {
     "msm.chapman_kolmogorov": (msm.chapman_kolmogorov, dict(
         trajectories=[[0, 1, 1, 2, 1, 0, 1, 2, 2, 1, 0]], lag=1, multiples=[2], sets=[[0], [2]], dt=1.0,
         reversible=True)),
+    "msm.MarkovModel.mfpt": (MSM.mfpt, dict(source=0, target=[2])),
+    "msm.MarkovModel.implied_timescales": (MSM.implied_timescales, dict(k=1)),
+    "msm.MarkovModel.increment_ratio": (MSM.increment_ratio, dict(nu=2.0, multiples=[1, 3])),
+    "msm.bootstrap": (msm.bootstrap, dict(trajectories=[[0, 1], [1, 2], [2]], statistic=lambda p: float(len(p[0])),
+                                          n_resamples=10, rng=1)),
     "estimators.slow_dynamics": (estimators.slow_dynamics, dict(
         paths=[np.tile([0, 1, 2, 3, 2, 1], 40), np.tile([3, 2, 1, 0, 1, 2], 40)], dt=0.5, nu=2.0, N=3, lower=0,
         upper=3, lag_times=[0.5, 1.0], probabilities=[0.5])),
