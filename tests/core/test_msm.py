@@ -230,3 +230,29 @@ def test_increment_ratio_of_a_model_is_the_chains_exact_one():
         m.increment_ratio(0.0, [1])
     with pytest.raises(ValueError, match="multiples"):
         m.increment_ratio(1.0, [0])
+
+
+def test_chapman_kolmogorov_sees_a_hidden_slow_variable():
+    """The test has power: n hops on 0..M-1 at a rate set by a hidden two-state variable
+    (fast or slow) that flips with probability 0.01 per step. On (n, hidden) the process
+    is Markov and T(1)^k agrees with T(k) within 4 errors; on n alone the model at lag 1
+    mixes the two rates and misses the persistence that the data keep: more than 10
+    errors off at k = 10 on both halves (13 at this seed; 0.5 on (n, hidden))."""
+    rng = np.random.default_rng(8)
+    R, S = 200, 3000
+    hop = np.array([0.4, 0.02])  # per step, in either direction, for hidden = 0, 1
+    n = np.full(R, M // 2)
+    h = rng.integers(0, 2, R)
+    xs = np.empty((R, S), dtype=np.int64)
+    for t in range(S):
+        xs[:, t] = n * 2 + h
+        u = rng.random(R)
+        step = np.where(u < hop[h], -1, np.where(u < 2 * hop[h], 1, 0))
+        n = np.clip(n + step, 0, M - 1)
+        h = np.where(rng.random(R) < 0.01, 1 - h, h)
+    lower = [s for s in range(2 * M) if s // 2 < M // 2]
+    upper = [s for s in range(2 * M) if s // 2 >= M // 2]
+    full = msm.chapman_kolmogorov(xs, 1, [5, 10], [lower, upper])
+    assert np.all(np.abs(full.predicted - full.estimated) < 4.0 * full.stderr)
+    alone = msm.chapman_kolmogorov(xs // 2, 1, [5, 10], [range(M // 2), range(M // 2, M)])
+    assert np.all(np.abs(alone.predicted - alone.estimated)[:, 1] > 10.0 * alone.stderr[:, 1]), alone
