@@ -506,6 +506,59 @@ def milestones(trajectories, cores):
     return out
 
 
+def history_mfpt(trajectories, lag, source, target, dt=1.0):
+    """MFPTs between two sets from a history-augmented Markov model: each sample labelled
+    with the set it visited last, so that the model knows which way a passage is going.
+
+    The augmented states are ``(x, h)`` with h = 0 after a visit to ``source`` and h = 1
+    after one to ``target`` (:func:`milestones` of the two sets); the model at lag tau on
+    them (not reversible: the label breaks detailed balance) gives the MFPT from the
+    source into the target as the stationary weight of h = 0 over the flux from h = 0
+    to h = 1 per unit time (Hill's relation; Suarez et al., J. Chem. Theory Comput. 10,
+    2658 (2014)). Unlike the plain model's linear solve it does not assume that x is
+    Markov at lag tau, and does not depend on tau for stationary data; it needs
+    trajectories that go both ways.
+
+    Parameters
+    ----------
+    trajectories : sequence of 1-D arrays of int, or a 2-D array
+        States (integers >= 0), sampled every ``dt``.
+    lag : int
+        Lag in samples (>= 1).
+    source, target : (int, int)
+        The two sets, disjoint intervals ``lo <= x <= hi`` of states.
+    dt : float
+        Sampling interval (> 0).
+
+    Returns
+    -------
+    (float, float)
+        The MFPT from ``source`` into ``target`` and back, in the units of dt: for a
+        residence from the entry into one set to the entry into the other, its mean.
+    """
+    trajectories = _trajectories(trajectories)
+    cores = [tuple(integer_array(name, c, shape=(2,)).tolist()) for name, c in (("source", source),
+                                                                                 ("target", target))]
+    (a0, a1), (b0, b1) = cores
+    if a0 > a1 or b0 > b1 or not (a1 < b0 or b1 < a0):
+        raise ValueError(f"source and target must be disjoint intervals (lo, hi) with lo <= hi, got {cores[0]} and "
+                         f"{cores[1]}")
+    flip = a0 > b0
+    label = milestones(trajectories, cores[::-1] if flip else cores)
+    aug = [2 * x[x.size - h.size:] + (1 - h if flip else h) for x, h in zip(trajectories, label)]
+    m = markov_model(aug, lag, dt, reversible=False)
+    h = m.states % 2
+    flow = m.stationary[:, None] * m.transition
+    out = []
+    for a in (0, 1):
+        j = float(flow[np.ix_(h == a, h == 1 - a)].sum())
+        if not j > 0:
+            raise ValueError(f"trajectories: no passage from {'source' if a == 0 else 'target'} into "
+                             f"{'target' if a == 0 else 'source'} at lag = {lag}")
+        out.append(float(m.stationary[h == a].sum()) / j * m.tau)
+    return out[0], out[1]
+
+
 def _generator(rng):
     """A numpy Generator from None, a non-negative int, a SeedSequence or a Generator."""
     if isinstance(rng, np.random.Generator):
@@ -564,4 +617,4 @@ def bootstrap(trajectories, statistic, n_resamples=100, *, rng=None):
 
 
 __all__ = ["transition_counts", "active_set", "reversible_transition_matrix", "MarkovModel", "markov_model",
-           "ChapmanKolmogorov", "chapman_kolmogorov", "milestones", "bootstrap"]
+           "ChapmanKolmogorov", "chapman_kolmogorov", "milestones", "history_mfpt", "bootstrap"]

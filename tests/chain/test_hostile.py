@@ -77,6 +77,8 @@ CASES = {
     "msm.chapman_kolmogorov": (msm.chapman_kolmogorov, dict(
         trajectories=[[0, 1, 1, 2, 1, 0, 1, 2, 2, 1, 0]], lag=1, multiples=[2], sets=[[0], [2]], dt=1.0,
         reversible=True)),
+    "msm.history_mfpt": (msm.history_mfpt, dict(trajectories=[[0, 1, 2, 3, 2, 1, 0, 1, 2, 3, 3, 2, 0]], lag=1,
+                                                source=(0, 0), target=(3, 3), dt=0.5)),
     "msm.MarkovModel.mfpt": (MSM.mfpt, dict(source=0, target=[2])),
     "msm.MarkovModel.implied_timescales": (MSM.implied_timescales, dict(k=1)),
     "msm.MarkovModel.increment_ratio": (MSM.increment_ratio, dict(nu=2.0, multiples=[1, 3])),

@@ -256,3 +256,27 @@ def test_chapman_kolmogorov_sees_a_hidden_slow_variable():
     assert np.all(np.abs(full.predicted - full.estimated) < 4.0 * full.stderr)
     alone = msm.chapman_kolmogorov(xs // 2, 1, [5, 10], [range(M // 2), range(M // 2, M)])
     assert np.all(np.abs(alone.predicted - alone.estimated)[:, 1] > 10.0 * alone.stderr[:, 1]), alone
+
+
+def test_history_augmented_mfpt_does_not_depend_on_the_lag(runs):
+    """The history-augmented estimate of the MFPT from {0, 1} into {M-2, M-1} (and back)
+    agrees with the birth-death sums from the entry state (1, or M - 2) within 4 SE at
+    lag 1 and at lag 40, where the plain model's linear solve, which sees the passage
+    only every 40 steps, is more than 4 SE too long (errors: the spread over 10
+    independent groups)."""
+    up, down, _, x = runs
+    ref = _mfpt_up(up, down, 1, M - 2)  # = the way back, by the chain's symmetry
+    groups = np.split(x, 10)
+    for lag in (1, 40):
+        per = np.array([msm.history_mfpt(g, lag, (0, 1), (M - 2, M - 1)) for g in groups])
+        whole = np.array(msm.history_mfpt(x, lag, (0, 1), (M - 2, M - 1)))
+        se = per.std(axis=0, ddof=1) / math.sqrt(len(groups))
+        assert np.all(np.abs(whole - ref) < 4.0 * se), (lag, whole, ref, se)
+        assert msm.history_mfpt(x, lag, (M - 2, M - 1), (0, 1)) == pytest.approx(whole[::-1], rel=1e-9)
+    plain = np.array([msm.markov_model(g, 40).mfpt(1, [M - 2, M - 1]) for g in groups])
+    whole = msm.markov_model(x, 40).mfpt(1, [M - 2, M - 1])
+    assert whole - ref > 4.0 * plain.std(ddof=1) / math.sqrt(plain.size), (whole, ref)
+    with pytest.raises(ValueError, match="source"):
+        msm.history_mfpt(x, 1, (0, 1, 2), (M - 2, M - 1))
+    with pytest.raises(ValueError, match="trajectories"):
+        msm.history_mfpt([np.zeros(50, dtype=int)] * 2, 1, (0, 1), (M - 2, M - 1))
