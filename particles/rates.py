@@ -83,7 +83,7 @@ def same_run_rates(crossings, min_crossings=20):
 
 
 def passage_rate(crossings):
-    """nu, the slit passages per unit time of a free two-compartment run, both directions
+    """The slit passages per unit time nu of a free two-compartment run, both directions
     together: the jump rate of n_left, the nu of ``R(dt) = Var[n_left(t + dt) -
     n_left(t)] / (nu dt)`` (``reduced.core.estimators.increment_ratio``,
     ``reduced.core.estimators.slow_dynamics``). For a run of the chain the same number is
