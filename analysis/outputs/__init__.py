@@ -2,4 +2,4 @@
 what the stages computed into tables, figures and a paragraph of the report. Writers
 compute nothing that takes time and always run."""
 
-from . import compartments, critical, discs, hopping, movie, rare, stiff, switching, theory, variance, work_precision  # noqa: F401
+from . import compartments, critical, discs, hopping, memory, movie, rare, stiff, switching, theory, variance, work_precision  # noqa: F401
