@@ -25,9 +25,10 @@ edited or corrupted could read out of bounds, run silently wrong or crash the pr
 
 Older files are converted on reading and then checked the same way: format version 1
 (written before the tag existed, with the engine's old array names; its
-horizontal-impulse ledger starts at zero) and version 2 (two compartments or the column,
+horizontal-impulse ledger starts at zero), version 2 (two compartments or the column,
 before K compartments: one n_left instead of the occupations, crossings of the right
-side indexed by n_left).
+side indexed by n_left) and version 3 (the index fields, ``_state.INDEX_FIELDS``, in
+int64 rather than int32).
 """
 
 import json
@@ -39,10 +40,10 @@ from reduced.core.system import System
 from reduced.core.validation import memory_limit
 
 from . import _layout as L
-from ._state import FIELDS, FLOAT_FIELDS, dividers_of, shapes, state_type, tree_width
+from ._state import FIELDS, INDEX_FIELDS, dividers_of, dtype_of, shapes, state_type, tree_width
 
 FORMAT = "sanddemon.particles.Simulation"
-VERSION = 3
+VERSION = 4
 _V2_FIELDS = frozenset(("x", "z", "vx", "vz", "t_disc", "t_collided", "version", "side",
                         "in_slit", "cell", "cell_next", "cell_prev", "cell_head",
                         "event_time", "event_kind", "event_arg", "partner_version",
@@ -104,6 +105,8 @@ def read(path, validate_meta, expected_parameters):
             arrays, eps = _from_v2(arrays, eps, clean, fixed)
         except (ValueError, IndexError, TypeError):
             raise _bad(where, f"its version-{version} arrays have unexpected shapes") from None
+    if version < 4:
+        arrays = _from_v3(where, arrays)
     _check_arrays(where, clean, arrays, eps, fixed)
     state = state_type(clean["ring"])(**{k: arrays[k] for k in FIELDS})
     _check_state(where, clean, state)
@@ -186,10 +189,10 @@ def _read_raw(where):
                 if not (isinstance(tag, dict) and tag.get("format") == FORMAT):
                     raise _not_ours(where, f"format tag {str(tag)[:80]!r}")
                 version = tag.get("version")
-                if version not in (2, VERSION) or isinstance(version, bool):
+                if version not in (2, 3, VERSION) or isinstance(version, bool):
                     raise CheckpointError(f"{where}: sanddemon checkpoint of format version "
                                           f"{version!r}; this version reads 1 to {VERSION}")
-                names = set(FIELDS) if version == VERSION else set(_V2_FIELDS)
+                names = set(FIELDS) if version >= 3 else set(_V2_FIELDS)
             elif files >= _V1_ARRAYS | {"meta", "eps"}:
                 tag, names = {"format": FORMAT, "version": 1}, _V1_ARRAYS
             else:
@@ -254,6 +257,21 @@ def _from_v1(a, meta):
     return out
 
 
+def _from_v3(where, arrays):
+    """Arrays of format versions 1 to 3 (every index field int64) with the index fields
+    as int32; values an int32 cannot hold are refused, not wrapped."""
+    out = dict(arrays)
+    lo, hi = np.iinfo(np.int32).min, np.iinfo(np.int32).max
+    for k in INDEX_FIELDS:
+        v = out.get(k)
+        if v is None or v.dtype != np.int64:
+            continue  # missing or of a wrong dtype: _check_arrays names it
+        if v.size and (v.min() < lo or v.max() > hi):
+            raise _bad(where, f"{k} holds values outside the int32 range of an index")
+        out[k] = v.astype(np.int32)
+    return out
+
+
 def _bad(where, what):
     return CheckpointError(f"{where}: invalid sanddemon checkpoint: {what}")
 
@@ -268,7 +286,7 @@ def _check_arrays(where, meta, a, eps, fixed):
     want = shapes(N, tree_width(N), cells, int(iprm[L.NPROF]), K, ring, meta["pair_rates"])
     for k in FIELDS:
         v = a[k]
-        dtype = np.float64 if k in FLOAT_FIELDS else np.int64
+        dtype = dtype_of(k)
         if v.dtype != dtype:
             raise _bad(where, f"{k} has dtype {v.dtype}, expected {np.dtype(dtype)}")
         if v.shape != want[k]:

@@ -30,7 +30,7 @@ from reduced.core.validation import (
     positive,
 )
 
-from ._state import bytes_needed, grid_cells, pair_bytes, parameters
+from ._state import INDEX_MAX, bytes_needed, grid_cells, pair_bytes, parameters
 
 MODES = ("two-compartment", "compartments", "column")
 _TV_ELASTIC = 1e-4  # default v_elastic in units of v_b
@@ -181,7 +181,7 @@ def settings(system, N, h, *, K, ring, mode, tc, v_elastic, n_left, n_initial, T
     settings whose arrays would not fit in memory before anything is allocated."""
     instance("system", system, System, "a reduced.System")
     mode, K, ring = geometry_of(mode, K, ring)
-    N = integer("N", N, lo=1)
+    N = integer("N", N, lo=1, hi=INDEX_MAX)
     check_memory(bytes_needed(N, 0, 0, K, ring), f"N = {N} discs")
     r, W, S = system.r, system.W, system.S
     if W < 8.0 * r:
@@ -222,6 +222,10 @@ def settings(system, N, h, *, K, ring, mode, tc, v_elastic, n_left, n_initial, T
     profile_height = (grid_height if default_height
                       else positive("profile_height", profile_height))
     cells = grid_cells(W, K, grid_height, cell_size)
+    if cells > INDEX_MAX:
+        raise ValueError(f"the cell grid (K system.W / cell_size by grid_height / cell_size "
+                         f"= {cells:.3g} cells) must have at most {INDEX_MAX} cells (the "
+                         "engine's int32 indices); raise cell_size or lower grid_height")
     check_memory(8.0 * cells, f"the cell grid (K system.W / cell_size by grid_height / "
                  f"cell_size = {cells:.3g} cells, K = {K})", "raise cell_size or lower grid_height")
     bins = profile_height / profile_dz

@@ -93,7 +93,23 @@ def stop_conditions(t_end, pair_target, max_events, k, n_lo, n_hi):
 FLOAT_FIELDS = frozenset(("x", "z", "vx", "vz", "t_disc", "t_collided", "event_time",
                           "next_time", "prm", "slits", "bounds", "clock", "t_changed",
                           "max_offset", "prof", "occ_time", "pair_time", "t_pair"))
-"""Fields of dtype float64; all others are int64."""
+"""Fields of dtype float64."""
+
+INDEX_FIELDS = frozenset(("side", "in_slit", "cell", "cell_next", "cell_prev", "cell_head",
+                          "event_kind", "event_arg", "next_kind", "next_arg", "tree"))
+"""Fields of dtype int32: disc and cell indices, kinds and flags (N and the cell count
+stay below 2**31: memory refuses long before). Every other field is int64, the version
+counters included (they only grow)."""
+
+
+INDEX_MAX = np.iinfo(np.int32).max - 1
+"""The largest N or cell count the int32 index fields hold (with -1 as "none")."""
+
+
+def dtype_of(name):
+    """The dtype of field ``name``."""
+    return np.float64 if name in FLOAT_FIELDS else (np.int32 if name in INDEX_FIELDS
+                                                    else np.int64)
 
 
 def state_type(ring):
@@ -133,10 +149,10 @@ def shapes(N, m, cells, bins, K, ring, pairs):
 
 
 def bytes_needed(N, cells, bins, K, ring=False, pairs=False):
-    """Bytes of a state's arrays (all 8-byte entries)."""
+    """Bytes of a state's arrays."""
     m = tree_width(N)
-    return 8.0 * sum(float(np.prod(s, dtype=float))
-                     for s in shapes(N, m, cells, bins, K, ring, pairs).values())
+    return sum(np.dtype(dtype_of(k)).itemsize * float(np.prod(s, dtype=float))
+               for k, s in shapes(N, m, cells, bins, K, ring, pairs).items())
 
 
 def pair_bytes(N, K, ring):
@@ -233,12 +249,12 @@ def allocate(N, n_initial, fixed, rng, T0):
     m = int(iprm[L.M])
     pairs = bool(iprm[L.PAIRS])
     want = shapes(N, m, nx * nz, int(iprm[L.NPROF]), K, ring, pairs)
-    a = {k: (np.zeros(shape) if k in FLOAT_FIELDS else np.zeros(shape, np.int64))
-         for k, shape in want.items()}
+    a = {k: np.zeros(shape, dtype_of(k)) for k, shape in want.items()}
     a.update(x=x.astype(float), z=z.astype(float), vx=v[0].copy(), vz=v[1].copy(),
-             t_collided=np.full(N, -np.inf), side=side, cell=np.full(N, -1, np.int64),
-             cell_next=np.full(N, -1, np.int64), cell_prev=np.full(N, -1, np.int64),
-             cell_head=np.full(nx * nz, -1, np.int64), next_time=np.full(m, np.inf),
+             t_collided=np.full(N, -np.inf), side=side.astype(np.int32),
+             cell=np.full(N, -1, np.int32), cell_next=np.full(N, -1, np.int32),
+             cell_prev=np.full(N, -1, np.int32), cell_head=np.full(nx * nz, -1, np.int32),
+             next_time=np.full(m, np.inf),
              prm=prm, iprm=iprm, slits=slits, bounds=bounds, links=links,
              occupation=np.asarray(n_initial, np.int64).copy())
     c = iz * nx + ix

@@ -41,7 +41,7 @@ def test_format_tag_and_exact_resume(saved, tmp_path):
     sim, path = saved
     a = _arrays(path)
     assert json.loads(str(a["format"])) == {"format": "sanddemon.particles.Simulation",
-                                             "version": 3}
+                                             "version": 4}
     b = Simulation.load(path)
     twin = sim.copy(history=True)
     twin.run(t=2.0, progress=False)
@@ -256,6 +256,50 @@ def test_files_written_by_version_2_load_and_continue_exactly(name):
         assert old.info == fresh.info and old.window == fresh.window
         for s in (old, fresh):
             s.run(t=2.0, progress=False)
+
+
+def _fresh_v3(name):
+    """The seeded runs whose states tests/data/checkpoint_v3_<name>.npz hold, written by
+    the engine of format version 3 (int64 index fields)."""
+    system = System(r=0.01, e=0.9, v_b=0.149, W=0.2, S=0.1)
+    if name == "two":
+        sim = Simulation(system, 30, 0.3, rng=7, sample_dt=0.25, window=(13, 17),
+                         profile_dz=0.05, profile_height=1.0, T0=system.T_inf(30 / 0.2 / 2))
+        sim.run(t=10.0, progress=False)
+        assert sim.reflections > 0
+    else:
+        sim = Simulation(system, 45, [0.3, 0.25, 0.35], K=3, ring=True, rng=8,
+                         sample_dt=0.25, profile_dz=0.05, profile_height=1.0,
+                         T0=system.T_inf(45 / 0.2 / 3))
+        sim.run(t=6.0, progress=False)
+    return sim
+
+
+@pytest.mark.parametrize("name", ["two", "ring"])
+def test_files_written_by_version_3_load_and_continue_exactly(name):
+    """Checkpoints of the engine before its int32 indices (a windowed run with
+    reflections; a ring of three with the pair tables) load into the state the same
+    seeded run of this engine reaches, bit for bit, and both continue alike: the index
+    fields changed dtype, the physics did not."""
+    old = Simulation.load(DATA / f"checkpoint_v3_{name}.npz")
+    fresh = _fresh_v3(name)
+    assert old._s.cell.dtype == np.int32 and old._s.version.dtype == np.int64
+    for _ in range(2):
+        pd.testing.assert_frame_equal(old.snapshot(), fresh.snapshot(), check_exact=True)
+        pd.testing.assert_frame_equal(old.crossings(), fresh.crossings(), check_exact=True)
+        pd.testing.assert_frame_equal(old.occupations, fresh.occupations, check_exact=True)
+        assert old.counts == fresh.counts and old.ledger == fresh.ledger
+        for s in (old, fresh):
+            s.run(t=2.0, progress=False)
+
+
+def test_version_3_index_beyond_int32_is_refused(tmp_path):
+    """An int64 index of a version-3 file that an int32 cannot hold is refused, not
+    wrapped into some valid-looking cell."""
+    a = _arrays(DATA / "checkpoint_v3_two.npz")
+    a["cell"][3] = 2 ** 32 + int(a["cell"][3])
+    with pytest.raises(CheckpointError, match="cell holds values outside the int32 range"):
+        Simulation.load(_write(tmp_path, a, "wide.npz"))
 
 
 def test_save_is_atomic_and_keeps_no_temporary(saved, tmp_path):
