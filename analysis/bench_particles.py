@@ -14,6 +14,11 @@ of pair collisions in five equal chunks. The rates printed are the median chunk 
 the slowest and fastest in brackets: on a shared virtual machine a single timing of the
 same deterministic work varies by 10-20%.
 
+``--profile`` prints instead, for each warmed-up case, where the event loop's time goes
+(``Simulation.profile``): ns per event and share of the total for each event kind
+(its handling and its own prediction), the partners' re-predictions, the queue and the
+rest of the loop, and the share of full predictions that were wasted.
+
 Deterministic counts: ``--save-warm DIR`` writes the three warmed-up cases as checkpoints
 (``warm<N>.npz``, ``warm<N>k3.npz``),
 ``--replay CHECKPOINT --collisions K`` only loads one and runs K pair collisions, so that
@@ -107,6 +112,9 @@ def main(argv=None):
     p.add_argument("--large-N", type=positive_int, default=10_000, help="N of the wide case")
     p.add_argument("--save-warm", metavar="DIR", help="write the warmed-up cases to DIR/warm<N>.npz")
     p.add_argument("--replay", metavar="CHECKPOINT", help="load CHECKPOINT, run --collisions, print")
+    p.add_argument("--profile", action="store_true",
+                   help="instead of the rates, the time per event kind and phase of each "
+                        "warmed-up case (the timed loop, over --collisions)")
     args = p.parse_args(argv)
     if args.replay:
         replay(args.replay, args.collisions)
@@ -118,6 +126,14 @@ def main(argv=None):
             warm_case(N, W, K=K, warmup=args.warmup).save(path)
             print(f"wrote {path}")
         return []
+    if args.profile:
+        out = []
+        for N, W, K in cases(args.large_N):
+            prof = warm_case(N, W, K=K, warmup=args.warmup).profile(args.collisions)
+            print(f"N={N} K={K} W={W:.2f}, after {args.warmup:.3g} pair collisions of warm-up:")
+            print(prof)
+            out.append(prof)
+        return out
     print(f"first call (numba compile or cache load): {compile_time():.2f} s")
     results = []
     for N, W, K in cases(args.large_N):

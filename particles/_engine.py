@@ -45,8 +45,10 @@ than the arithmetic they skipped.
 
 import math
 
+from llvmlite import ir
 from numba import njit
-from numba.extending import overload
+from numba.core import cgutils, types
+from numba.extending import intrinsic, overload
 import numpy as np
 
 from ._events import INF, fall_time, line_time, pair_time, rise_time
@@ -96,8 +98,17 @@ from ._layout import (
     SLIT_H,
     SLIT_HALF,
     SLIT_IMPULSE_X,
+    STALE_ROW,
     STATIC,
     TC,
+    TM_COUNT,
+    TM_HANDLE,
+    TM_LOOP,
+    TM_PREDICT,
+    TM_QUEUE,
+    TM_REPREDICT,
+    TM_REPREDICTIONS,
+    TM_WASTED,
     VB,
     VEL,
     VIOLATIONS,
@@ -473,20 +484,19 @@ def collide(s, i, j, t):
 
 @njit(**_INLINE)
 def on_pair(s, i, j, t):
-    """A pair event: stale if j changed course since it was predicted, else a collision
-    after which j is predicted afresh (i is, by the loop)."""
+    """A pair event: stale if j changed course since it was predicted (False), else a
+    collision (True), after which the loop predicts both discs afresh."""
     if s.version[j] != s.partner_version[i]:
         s.counts[C_STALE] += 1
         s.ist[LAST_KIND] = -1
-        return
+        return False
     advance(s, j, t)
     collide(s, i, j, t)
     s.counts[EV_PAIR] += 1
     s.version[i] += 1
     s.version[j] += 1
     s.ist[LAST_J] = j
-    predict(s, j, t)
-    tree_update(s.tree, s.next_time, j, s.iprm[M])
+    return True
 
 
 @njit(**_INLINE)
@@ -749,14 +759,53 @@ def book_all(s):
 
 
 # ---------------------------------------------------------------------- the loop
+@intrinsic
+def cycles(typingctx):
+    """The CPU's cycle counter (``llvm.readcyclecounter``; rdtsc on x86), read by the
+    profiled loop only."""
+    def codegen(context, builder, signature, args):
+        fn = cgutils.get_or_insert_function(builder.module,
+                                            ir.FunctionType(ir.IntType(64), []),
+                                            "llvm.readcyclecounter")
+        return builder.call(fn, [])
+    return types.int64(), codegen
+
+
+@njit(**_INLINE)
+def handle(s, kind, i, j, te):
+    """Carry out event ``kind`` of disc i (already advanced to te; j its argument);
+    True for a pair collision (not a stale pop): its partner j must be predicted too."""
+    if kind == EV_PAIR:
+        return on_pair(s, i, j, te)
+    if kind == EV_FLOOR:
+        on_floor(s, i)
+    elif kind == EV_WALL:
+        on_wall(s, i, j)
+    elif kind == EV_DIVIDER:
+        on_divider(s, i, j)
+    elif kind == EV_EDGE:
+        on_edge(s, i, j)
+    elif kind == EV_CROSS:
+        on_cross(s, i, te)
+    elif kind == EV_EXIT:
+        on_exit(s, i)
+    else:
+        on_cell(s, i, j)
+    return False
+
+
 @njit(**_FAST)
-def run(s, eps_t, eps_n, until):
+def run(s, eps_t, eps_n, until, timing):
     """Process events until one of the :class:`particles._state.Stop` conditions
     ``until``: time t_end, pair_target pair collisions in total, max_events events, or a
     slit crossing that leaves compartment ``k`` holding <= n_lo or >= n_hi discs
     (n_lo >= N: stop at any crossing).
     Returns 0 (t_end reached), 1 (pair target), 2 (event budget), 3 (sample buffer
-    ``eps_t``/``eps_n`` full: drain it and call again) or 4 (occupation bound)."""
+    ``eps_t``/``eps_n`` full: drain it and call again) or 4 (occupation bound).
+
+    ``timing`` is None, or an int64 array of ``_layout.N_TIMING`` slots to which the
+    cycle counts of each phase are added (the ``_layout.TM_*`` slots): numba compiles
+    the two cases apart and removes every timing branch from the first."""
     t_end, pair_target, max_events = until.t_end, until.pair_target, until.max_events
     stop_k, n_lo, n_hi = until.k, until.n_lo, until.n_hi
     ist = s.ist
@@ -765,6 +814,9 @@ def run(s, eps_t, eps_n, until):
     check = s.iprm[CHECK]
     n_ev = 0
     status = 0
+    c_end = 0
+    if timing is not None:
+        c_end = cycles()
     while True:
         i = s.tree[1]
         te = s.next_time[i]
@@ -782,28 +834,46 @@ def run(s, eps_t, eps_n, until):
         ist[LAST_I] = i
         ist[LAST_J] = -1
         ist[LAST_KIND] = kind
+        c0 = 0
+        if timing is not None:
+            c0 = cycles()
+            timing[TM_LOOP] += c0 - c_end
         advance(s, i, te)
-        if kind == EV_PAIR:
-            on_pair(s, i, j, te)
-        elif kind == EV_FLOOR:
-            on_floor(s, i)
-        elif kind == EV_WALL:
-            on_wall(s, i, j)
-        elif kind == EV_DIVIDER:
-            on_divider(s, i, j)
-        elif kind == EV_EDGE:
-            on_edge(s, i, j)
-        elif kind == EV_CROSS:
-            on_cross(s, i, te)
-        elif kind == EV_EXIT:
-            on_exit(s, i)
-        else:
-            on_cell(s, i, j)
+        if timing is not None:  # the partner's pending event, before on_pair changes it
+            wasted = not (s.event_kind[j] == EV_PAIR and s.event_arg[j] == i
+                          and s.event_time[j] == te) if kind == EV_PAIR else False
+        collided = handle(s, kind, i, j, te)
+        c1 = 0
+        if timing is not None:
+            c1 = cycles()
+            row = kind if collided or kind != EV_PAIR else STALE_ROW
+            timing[TM_HANDLE + row] += c1 - c0
+            timing[TM_COUNT + row] += 1
+        if collided:
+            predict(s, j, te)
+            if timing is not None:
+                c2 = cycles()
+                timing[TM_REPREDICT] += c2 - c1
+                timing[TM_REPREDICTIONS] += 1
+                timing[TM_WASTED] += int(wasted)
+                c1 = c2
+            tree_update(s.tree, s.next_time, j, m)
+            if timing is not None:
+                c2 = cycles()
+                timing[TM_QUEUE] += c2 - c1
+                c1 = c2
         if kind == EV_CELL:
             predict_after_cell(s, i, te, j)
         else:
             predict(s, i, te)
+        if timing is not None:
+            c2 = cycles()
+            timing[TM_PREDICT + row] += c2 - c1
+            c1 = c2
         tree_update(s.tree, s.next_time, i, m)
+        if timing is not None:
+            c_end = cycles()
+            timing[TM_QUEUE] += c_end - c1
         if check > 0:
             check_after(s, i, te)
         n_ev += 1

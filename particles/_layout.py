@@ -59,3 +59,16 @@ COUNT_NAMES = ("pair", "floor", "side_wall", "divider_bounce", "slit_edge",
                "tc_elastic", "cutoff_elastic", "grazing")
 """Names of ``counts[:13]`` (``Simulation.counts``); reflections are reported by
 ``Simulation.crossings`` and ``Simulation.reflections``."""
+
+# timing (the profiled loop, ``_engine.run(..., timing)``): cycle counts per event kind
+# (the 8 kinds, then a stale pop at STALE_ROW) of the handler and of the disc's own
+# prediction, and the number of events; then the partner's re-prediction after a pair
+# collision, the tournament-tree updates, the rest of the loop (next event, samples,
+# stop checks), the re-predictions made and those that discarded a pending event other
+# than the collision just made (wasted)
+STALE_ROW = N_KINDS
+TIMING_ROWS = N_KINDS + 1
+TM_HANDLE, TM_PREDICT, TM_COUNT = 0, TIMING_ROWS, 2 * TIMING_ROWS
+TM_REPREDICT, TM_QUEUE, TM_LOOP, TM_REPREDICTIONS, TM_WASTED = range(3 * TIMING_ROWS,
+                                                                    3 * TIMING_ROWS + 5)
+N_TIMING = 3 * TIMING_ROWS + 5

@@ -222,12 +222,12 @@ def settings(system, N, h, *, K, ring, mode, tc, v_elastic, n_left, n_initial, T
     profile_height = (grid_height if default_height
                       else positive("profile_height", profile_height))
     cells = grid_cells(W, K, grid_height, cell_size)
+    check_memory(8.0 * cells, f"the cell grid (K system.W / cell_size by grid_height / "
+                 f"cell_size = {cells:.3g} cells, K = {K})", "raise cell_size or lower grid_height")
     if cells > INDEX_MAX:
         raise ValueError(f"the cell grid (K system.W / cell_size by grid_height / cell_size "
                          f"= {cells:.3g} cells) must have at most {INDEX_MAX} cells (the "
                          "engine's int32 indices); raise cell_size or lower grid_height")
-    check_memory(8.0 * cells, f"the cell grid (K system.W / cell_size by grid_height / "
-                 f"cell_size = {cells:.3g} cells, K = {K})", "raise cell_size or lower grid_height")
     bins = profile_height / profile_dz
     check_memory(48.0 * K * bins, f"the profiles (profile_height / profile_dz = {bins:.3g} "
                  f"bins in each of K = {K} compartments" + ("; profile_height defaults to "

@@ -78,7 +78,7 @@ import pandas as pd
 from reduced.core.system import System
 from reduced.core.validation import check_memory, check_work, flag, instance, integer, nonnegative, positive
 
-from . import _checkpoint, _engine, _layout as L, _tables
+from . import _checkpoint, _engine, _layout as L, _tables, profiling
 from ._checkpoint import CheckpointError
 from ._settings import MODES, generator, heights_of, parameters_of, path_arg, settings, settings_of_file, window_of
 from ._state import allocate, stop_conditions
@@ -214,14 +214,15 @@ class Simulation:
                                                self._eps_n[:f].T.astype(float)]))
             self._s.ist[L.FILL] = 0
 
-    def _kernel(self, t_end, pair_target, max_events, n_bounds=None):
+    def _kernel(self, t_end, pair_target, max_events, n_bounds=None, timing=None):
         """One kernel call; ``n_bounds`` = (k, lo, hi): stop after the crossing that
-        leaves compartment k with <= lo or >= hi discs."""
+        leaves compartment k with <= lo or >= hi discs; ``timing``: the cycle counters
+        of the profiled loop (``_layout.N_TIMING`` int64 slots) or None."""
         if self._s.ist[L.FILL] >= self._eps_t.shape[0]:
             self._drain()
         k, lo, hi = n_bounds or (0, -1, self.N + 1)
         until = stop_conditions(t_end, pair_target, max_events, k, lo, hi)
-        return _engine.run(self._s, self._eps_t, self._eps_n, until)
+        return _engine.run(self._s, self._eps_t, self._eps_n, until, timing)
 
     def _events_done(self):
         c = self._s.counts  # all kinds, stale and reflections included
@@ -812,6 +813,41 @@ class Simulation:
         return _tables.crossings_two(self._s, self.system.W)
 
     # ------------------------------------------------------------ checkpoints
+    def profile(self, collisions=100_000):
+        """Run ``collisions`` more pair collisions in the timed event loop and say where
+        the time went: per event kind and phase (see :mod:`particles.profiling`).
+
+        The run is the run :meth:`run` would make (the same events, samples and
+        tables); only the timing differs.
+
+        Parameters
+        ----------
+        collisions : int
+            Pair collisions to profile (>= 1; needs N >= 2).
+
+        Returns
+        -------
+        particles.profiling.EventProfile
+        """
+        collisions = integer("collisions", collisions, lo=1)
+        if self.N < 2:
+            raise ValueError("profile needs N >= 2 discs (pair collisions)")
+        events = collisions * self._events_per_pair()
+        self._check_cost(events, "profile(collisions)")
+        self._check_samples(events / self.events_per_time(), "profile(collisions)")
+        timing = np.zeros(L.N_TIMING, np.int64)
+        target = self.counts["pair"] + collisions
+        self.copy()._kernel(np.inf, _NO_TARGET, 1, None, timing.copy())  # compile or load
+        wall = 0.0
+        while True:
+            t0, t_before = time.perf_counter(), self.t
+            status = self._kernel(np.inf, target, _CHUNK_EVENTS, None, timing)
+            wall += time.perf_counter() - t0
+            if status == 2 and self.t == t_before:
+                raise RuntimeError(f"simulated time stopped advancing at t = {self.t}")
+            if status == 1:
+                return profiling.EventProfile.from_counters(timing, wall)
+
     def save(self, path):
         """Write the complete state (event queue, window, slit heights and recorded
         occupations included) to ``path`` (.npz, written to a temporary file and

@@ -110,3 +110,10 @@ def test_samples_beyond_memory_are_refused_before_the_run(monkeypatch):
         few.run(t=0.5, progress=False)
     few.run(t=0.3, progress=False)
     assert abs(len(few.eps) - (kept + 30000)) <= 1
+
+
+def test_counts_beyond_the_int32_indices_are_refused():
+    """Disc and cell indices are int32: N or a cell count beyond 2**31 - 2 is refused
+    by name (memory refuses long before on most machines, but not on every one)."""
+    with pytest.raises(ValueError, match=r"N must be an integer in \[1, 2147483646\]"):
+        Simulation(SYSTEM, 2 ** 31, 0.3, rng=1)
