@@ -95,11 +95,13 @@ FLOAT_FIELDS = frozenset(("x", "z", "vx", "vz", "t_disc", "t_collided", "event_t
                           "max_offset", "prof", "occ_time", "pair_time", "t_pair"))
 """Fields of dtype float64."""
 
-INDEX_FIELDS = frozenset(("side", "in_slit", "cell", "cell_next", "cell_prev", "cell_head",
-                          "event_kind", "event_arg", "next_kind", "next_arg", "tree"))
-"""Fields of dtype int32: disc and cell indices, kinds and flags (N and the cell count
-stay below 2**31: memory refuses long before). Every other field is int64, the version
-counters included (they only grow)."""
+INDEX_FIELDS = frozenset(("side", "in_slit", "cell", "cell_prev", "event_kind", "event_arg",
+                          "next_kind", "next_arg"))
+"""Fields of dtype int32: disc and cell indices, kinds and flags that the inner loops do
+not chase (N and the cell count stay below 2**31). The cell lists' forward links, their
+heads and the tournament tree stay int64: as int32 they made the pair scan and the tree
+updates 20 % slower (sign extensions on the critical path of a pointer chase). The
+version counters are int64 too (they only grow)."""
 
 
 INDEX_MAX = np.iinfo(np.int32).max - 1
@@ -251,10 +253,10 @@ def allocate(N, n_initial, fixed, rng, T0):
     want = shapes(N, m, nx * nz, int(iprm[L.NPROF]), K, ring, pairs)
     a = {k: np.zeros(shape, dtype_of(k)) for k, shape in want.items()}
     a.update(x=x.astype(float), z=z.astype(float), vx=v[0].copy(), vz=v[1].copy(),
-             t_collided=np.full(N, -np.inf), side=side.astype(np.int32),
-             cell=np.full(N, -1, np.int32), cell_next=np.full(N, -1, np.int32),
-             cell_prev=np.full(N, -1, np.int32), cell_head=np.full(nx * nz, -1, np.int32),
-             next_time=np.full(m, np.inf),
+             t_collided=np.full(N, -np.inf), side=side.astype(dtype_of("side")),
+             cell=np.full(N, -1, dtype_of("cell")), cell_next=np.full(N, -1, dtype_of("cell_next")),
+             cell_prev=np.full(N, -1, dtype_of("cell_prev")),
+             cell_head=np.full(nx * nz, -1, dtype_of("cell_head")), next_time=np.full(m, np.inf),
              prm=prm, iprm=iprm, slits=slits, bounds=bounds, links=links,
              occupation=np.asarray(n_initial, np.int64).copy())
     c = iz * nx + ix

@@ -117,3 +117,17 @@ def test_counts_beyond_the_int32_indices_are_refused():
     by name (memory refuses long before on most machines, but not on every one)."""
     with pytest.raises(ValueError, match=r"N must be an integer in \[1, 2147483646\]"):
         Simulation(SYSTEM, 2 ** 31, 0.3, rng=1)
+
+
+@pytest.mark.parametrize("N,W", [(360, 1.6), (10_000, 10_000 / 225)])
+def test_memory_per_disc_is_at_most_300_bytes(N, W):
+    """The benchmark's two boxes (the paper's, and Nbar = 225 at N = 1e4) hold at most
+    300 bytes per disc, and the memory check before allocation counts exactly the
+    arrays allocated."""
+    from particles._state import bytes_needed
+
+    system = System(r=0.01, e=0.95, v_b=0.149, W=W, S=0.1)
+    sim = Simulation(system, N, 0.9, rng=1, T0=system.T_inf(N / W / 2), sample_dt=0.1)
+    assert sim.memory_bytes() <= 300 * N
+    s = sim._s
+    assert bytes_needed(N, s.cell_head.size, s.prof.shape[1], 2) == sim.memory_bytes()
