@@ -665,6 +665,30 @@ class Simulation:
         s = self.snapshot()
         return float(0.5 * (s.vx ** 2 + s.vz ** 2).sum() + self.system.g * s.z.sum())
 
+    def compartment_energies(self):
+        """Discs, kinetic energy and granular temperature of each compartment now.
+
+        Computed from :meth:`snapshot` (m = 1): a disc belongs to the compartment in
+        ``side``, also while it is inside a slit channel (it changes side when its centre
+        crosses the divider). With d = 2 the granular temperature ``T = <v^2> / 2`` is
+        the kinetic energy per disc (docs/physics.md, 'Conventions'); it is the
+        instantaneous value, which fluctuates with the discs present.
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row per compartment (index 0 .. K - 1; the column: one row), columns
+            ``n`` (discs, equal to :attr:`n_k`), ``kinetic`` (sum of v^2 / 2) and ``T``
+            (``kinetic / n``; NaN for an empty compartment, which has no temperature).
+        """
+        s = self.snapshot()
+        side = s.side.to_numpy()
+        n = np.bincount(side, minlength=self.K)
+        kinetic = np.bincount(side, weights=0.5 * (s.vx ** 2 + s.vz ** 2), minlength=self.K)
+        T = np.where(n > 0, kinetic / np.maximum(n, 1), np.nan)
+        return pd.DataFrame({"n": n, "kinetic": kinetic, "T": T},
+                            index=pd.RangeIndex(self.K, name="compartment"))
+
     def copy(self, *, history=False):
         """An independent copy of the simulation (state, event queue, averages), without
         the recorded occupations (eps) unless ``history``: a copy continues exactly as the

@@ -205,3 +205,29 @@ def test_run_stops_on_the_crossing_that_leaves_the_n_left_range():
     column = Simulation(system, 10, 0.3, mode="column", rng=1)
     with pytest.raises(ValueError, match="n_left_range"):
         column.run(t=1.0, n_left_range=(0, 10), progress=False)
+
+
+@pytest.mark.parametrize("kwargs", [dict(), dict(K=3), dict(mode="column")])
+def test_compartment_energies_partition_the_kinetic_energy(kwargs):
+    """Independent of ``side``: compartments from the centres' x (k W - K W / 2 < x), the
+    kinetic energy as the total energy minus g sum z; the counts are n_k."""
+    sim = Simulation(SYSTEM, 60, 0.12, rng=11, **kwargs)
+    sim.run(t=2.0, progress=False)
+    df, s = sim.compartment_energies(), sim.snapshot()
+    K = sim.K
+    x0 = 0.0 if sim.mode == "column" else -K * SYSTEM.W / 2
+    k = np.clip(np.floor((s.x - x0) / SYSTEM.W).astype(int), 0, K - 1)
+    v2 = 0.5 * (s.vx ** 2 + s.vz ** 2)
+    assert list(df.index) == list(range(K))
+    assert np.array_equal(df.n, sim.n_k) and np.array_equal(df.n, np.bincount(k, minlength=K))
+    for j in range(K):
+        assert df.kinetic[j] == pytest.approx(v2[k == j].sum(), rel=1e-12)
+    assert df.kinetic.sum() == pytest.approx(sim.energy() - SYSTEM.g * s.z.sum(), rel=1e-12)
+    assert np.allclose(df["T"] * df.n, df.kinetic, rtol=1e-12)
+
+
+def test_compartment_energies_of_an_empty_compartment_is_nan():
+    sim = Simulation(SYSTEM, 30, 0.12, n_left=0, rng=3)
+    df = sim.compartment_energies()
+    assert df.n[0] == 0 and df.kinetic[0] == 0.0 and np.isnan(df["T"][0])
+    assert df["T"][1] == pytest.approx(df.kinetic[1] / 30, rel=1e-12)
