@@ -666,27 +666,31 @@ class Simulation:
         return float(0.5 * (s.vx ** 2 + s.vz ** 2).sum() + self.system.g * s.z.sum())
 
     def compartment_energies(self):
-        """Discs, kinetic energy and granular temperature of each compartment now.
+        """Discs, kinetic and potential energy and granular temperature of each
+        compartment now.
 
         Computed from :meth:`snapshot` (m = 1): a disc belongs to the compartment in
         ``side``, also while it is inside a slit channel (it changes side when its centre
         crosses the divider). With d = 2 the granular temperature ``T = <v^2> / 2`` is
         the kinetic energy per disc (docs/physics.md, 'Conventions'); it is the
-        instantaneous value, which fluctuates with the discs present.
+        instantaneous value, which trades with the potential energy as the discs fly
+        (the sum relaxes more slowly: docs/physics.md, 'The memory of slit passages').
 
         Returns
         -------
         pandas.DataFrame
             One row per compartment (index 0 .. K - 1; the column: one row), columns
-            ``n`` (discs, equal to :attr:`n_k`), ``kinetic`` (sum of v^2 / 2) and ``T``
-            (``kinetic / n``; NaN for an empty compartment, which has no temperature).
+            ``n`` (discs, equal to :attr:`n_k`), ``kinetic`` (sum of v^2 / 2),
+            ``potential`` (sum of g z) and ``T`` (``kinetic / n``; NaN for an empty
+            compartment, which has no temperature).
         """
         s = self.snapshot()
         side = s.side.to_numpy()
         n = np.bincount(side, minlength=self.K)
         kinetic = np.bincount(side, weights=0.5 * (s.vx ** 2 + s.vz ** 2), minlength=self.K)
+        potential = np.bincount(side, weights=self.system.g * s.z, minlength=self.K)
         T = np.where(n > 0, kinetic / np.maximum(n, 1), np.nan)
-        return pd.DataFrame({"n": n, "kinetic": kinetic, "T": T},
+        return pd.DataFrame({"n": n, "kinetic": kinetic, "potential": potential, "T": T},
                             index=pd.RangeIndex(self.K, name="compartment"))
 
     def copy(self, *, history=False):

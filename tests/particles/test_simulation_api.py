@@ -209,8 +209,8 @@ def test_run_stops_on_the_crossing_that_leaves_the_n_left_range():
 
 @pytest.mark.parametrize("kwargs", [dict(), dict(K=3), dict(mode="column")])
 def test_compartment_energies_partition_the_kinetic_energy(kwargs):
-    """Independent of ``side``: compartments from the centres' x (k W - K W / 2 < x), the
-    kinetic energy as the total energy minus g sum z; the counts are n_k."""
+    """Independent of ``side``: compartments from the centres' x (k W - K W / 2 < x); the
+    energies sum to the total energy; the counts are n_k."""
     sim = Simulation(SYSTEM, 60, 0.12, rng=11, **kwargs)
     sim.run(t=2.0, progress=False)
     df, s = sim.compartment_energies(), sim.snapshot()
@@ -222,7 +222,8 @@ def test_compartment_energies_partition_the_kinetic_energy(kwargs):
     assert np.array_equal(df.n, sim.n_k) and np.array_equal(df.n, np.bincount(k, minlength=K))
     for j in range(K):
         assert df.kinetic[j] == pytest.approx(v2[k == j].sum(), rel=1e-12)
-    assert df.kinetic.sum() == pytest.approx(sim.energy() - SYSTEM.g * s.z.sum(), rel=1e-12)
+        assert df.potential[j] == pytest.approx(SYSTEM.g * s.z[k == j].sum(), rel=1e-12)
+    assert df.kinetic.sum() + df.potential.sum() == pytest.approx(sim.energy(), rel=1e-12)
     assert np.allclose(df["T"] * df.n, df.kinetic, rtol=1e-12)
 
 
