@@ -666,8 +666,7 @@ class Simulation:
         return float(0.5 * (s.vx ** 2 + s.vz ** 2).sum() + self.system.g * s.z.sum())
 
     def compartment_energies(self):
-        """Discs, kinetic and potential energy and granular temperature of each
-        compartment now.
+        """Discs, kinetic and potential energy and temperature of each compartment now.
 
         Computed from :meth:`snapshot` (m = 1): a disc belongs to the compartment in
         ``side``, also while it is inside a slit channel (it changes side when its centre
