@@ -24,8 +24,10 @@ except a cell crossing's strip, plus the re-predictions).
 
 The cycle counter is the CPU's time-stamp counter (constant rate); the seconds are its
 ticks scaled by the wall time of the timed calls. Reading it costs a few tens of cycles
-per phase, so the timed loop runs some 10 % slower than the plain one; shares are
-reliable, absolute times a slight overestimate.
+per phase: at N = 360 the timed loop ran 3e5 pair collisions in 0.43 s (7.0e5/s) where
+``sanddemon bench particles`` measured 7.5e5/s for the plain one, so shares are
+reliable and absolute times a slight overestimate. x86 only is checked (rdtsc); other
+CPUs may not let user code read their counter.
 """
 
 from dataclasses import dataclass
